@@ -1,0 +1,80 @@
+cmake_minimum_required(VERSION 3.25)
+project(nefem VERSION 0.1.0 LANGUAGES CXX)
+
+# C++20 for the library and the tool; the deal.II bridge (added later) compiles as C++17.
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+
+option(NEFEM_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(NEFEM_BUILD_BENCH "Build the benchmarks" ON)
+
+include(GNUInstallDirs)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCASCADE REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# ---------------------------------------------------------------------------------------------
+# The library: one shared object, stages in folders (DESIGN.md §2). Third-party headers stay in
+# their stage's adapter files; tests/architecture checks that.
+file(GLOB NEFEM_CORE_SOURCES CONFIGURE_DEPENDS core/*.cpp)
+file(GLOB NEFEM_CAD_SOURCES CONFIGURE_DEPENDS mesh/cad/*.cpp)
+file(GLOB NEFEM_QUAD_SOURCES CONFIGURE_DEPENDS quadrature/*.cpp)
+add_library(nefem SHARED ${NEFEM_CORE_SOURCES} ${NEFEM_CAD_SOURCES} ${NEFEM_QUAD_SOURCES})
+add_library(nefem::nefem ALIAS nefem)
+target_include_directories(nefem PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/nefem>)
+target_include_directories(nefem SYSTEM PRIVATE ${OpenCASCADE_INCLUDE_DIR})
+target_link_libraries(nefem PUBLIC Eigen3::Eigen PRIVATE
+  TKernel TKMath TKG2d TKG3d TKGeomBase TKBRep TKGeomAlgo TKTopAlgo TKPrim TKBO TKBool
+  TKShHealing TKOffset TKFillet TKXSBase TKSTEP TKSTEPBase TKSTEPAttr TKSTEP209 TKIGES)
+target_compile_options(nefem PRIVATE -Wall -Wextra)
+set_target_properties(nefem PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
+target_compile_definitions(nefem PRIVATE NEFEM_VERSION="${PROJECT_VERSION}")
+
+# ---------------------------------------------------------------------------------------------
+# The command line tool.
+file(GLOB NEFEM_APP_SOURCES CONFIGURE_DEPENDS apps/*.cpp)
+add_executable(nefem_cli ${NEFEM_APP_SOURCES})
+set_target_properties(nefem_cli PROPERTIES OUTPUT_NAME nefem)
+target_link_libraries(nefem_cli PRIVATE nefem nlohmann_json::nlohmann_json CLI11::CLI11)
+target_compile_definitions(nefem_cli PRIVATE NEFEM_VERSION="${PROJECT_VERSION}")
+target_compile_options(nefem_cli PRIVATE -Wall -Wextra)
+set_target_properties(nefem_cli PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+
+# ---------------------------------------------------------------------------------------------
+# Install and package export: find_package(nefem) gives nefem::nefem.
+install(TARGETS nefem nefem_cli EXPORT nefemTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY core mesh quadrature DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/nefem
+  FILES_MATCHING PATTERN "*.hpp")
+install(EXPORT nefemTargets NAMESPACE nefem:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/nefem)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/nefemConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/nefemConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/nefem)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/nefemConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/nefemConfig.cmake ${PROJECT_BINARY_DIR}/nefemConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/nefem)
+export(EXPORT nefemTargets NAMESPACE nefem:: FILE ${PROJECT_BINARY_DIR}/nefemTargets.cmake)
+
+if(NEFEM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(NEFEM_BUILD_BENCH)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(bench)
+  endif()
+endif()

@@ -1,0 +1,33 @@
+// nefem — the command line (DESIGN.md §7). Exit codes: 0 ok, 2 bad usage, 3 bad input,
+// 4 meshing or validity failure, 1 internal error. With --json, stdout holds one JSON object.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "apps/commands.hpp"
+#include "core/error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"nefem: NURBS-enhanced finite element meshing (version " NEFEM_VERSION ")"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", NEFEM_VERSION);
+  nefem::app::Commands cmds;
+  nefem::app::register_info(app, cmds);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
+  try {
+    return cmds.run();
+  } catch (const nefem::Error& e) {
+    std::cerr << "nefem: error: " << e.what() << "\n";
+    return nefem::exit_code(e.kind());
+  } catch (const std::exception& e) {
+    std::cerr << "nefem: internal error: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,183 @@
+// nefem — a B-rep model: faces, edges, vertices, their adjacency, and reference figures.
+//
+// Entities are numbered 0..n-1 per kind in a fixed, deterministic order (OpenCASCADE's
+// TopExp::MapShapes order). A Model owns its geometry and is movable, not copyable.
+//
+// Tolerances are relative to the model size L = diagonal of the bounding box:
+//   Tolerances::length = 1e-9 L unless the caller sets another factor.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/vec.hpp"
+#include "mesh/cad/geometry.hpp"
+
+namespace nefem::cad {
+
+/// Tolerances of a model, all derived from its size.
+struct Tolerances {
+  double size = 1;        ///< L: diagonal of the model's bounding box (model units)
+  double rel = 1e-9;      ///< relative factor
+  double length() const { return rel * size; }
+};
+
+/// One use of an edge by a face: the edge bounds `face`; `forward` is the edge's orientation in
+/// the face's loop (already including the face's own orientation in the shell). A seam edge has
+/// two uses on the same face, with two different pcurves.
+struct EdgeUse {
+  int face = -1;
+  int loop = -1;          ///< index of the loop of `face` that holds this use
+  bool forward = true;
+  std::shared_ptr<const PCurve> pcurve;
+};
+
+struct Loop {
+  std::vector<int> edges;        ///< edge ids in loop order
+  std::vector<int> uses;         ///< for each, the index into Edge::uses
+  bool outer = false;
+};
+
+struct Face {
+  std::unique_ptr<FaceGeometry> geometry;
+  std::vector<Loop> loops;
+  int surface = -1;               ///< id of the distinct underlying surface
+};
+
+struct Edge {
+  std::unique_ptr<CurveGeometry> geometry;  ///< null for a degenerate edge
+  int v0 = -1, v1 = -1;
+  bool degenerate = false;
+  int curve = -1;                 ///< id of the distinct underlying 3D curve (-1 when degenerate)
+  double length = 0;
+  /// The CAD's own tolerance of the edge (BRep_Tool::Tolerance): its 3D curve and the images of
+  /// its pcurves lie within this distance of each other. Files can be far looser than nefem.
+  double tolerance = 0;
+  /// Measured gap: the largest distance between C(t) and S_f(p_f(t)) over the edge's uses, at
+  /// 17 samples each. Real files often exceed their stated tolerance a few times over.
+  double gap = 0;
+  std::vector<EdgeUse> uses;
+};
+
+struct Vertex {
+  Vec3 x;
+  std::vector<int> edges;
+};
+
+/// Reference figures: exact when closed form, else OpenCASCADE's BRepGProp at eps 1e-12.
+struct ReferenceFigures {
+  double volume = 0;              ///< 0 when the model is not a closed volume
+  double area = 0;
+  bool closed_form = false;
+};
+
+enum class ModelSource { File, Builtin, Farfield };
+
+class Model {
+ public:
+  struct Impl;  // adapter state (OpenCASCADE shape); opaque to users
+  Model();
+  ~Model();
+  Model(Model&&) noexcept;
+  Model& operator=(Model&&) noexcept;
+
+  const std::string& name() const { return name_; }
+  ModelSource source() const { return source_; }
+
+  int num_faces() const { return static_cast<int>(faces_.size()); }
+  int num_edges() const { return static_cast<int>(edges_.size()); }
+  int num_vertices() const { return static_cast<int>(vertices_.size()); }
+  int num_surfaces() const { return num_surfaces_; }
+  /// Curves as the paper's tables count them: the non-degenerate edges (each a trimmed curve).
+  int num_curves() const { return num_curves_; }
+  /// Distinct underlying 3D curves (two edges on one line count once).
+  int num_distinct_curves() const { return num_distinct_curves_; }
+  int num_solids() const { return num_solids_; }
+
+  const Face& face(int i) const { return faces_.at(i); }
+  const Edge& edge(int i) const { return edges_.at(i); }
+  const Vertex& vertex(int i) const { return vertices_.at(i); }
+
+  /// Edges of a face (each once, seams included once), sorted.
+  std::vector<int> face_edges(int f) const;
+  /// Faces adjacent to an edge (each once), sorted.
+  std::vector<int> edge_faces(int e) const;
+  /// Number of face uses of each non-degenerate edge is 2 on a closed shell; edges with one use
+  /// are free (open boundary).
+  std::vector<int> free_edges() const;
+
+  /// A closed, consistently oriented shell (or set of shells) bounding a positive volume.
+  bool closed() const { return closed_; }
+  const ReferenceFigures& reference() const { return reference_; }
+  Box3 bbox() const { return bbox_; }
+  const Tolerances& tolerances() const { return tol_; }
+  /// Min and max length of the non-degenerate edges.
+  double min_curve_length() const;
+  double max_curve_length() const;
+  /// Largest measured edge gap of the model (see Edge::gap).
+  double max_edge_gap() const;
+
+  /// The adapter's native shape (a const TopoDS_Shape*) for meshers that take it, e.g.
+  /// gmsh::model::occ::importShapesNativePointer. Never null.
+  const void* native_shape() const;
+
+  /// Adapter access (mesh/cad only).
+  Impl& impl() { return *impl_; }
+  const Impl& impl() const { return *impl_; }
+
+ private:
+  friend class ModelBuilder;
+  std::string name_;
+  ModelSource source_ = ModelSource::File;
+  std::vector<Face> faces_;
+  std::vector<Edge> edges_;
+  std::vector<Vertex> vertices_;
+  int num_surfaces_ = 0, num_curves_ = 0, num_distinct_curves_ = 0, num_solids_ = 0;
+  bool closed_ = false;
+  ReferenceFigures reference_;
+  Box3 bbox_;
+  Tolerances tol_;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Farfield domain: the flow region between an outer boundary and the body.
+enum class FarfieldShape { Box, Sphere };
+struct FarfieldSpec {
+  FarfieldShape shape = FarfieldShape::Box;
+  /// The outer boundary is K times the body's size L = max bounding-box extent: a cube of side
+  /// K L, or a sphere of diameter K L, centred at the bounding-box centre. K > 1.
+  double factor = 10;
+};
+/// Parses "box:K" or "sphere:K"; throws BadUsage otherwise.
+FarfieldSpec parse_farfield(const std::string& text);
+
+struct LoadOptions {
+  /// Convert every face and edge to NURBS (BRepBuilderAPI_NurbsConvert). Off by default: the
+  /// native analytic geometry is already exact and cheaper to evaluate.
+  bool convert_to_nurbs = false;
+  /// Sewing tolerance, relative to the model size, for files of loose patches.
+  double sew_rel_tolerance = 1e-6;
+  /// Accept an open shell (no volume); otherwise loading one is a BadInput error.
+  bool allow_open = false;
+};
+
+/// Loads a model from "builtin:NAME" or a .step/.stp/.iges/.igs/.brep/.brp file. Loose faces
+/// are sewn, a closed shell becomes a solid, and solids are oriented outward.
+/// Throws Error(BadInput) naming the file and the remedy.
+Model load_model(const std::string& spec, const LoadOptions& options = {});
+
+/// BRepGProp's figures (eps 1e-12) of a model's shape, independent of any closed form.
+ReferenceFigures integrate_figures(const Model& m);
+
+/// The model's shape (or only the listed faces, as a compound) as OpenCASCADE BREP text.
+std::string brep_text(const Model& m, const std::vector<int>& faces = {});
+
+/// The names accepted after "builtin:".
+std::vector<std::string> builtin_names();
+
+/// The flow domain between the farfield and a closed body; its reference volume is the
+/// farfield's closed-form volume minus the body's reference volume.
+Model make_farfield(const Model& body, const FarfieldSpec& spec);
+
+}  // namespace nefem::cad

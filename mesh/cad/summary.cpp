@@ -1,0 +1,28 @@
+#include "mesh/cad/summary.hpp"
+
+namespace nefem::cad {
+
+ModelSummary summarize(const Model& m) {
+  ModelSummary s;
+  s.name = m.name();
+  s.faces = m.num_faces();
+  s.edges = m.num_edges();
+  for (int e = 0; e < m.num_edges(); ++e) s.degenerate_edges += m.edge(e).degenerate ? 1 : 0;
+  s.vertices = m.num_vertices();
+  s.solids = m.num_solids();
+  s.surfaces = m.num_surfaces();
+  s.curves = m.num_curves();
+  s.distinct_curves = m.num_distinct_curves();
+  s.min_curve_length = m.min_curve_length();
+  s.max_curve_length = m.max_curve_length();
+  s.max_edge_gap = m.max_edge_gap();
+  s.volume = m.reference().volume;
+  s.area = m.reference().area;
+  s.closed = m.closed();
+  s.closed_form = m.reference().closed_form;
+  s.bbox = m.bbox();
+  s.size = m.tolerances().size;
+  return s;
+}
+
+}  // namespace nefem::cad

@@ -1,0 +1,158 @@
+// mesh/cad: loading, sewing, orientation, counts and reference figures.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <numbers>
+
+#include "core/error.hpp"
+#include "mesh/cad/model.hpp"
+#include "tests/support/cad_files.hpp"
+
+using namespace nefem;
+using Catch::Matchers::Contains;
+
+namespace {
+double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
+}  // namespace
+
+TEST_CASE("shared CAD files reproduce the README's counts, volume and area to 1e-9", "[cad]") {
+  const auto& ref = GENERATE(from_range(test::cad_references()));
+  INFO(ref.file);
+  const cad::Model m = cad::load_model(test::cad_path(ref.file));
+  CHECK(m.closed());
+  CHECK(m.num_solids() == ref.solids);
+  CHECK(m.num_faces() == ref.faces);
+  CHECK(m.num_edges() == ref.edges);
+  int degenerate = 0;
+  for (int e = 0; e < m.num_edges(); ++e) degenerate += m.edge(e).degenerate;
+  CHECK(degenerate == ref.degenerate);
+  CHECK(rel(m.min_curve_length(), ref.min_edge) < 1e-8);  // README gives 10 digits
+  CHECK(rel(m.max_curve_length(), ref.max_edge) < 1e-8);
+  CHECK(rel(m.reference().volume, ref.volume) < 1e-9);
+  CHECK(rel(m.reference().area, ref.area) < 1e-9);
+  CHECK(m.free_edges().empty());
+}
+
+TEST_CASE("onera_m6_blunt_te.igs: 10 loose patches sew into one closed outward shell", "[cad]") {
+  const cad::Model m = cad::load_model(test::cad_path("onera_m6_blunt_te.igs"));
+  CHECK(m.closed());
+  CHECK(m.num_solids() == 1);
+  CHECK(m.reference().volume > 0);
+  // Outward: at a face's centre the normal points away from the bounding-box centre for the
+  // majority of faces of this convex-ish wing (an inward shell would give none).
+  int outward = 0;
+  for (int f = 0; f < m.num_faces(); ++f) {
+    const auto& g = *m.face(f).geometry;
+    const auto b = g.bounds();
+    const Vec2 uv(0.5 * (b.u.lo + b.u.hi), 0.5 * (b.v.lo + b.v.hi));
+    const Vec3 x = g.eval(uv).x;
+    outward += g.normal(uv).dot(x - m.bbox().centre()) > 0;
+  }
+  CHECK(outward >= m.num_faces() / 2 + 1);
+  // Every edge of the sewn shell is shared by two face uses.
+  for (int e = 0; e < m.num_edges(); ++e)
+    if (!m.edge(e).degenerate) CHECK(m.edge(e).uses.size() == 2);
+}
+
+TEST_CASE("built-in plate-cylinders matches the paper's Table 1", "[cad][builtin]") {
+  const cad::Model m = cad::load_model("builtin:plate-cylinders");
+  CHECK(m.num_surfaces() == 12);
+  CHECK(m.num_curves() == 24);
+  CHECK(m.min_curve_length() == Approx(0.019).epsilon(1e-12));
+  CHECK(m.max_curve_length() == Approx(2.0).epsilon(1e-12));
+  CHECK(m.closed());
+  const cad::ReferenceFigures integrated = cad::integrate_figures(m);
+  CHECK(m.reference().closed_form);
+  CHECK(rel(integrated.volume, m.reference().volume) < 1e-9);
+  CHECK(rel(integrated.area, m.reference().area) < 1e-9);
+}
+
+TEST_CASE("built-in blunt-wing matches the paper's Table 3", "[cad][builtin]") {
+  const cad::Model m = cad::load_model("builtin:blunt-wing");
+  CHECK(m.num_surfaces() == 5);
+  CHECK(m.num_curves() == 9);
+  CHECK(m.max_curve_length() == Approx(1381.0).epsilon(0.002));  // the leading edge
+  CHECK(m.min_curve_length() == Approx(7.27).epsilon(1e-6));     // the tip's trailing edge
+  CHECK(m.closed());
+  CHECK(m.reference().volume > 0);
+}
+
+TEST_CASE("analytic built-ins: closed-form figures agree with BRepGProp", "[cad][builtin]") {
+  const std::string name = GENERATE("sphere", "torus", "cylinder");
+  INFO(name);
+  const cad::Model m = cad::load_model("builtin:" + name);
+  CHECK(m.closed());
+  CHECK(m.reference().closed_form);
+  const cad::ReferenceFigures integrated = cad::integrate_figures(m);
+  CHECK(rel(integrated.volume, m.reference().volume) < 1e-9);
+  CHECK(rel(integrated.area, m.reference().area) < 1e-9);
+}
+
+TEST_CASE("farfield box and sphere: exact volume of the flow domain", "[cad][farfield]") {
+  const std::string spec = GENERATE("box:10", "sphere:6");
+  const std::string model = GENERATE("builtin:plate-cylinders", "builtin:sphere");
+  INFO(model << " " << spec);
+  const cad::Model body = cad::load_model(model);
+  const cad::Model domain = cad::make_farfield(body, cad::parse_farfield(spec));
+  CHECK(domain.closed());
+  CHECK(domain.num_faces() > body.num_faces());
+  const cad::ReferenceFigures integrated = cad::integrate_figures(domain);
+  CHECK(rel(integrated.volume, domain.reference().volume) < 1e-9);
+  CHECK(rel(integrated.area, domain.reference().area) < 1e-9);
+  CHECK(domain.reference().volume < integrated.volume + body.reference().volume);
+}
+
+TEST_CASE("farfield parsing rejects malformed specifications", "[cad][farfield]") {
+  const std::string bad = GENERATE("cube:10", "box", "box:", "box:abc", "box:0.5", "sphere:1");
+  INFO(bad);
+  try {
+    (void)cad::parse_farfield(bad);
+    FAIL("accepted");
+  } catch (const Error& e) {
+    CHECK(e.kind() == ErrorKind::BadUsage);
+    CHECK_THAT(e.what(), Contains("--farfield"));
+  }
+}
+
+TEST_CASE("an open shell is refused where a volume is needed, and summarised with allow_open",
+          "[cad]") {
+  // Three faces of the cube, written by the library itself as BREP text.
+  const cad::Model box = cad::load_model(test::cad_path("box.brep"));
+  const std::string path = "open_shell_test.brep";
+  {
+    std::ofstream(path) << cad::brep_text(box, {0, 1, 2});
+  }
+  try {
+    (void)cad::load_model(path);
+    FAIL("open shell accepted");
+  } catch (const Error& e) {
+    CHECK(e.kind() == ErrorKind::BadInput);
+    CHECK_THAT(e.what(), Contains("open shell") && Contains("free edge"));
+  }
+  cad::LoadOptions lo;
+  lo.allow_open = true;
+  const cad::Model open = cad::load_model(path, lo);
+  CHECK_FALSE(open.closed());
+  CHECK(open.num_faces() == 3);
+  CHECK(open.reference().area == Approx(0.03).epsilon(1e-12));
+  CHECK(!open.free_edges().empty());
+  CHECK_THROWS_AS(cad::make_farfield(open, cad::parse_farfield("box:5")), Error);
+  std::remove(path.c_str());
+}
+
+TEST_CASE("NURBS conversion keeps the figures of analytic models", "[cad]") {
+  cad::LoadOptions lo;
+  lo.convert_to_nurbs = true;
+  const cad::Model m = cad::load_model(test::cad_path("cylinder.brep"), lo);
+  for (int f = 0; f < m.num_faces(); ++f) CHECK(m.face(f).geometry->kind() == cad::SurfaceKind::BSpline);
+  CHECK(rel(m.reference().volume, 9424777.96076938) < 1e-9);
+  CHECK(rel(m.reference().area, 251327.412287183) < 1e-9);
+}
+
+TEST_CASE("unknown built-in names and bad files give BadInput naming the entity", "[cad]") {
+  CHECK_THROWS_WITH(cad::load_model("builtin:nope"), Contains("builtin:nope") && Contains("plate-cylinders"));
+  CHECK_THROWS_WITH(cad::load_model("/nonexistent/x.step"), Contains("/nonexistent/x.step") && Contains("no such file"));
+  CHECK_THROWS_WITH(cad::load_model(test::cad_path("README.md")), Contains("unknown extension"));
+}
