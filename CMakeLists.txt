@@ -27,8 +27,11 @@ find_package(CLI11 REQUIRED)
 # their stage's adapter files; tests/architecture checks that.
 file(GLOB NEFEM_CORE_SOURCES CONFIGURE_DEPENDS core/*.cpp)
 file(GLOB NEFEM_CAD_SOURCES CONFIGURE_DEPENDS mesh/cad/*.cpp)
+file(GLOB NEFEM_SURFACE_SOURCES CONFIGURE_DEPENDS mesh/surface/*.cpp)
+file(GLOB NEFEM_VOLUME_SOURCES CONFIGURE_DEPENDS mesh/volume/*.cpp)
 file(GLOB NEFEM_QUAD_SOURCES CONFIGURE_DEPENDS quadrature/*.cpp)
-add_library(nefem SHARED ${NEFEM_CORE_SOURCES} ${NEFEM_CAD_SOURCES} ${NEFEM_QUAD_SOURCES})
+add_library(nefem SHARED ${NEFEM_CORE_SOURCES} ${NEFEM_CAD_SOURCES} ${NEFEM_SURFACE_SOURCES}
+  ${NEFEM_VOLUME_SOURCES} ${NEFEM_QUAD_SOURCES})
 add_library(nefem::nefem ALIAS nefem)
 target_include_directories(nefem PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>

@@ -1,0 +1,400 @@
+#include "quadrature/cells.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "core/error.hpp"
+
+namespace nefem::quad {
+namespace {
+
+constexpr int next(int k) { return (k + 1) % 3; }
+constexpr int opposite(int k) { return (k + 2) % 3; }  // corner opposite side k
+
+// d l_i / d xi and d l_i / d eta.
+constexpr double kDlXi[3] = {-1, 1, 0};
+constexpr double kDlEta[3] = {-1, 0, 1};
+
+Vec2 bezier(const std::array<Vec2, 4>& b, double s) {
+  const double r = 1 - s;
+  return r * r * r * b[0] + 3 * r * r * s * b[1] + 3 * r * s * s * b[2] + s * s * s * b[3];
+}
+
+Vec2 bezier_deriv(const std::array<Vec2, 4>& b, double s) {
+  const double r = 1 - s;
+  return 3 * (r * r * (b[1] - b[0]) + 2 * r * s * (b[2] - b[1]) + s * s * (b[3] - b[2]));
+}
+
+Vec2 curve_point(const CellSide& side, double s) {
+  if (side.kind == SideKind::Cubic) return bezier(side.control, s);
+  return side.pcurve->eval(side.t0 + s * (side.t1 - side.t0));
+}
+
+Vec2 curve_deriv(const CellSide& side, double s) {
+  if (side.kind == SideKind::Cubic) return bezier_deriv(side.control, s);
+  return (side.t1 - side.t0) * side.pcurve->deriv(side.t0 + s * (side.t1 - side.t0));
+}
+
+void check_order(int order) {
+  if (order < 0) throw_bad_usage("quadrature order must be >= 0, got " + std::to_string(order));
+}
+
+// Collapsed (Duffy) rule on the sub-triangle (p, q0, q1) of T, collapse vertex p.
+void add_collapsed(TriangleRule& out, const Vec2& p, const Vec2& q0, const Vec2& q1,
+                   const Rule1D& r, const Rule1D& s) {
+  const Vec2 e0 = q0 - p, e1 = q1 - p;
+  const double det = std::abs(e0.x() * e1.y() - e0.y() * e1.x());
+  for (std::size_t i = 0; i < r.size(); ++i)
+    for (std::size_t j = 0; j < s.size(); ++j) {
+      const Vec2 x = p + r.points[i] * ((1 - s.points[j]) * e0 + s.points[j] * e1);
+      out.points.push_back({x.x(), x.y()});
+      out.weights.push_back(r.weights[i] * s.weights[j] * det);
+    }
+}
+
+// Affine image of a reference-triangle rule on the sub-triangle (a, b, c) of T.
+void add_mapped(TriangleRule& out, const TriangleRule& ref, const Vec2& a, const Vec2& b,
+                const Vec2& c) {
+  const Vec2 e0 = b - a, e1 = c - a;
+  const double det = std::abs(e0.x() * e1.y() - e0.y() * e1.x());
+  for (std::size_t i = 0; i < ref.size(); ++i) {
+    const Vec2 x = a + ref.points[i][0] * e0 + ref.points[i][1] * e1;
+    out.points.push_back({x.x(), x.y()});
+    out.weights.push_back(ref.weights[i] * det);
+  }
+}
+
+// Validation lattice: (n) nodes per direction, pulled towards the centroid.
+template <class F>
+void for_lattice(int order, F&& f) {
+  const int n = 2 * order + 4;
+  const double h = 1.0 / (n - 1), pull = 1 - 1e-6, g = 1.0 / 3;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; i + j < n; ++j) f(g + pull * (i * h - g), g + pull * (j * h - g));
+}
+
+struct Sampler {
+  double min = 0, sum_abs = 0;
+  int negative = 0, count = 0;
+  void add(double j) {
+    min = count == 0 ? j : std::min(min, j);
+    sum_abs += std::abs(j);
+    negative += j <= 0 ? 1 : 0;
+    ++count;
+  }
+  JacobianReport report() const {
+    JacobianReport r;
+    r.samples = count;
+    r.negative_points = negative;
+    r.min_ratio = sum_abs > 0 ? min / (sum_abs / count) : 0;
+    return r;
+  }
+};
+
+std::array<Vec3, 3> flat_vertices(const ConeCell& cone) {
+  if (const auto* t = std::get_if<FlatTriangle>(&cone.base)) return t->x;
+  const auto& cell = std::get<SurfaceCell>(cone.base);
+  return {cell.face().eval(cell.corner(0)).x, cell.face().eval(cell.corner(1)).x,
+          cell.face().eval(cell.corner(2)).x};
+}
+
+}  // namespace
+
+// ---- CellSide -------------------------------------------------------------------------------
+
+CellSide CellSide::cubic(const Vec2& b0, const Vec2& b1, const Vec2& b2, const Vec2& b3) {
+  CellSide s;
+  s.kind = SideKind::Cubic;
+  s.control = {b0, b1, b2, b3};
+  return s;
+}
+
+CellSide CellSide::on_pcurve(std::shared_ptr<const cad::PCurve> p, double t0, double t1) {
+  CellSide s;
+  s.kind = SideKind::PCurve;
+  s.pcurve = std::move(p);
+  s.t0 = t0;
+  s.t1 = t1;
+  return s;
+}
+
+// ---- SurfaceCell ----------------------------------------------------------------------------
+
+SurfaceCell::SurfaceCell(const cad::FaceGeometry* face, const std::array<Vec2, 3>& corners,
+                         const std::array<CellSide, 3>& sides, double tol)
+    : face_(face), corners_(corners), sides_(sides) {
+  if (!face_) throw_bad_input("surface cell: null face geometry");
+  double scale = 1;
+  for (const auto& c : corners_) scale = std::max(scale, c.cwiseAbs().maxCoeff());
+  const double eps = tol * scale;
+  for (int k = 0; k < 3; ++k) {
+    const CellSide& s = sides_[k];
+    const Vec2& a = corners_[k];
+    const Vec2& b = corners_[next(k)];
+    if (s.kind == SideKind::PCurve && !s.pcurve)
+      throw_bad_input("surface cell: side " + std::to_string(k) + " is a pcurve piece without a pcurve");
+    ends_[k] = s.curved() ? std::array<Vec2, 2>{curve_point(s, 0), curve_point(s, 1)}
+                          : std::array<Vec2, 2>{a, b};
+    const double da = (ends_[k][0] - a).cwiseAbs().maxCoeff();
+    const double db = (ends_[k][1] - b).cwiseAbs().maxCoeff();
+    if (!(da <= eps && db <= eps))
+      throw_bad_input("surface cell: side " + std::to_string(k) + " endpoints miss its corners by " +
+                      std::to_string(std::max(da, db)) + " in (u,v) (tolerance " +
+                      std::to_string(eps) + "); pass matching corners or a larger tolerance");
+  }
+  sigma_ = face_->reversed() ? -1.0 : 1.0;
+  affine_ = curved_sides() == 0 && face_->is_planar();
+}
+
+int SurfaceCell::curved_sides() const {
+  return int(sides_[0].curved()) + int(sides_[1].curved()) + int(sides_[2].curved());
+}
+
+Vec2 SurfaceCell::side_point(int k, double s) const {
+  if (!sides_[k].curved()) return (1 - s) * corners_[k] + s * corners_[next(k)];
+  return curve_point(sides_[k], s);
+}
+
+Vec2 SurfaceCell::side_tangent(int k, double s) const {
+  if (!sides_[k].curved()) return corners_[next(k)] - corners_[k];
+  return curve_deriv(sides_[k], s);
+}
+
+UvMap SurfaceCell::map_uv(double xi, double eta) const {
+  const double l[3] = {1 - xi - eta, xi, eta};
+  UvMap m;
+  m.uv = l[0] * corners_[0] + l[1] * corners_[1] + l[2] * corners_[2];
+  m.jac.col(0) = corners_[1] - corners_[0];
+  m.jac.col(1) = corners_[2] - corners_[0];
+  for (int k = 0; k < 3; ++k) {
+    if (!sides_[k].curved()) continue;
+    const int a = k, b = next(k);
+    const double sig = l[a] + l[b];
+    if (!(sig > 0)) continue;  // the corner opposite side k: the term is 0
+    const double s = l[b] / sig;
+    const Vec2 chord = ends_[k][1] - ends_[k][0];
+    const Vec2 c = curve_point(sides_[k], s) - ((1 - s) * ends_[k][0] + s * ends_[k][1]);
+    const Vec2 dc = curve_deriv(sides_[k], s) - chord;
+    m.uv += sig * c;
+    // T = sig c(s), s = l_b/sig:  dT/dl_a = c - s c',  dT/dl_b = c + (1-s) c'.
+    const Vec2 ta = c - s * dc, tb = c + (1 - s) * dc;
+    m.jac.col(0) += kDlXi[a] * ta + kDlXi[b] * tb;
+    m.jac.col(1) += kDlEta[a] * ta + kDlEta[b] * tb;
+  }
+  return m;
+}
+
+CellPoint SurfaceCell::map(double xi, double eta) const {
+  const UvMap m = map_uv(xi, eta);
+  const cad::SurfacePoint sp = face_->eval(m.uv);
+  CellPoint p;
+  p.uv = m.uv;
+  p.jac = m.jac;
+  p.x = sp.x;
+  p.dxi = sp.du * m.jac(0, 0) + sp.dv * m.jac(1, 0);
+  p.deta = sp.du * m.jac(0, 1) + sp.dv * m.jac(1, 1);
+  const Vec3 n = sp.du.cross(sp.dv);
+  const double len = n.norm();
+  p.normal = len > 0 ? Vec3(sigma_ / len * n) : Vec3::Zero();
+  p.area_density = std::abs(m.jac.determinant()) * len;
+  return p;
+}
+
+// ---- rules ----------------------------------------------------------------------------------
+
+void FaceRule::append(const FaceRule& o) {
+  points.insert(points.end(), o.points.begin(), o.points.end());
+  weights.insert(weights.end(), o.weights.begin(), o.weights.end());
+  normals.insert(normals.end(), o.normals.begin(), o.normals.end());
+}
+
+void VolumeRule::append(const VolumeRule& o) {
+  points.insert(points.end(), o.points.begin(), o.points.end());
+  weights.insert(weights.end(), o.weights.begin(), o.weights.end());
+}
+
+CellRules::CellRules(int order) : order_(order) {
+  check_order(order);
+  straight_ = triangle_rule(order);
+  const int n = (order + 2) / 2;  // ceil((q+1)/2): 2n-1 >= q
+  const Rule1D r = gauss_jacobi(n, 0, 1), s = gauss_legendre(n);
+  const std::array<Vec2, 3> v = {Vec2(0, 0), Vec2(1, 0), Vec2(0, 1)};
+  for (int i = 0; i < 3; ++i) {
+    collapsed_[i].degree = 2 * n - 1;
+    add_collapsed(collapsed_[i], v[i], v[next(i)], v[opposite(i)], r, s);
+  }
+  split_.degree = std::min(2 * n - 1, straight_.degree);
+  for (int i = 0; i < 3; ++i)
+    add_collapsed(split_, v[i], 0.5 * (v[i] + v[next(i)]), 0.5 * (v[i] + v[opposite(i)]), r, s);
+  add_mapped(split_, straight_, 0.5 * (v[0] + v[1]), 0.5 * (v[1] + v[2]), 0.5 * (v[2] + v[0]));
+  theta_ = gauss_jacobi(n, 2, 0);
+  tet_ = tet_rule(order);
+}
+
+const TriangleRule& CellRules::for_cell(const SurfaceCell& cell) const {
+  switch (cell.curved_sides()) {
+    case 0: return straight_;
+    case 1:
+      for (int k = 0; k < 3; ++k)
+        if (cell.side(k).curved()) return collapsed_[opposite(k)];
+      [[fallthrough]];
+    default: return split_;
+  }
+}
+
+FaceRule surface_rule(const SurfaceCell& cell, const CellRules& rules) {
+  FaceRule out;
+  if (cell.affine()) {
+    const TriangleRule& ref = rules.straight();
+    const cad::SurfacePoint p0 = cell.face().eval(cell.corner(0));
+    const Vec3 e0 = cell.face().eval(cell.corner(1)).x - p0.x;
+    const Vec3 e1 = cell.face().eval(cell.corner(2)).x - p0.x;
+    const double dens = e0.cross(e1).norm();
+    const Vec3 n = p0.du.cross(p0.dv);
+    const Vec3 normal = n.norm() > 0 ? Vec3(cell.sigma() / n.norm() * n) : Vec3::Zero();
+    out.points.reserve(ref.size());
+    for (std::size_t q = 0; q < ref.size(); ++q) {
+      out.points.push_back(p0.x + ref.points[q][0] * e0 + ref.points[q][1] * e1);
+      out.weights.push_back(ref.weights[q] * dens);
+    }
+    out.normals.assign(ref.size(), normal);
+    return out;
+  }
+  const TriangleRule& ref = rules.for_cell(cell);
+  out.points.reserve(ref.size());
+  out.weights.reserve(ref.size());
+  out.normals.reserve(ref.size());
+  for (std::size_t q = 0; q < ref.size(); ++q) {
+    const CellPoint p = cell.map(ref.points[q][0], ref.points[q][1]);
+    out.points.push_back(p.x);
+    out.weights.push_back(ref.weights[q] * p.area_density);
+    out.normals.push_back(p.normal);
+  }
+  return out;
+}
+
+FaceRule surface_rule(const SurfaceCell& cell, int order) { return surface_rule(cell, CellRules(order)); }
+
+double area(const SurfaceCell& cell, int order) {
+  double a = 0;
+  for (double w : surface_rule(cell, order).weights) a += w;
+  return a;
+}
+
+JacobianReport orientation(const SurfaceCell& cell, const CellRules& rules) {
+  Sampler s;
+  const auto add = [&](double xi, double eta) { s.add(cell.sigma() * cell.map_uv(xi, eta).jac.determinant()); };
+  const TriangleRule& ref = rules.for_cell(cell);
+  for (const auto& p : ref.points) add(p[0], p[1]);
+  for_lattice(rules.order(), add);
+  return s.report();
+}
+
+JacobianReport orientation(const SurfaceCell& cell, int order) { return orientation(cell, CellRules(order)); }
+
+// ---- cones ----------------------------------------------------------------------------------
+
+bool ConeCell::flat() const {
+  if (std::holds_alternative<FlatTriangle>(base)) return true;
+  return std::get<SurfaceCell>(base).affine();
+}
+
+ConeBasePoint ConeCell::base_point(double xi, double eta) const {
+  if (const auto* t = std::get_if<FlatTriangle>(&base)) {
+    const Vec3 e0 = t->x[1] - t->x[0], e1 = t->x[2] - t->x[0];
+    return {t->x[0] + xi * e0 + eta * e1, e0, e1};
+  }
+  const CellPoint p = std::get<SurfaceCell>(base).map(xi, eta);
+  return {p.x, p.dxi, p.deta};
+}
+
+Vec3 ConeCell::map(double xi, double eta, double theta) const {
+  return (1 - theta) * base_point(xi, eta).x + theta * apex;
+}
+
+double ConeCell::base_jacobian(double xi, double eta) const {
+  const ConeBasePoint p = base_point(xi, eta);
+  return p.dxi.cross(p.deta).dot(p.x - apex);
+}
+
+VolumeRule cone_rule(const ConeCell& cone, const CellRules& rules) {
+  VolumeRule out;
+  if (cone.flat()) {
+    // Straight tet (x0, x1, x2, a): x = x0 + xi e0 + eta e1 + zeta (a - x0), |det| = |j|.
+    const auto x = flat_vertices(cone);
+    const Vec3 e0 = x[1] - x[0], e1 = x[2] - x[0], e2 = cone.apex - x[0];
+    const double j = e0.cross(e1).dot(x[0] - cone.apex);
+    const TetRule& ref = rules.tet();
+    out.points.reserve(ref.size());
+    for (std::size_t q = 0; q < ref.size(); ++q) {
+      const auto& p = ref.points[q];
+      out.points.push_back(x[0] + p[0] * e0 + p[1] * e1 + p[2] * e2);
+      out.weights.push_back(ref.weights[q] * j);
+    }
+    return out;
+  }
+  const auto& cell = std::get<SurfaceCell>(cone.base);
+  const TriangleRule& ref = rules.for_cell(cell);
+  const Rule1D& th = rules.theta();
+  out.points.reserve(ref.size() * th.size());
+  out.weights.reserve(ref.size() * th.size());
+  for (std::size_t q = 0; q < ref.size(); ++q) {
+    const ConeBasePoint p = cone.base_point(ref.points[q][0], ref.points[q][1]);
+    const double wj = ref.weights[q] * p.dxi.cross(p.deta).dot(p.x - cone.apex);
+    for (std::size_t k = 0; k < th.size(); ++k) {
+      const double t = th.points[k];
+      out.points.push_back((1 - t) * p.x + t * cone.apex);
+      out.weights.push_back(wj * th.weights[k]);
+    }
+  }
+  return out;
+}
+
+VolumeRule cone_rule(const ConeCell& cone, int order) { return cone_rule(cone, CellRules(order)); }
+
+double volume(const ConeCell& cone, int order) {
+  double v = 0;
+  for (double w : cone_rule(cone, order).weights) v += w;
+  return v;
+}
+
+JacobianReport validity(const ConeCell& cone, const CellRules& rules) {
+  Sampler s;
+  const auto add = [&](double xi, double eta) { s.add(cone.base_jacobian(xi, eta)); };
+  if (const auto* cell = std::get_if<SurfaceCell>(&cone.base))
+    for (const auto& p : rules.for_cell(*cell).points) add(p[0], p[1]);
+  else
+    for (const auto& p : rules.straight().points) add(p[0], p[1]);
+  for_lattice(rules.order(), add);
+  return s.report();
+}
+
+JacobianReport validity(const ConeCell& cone, int order) { return validity(cone, CellRules(order)); }
+
+namespace {
+VolumeRule mapped_tet(const std::array<Vec3, 4>& v, const TetRule& ref) {
+  const Vec3 e0 = v[1] - v[0], e1 = v[2] - v[0], e2 = v[3] - v[0];
+  const double det = std::abs(e0.cross(e1).dot(e2));
+  VolumeRule out;
+  out.points.reserve(ref.size());
+  out.weights.reserve(ref.size());
+  for (std::size_t q = 0; q < ref.size(); ++q) {
+    const auto& p = ref.points[q];
+    out.points.push_back(v[0] + p[0] * e0 + p[1] * e1 + p[2] * e2);
+    out.weights.push_back(ref.weights[q] * det);
+  }
+  return out;
+}
+}  // namespace
+
+VolumeRule straight_tet_rule(const std::array<Vec3, 4>& v, const CellRules& rules) {
+  return mapped_tet(v, rules.tet());
+}
+
+VolumeRule straight_tet_rule(const std::array<Vec3, 4>& v, int order) {
+  check_order(order);
+  return mapped_tet(v, tet_rule(order));
+}
+
+}  // namespace nefem::quad
