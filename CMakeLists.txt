@@ -21,6 +21,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCASCADE REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
+find_library(GMSH_LIBRARY gmsh REQUIRED)
 
 # ---------------------------------------------------------------------------------------------
 # The library: one shared object, stages in folders (DESIGN.md §2). Third-party headers stay in
@@ -39,7 +40,8 @@ target_include_directories(nefem PUBLIC
 target_include_directories(nefem SYSTEM PRIVATE ${OpenCASCADE_INCLUDE_DIR})
 target_link_libraries(nefem PUBLIC Eigen3::Eigen PRIVATE
   TKernel TKMath TKG2d TKG3d TKGeomBase TKBRep TKGeomAlgo TKTopAlgo TKPrim TKBO TKBool
-  TKShHealing TKOffset TKFillet TKXSBase TKSTEP TKSTEPBase TKSTEPAttr TKSTEP209 TKIGES)
+  TKShHealing TKOffset TKFillet TKXSBase TKSTEP TKSTEPBase TKSTEPAttr TKSTEP209 TKIGES
+  ${GMSH_LIBRARY} nlohmann_json::nlohmann_json)
 target_compile_options(nefem PRIVATE -Wall -Wextra)
 set_target_properties(nefem PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
 target_compile_definitions(nefem PRIVATE NEFEM_VERSION="${PROJECT_VERSION}")

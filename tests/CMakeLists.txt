@@ -22,6 +22,7 @@ function(nefem_test_folder name)
 endfunction()
 
 nefem_test_folder(cad)
+nefem_test_folder(surface)
 nefem_test_folder(quadrature)
 nefem_test_folder(apps nlohmann_json::nlohmann_json)
 if(TARGET test_apps)

@@ -31,6 +31,7 @@ struct EdgeUse {
   int loop = -1;          ///< index of the loop of `face` that holds this use
   bool forward = true;
   std::shared_ptr<const PCurve> pcurve;
+  Interval range;         ///< the pcurve's parameter range (the edge's, also for degenerate edges)
 };
 
 struct Loop {
@@ -172,6 +173,10 @@ ReferenceFigures integrate_figures(const Model& m);
 
 /// The model's shape (or only the listed faces, as a compound) as OpenCASCADE BREP text.
 std::string brep_text(const Model& m, const std::vector<int>& faces = {});
+
+/// Rebuilds a model from BREP text written by brep_text() (the copy embedded in a .nefem.h5
+/// file), with the same entity numbering. `name` is used in messages.
+Model load_brep_text(const std::string& text, const std::string& name, const LoadOptions& options = {});
 
 /// The names accepted after "builtin:".
 std::vector<std::string> builtin_names();

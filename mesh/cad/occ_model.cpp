@@ -217,6 +217,7 @@ class ModelBuilder {
           use.face = i - 1;
           use.loop = loop_id;
           use.forward = ce.Orientation() == TopAbs_FORWARD;
+          use.range = {t0, t1};
           if (!pc.IsNull()) use.pcurve = std::make_shared<OccPCurve>(pc);
           Edge& edge = m.edges_[eid];
           loop.edges.push_back(eid);
@@ -404,6 +405,20 @@ Model load_model(const std::string& spec, const LoadOptions& options) {
     throw_bad_input(spec + ": OpenCASCADE failed to process the model (" +
                     std::string(f.GetMessageString()) + "); the file may be corrupt");
   }
+}
+
+Model load_brep_text(const std::string& text, const std::string& name, const LoadOptions& options) {
+  quiet_occt_messages();
+  std::istringstream in(text);
+  BRep_Builder builder;
+  TopoDS_Shape shape;
+  try {
+    BRepTools::Read(shape, in, builder);
+  } catch (const Standard_Failure& f) {
+    throw_bad_input(name + ": the embedded B-rep is not readable (" + std::string(f.GetMessageString()) + ")");
+  }
+  if (shape.IsNull()) throw_bad_input(name + ": the embedded B-rep is empty or corrupt");
+  return build_model(shape, name, ModelSource::File, std::nullopt, options);
 }
 
 // ------------------------------------------------------------------------------------------

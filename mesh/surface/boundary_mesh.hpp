@@ -43,12 +43,12 @@ struct CellSideSpec {
   int edge = -1;            ///< CadEdge: the CAD edge
   int use = -1;             ///< CadEdge: which use of the edge (its pcurve on the cell's face)
   double t0 = 0, t1 = 0;    ///< CadEdge: parameter range along the side's direction
-  std::array<Vec2, 4> cubic{};  ///< CubicUV: Bezier control points in (u,v)
+  std::array<Vec2, 4> cubic{Vec2::Zero(), Vec2::Zero(), Vec2::Zero(), Vec2::Zero()};  ///< CubicUV: Bezier control points
 };
 
 struct CellSpec {
   int face = -1;
-  std::array<Vec2, 3> uv;
+  std::array<Vec2, 3> uv{Vec2::Zero(), Vec2::Zero(), Vec2::Zero()};
   std::array<CellSideSpec, 3> sides;
 };
 

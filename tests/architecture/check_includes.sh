@@ -16,5 +16,6 @@ check 'gmsh' 'mesh/surface'
 check 'tetgen' 'mesh/volume'
 check 'hdf5|H5' 'mesh/io'
 check 'deal\.II' 'solver_bridge'
-check 'CLI/|nlohmann' 'apps'
+check 'CLI/' 'apps'
+check 'nlohmann' 'apps|mesh/surface|mesh/io|verification'
 exit $fail

@@ -1,0 +1,242 @@
+// Classified triangles -> boundary faces with integration cells and canonical edge curves.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+
+#include "core/error.hpp"
+#include "mesh/surface/standard_mesh.hpp"
+
+namespace nefem::surface {
+namespace {
+
+struct Candidate {
+  Vec2 uv;
+  int edge = -1, use = -1;  // the pcurve it came from (-1 for a face node)
+  double t = 0;
+  bool pole = false;        // from a degenerate edge: the node is a singular point of the face
+};
+
+double cross2(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+class Builder {
+ public:
+  Builder(const cad::Model& m, const RawSurface& raw) : m_(m), raw_(raw) {
+    for (const auto& s : raw.segments) segments_[edge_key(s.v[0], s.v[1])] = &s;
+  }
+
+  BoundaryMesh run() {
+    out_.nodes = raw_.nodes;
+    out_.classes = raw_.classes;
+    for (const auto& tri : raw_.triangles) add_triangle(tri);
+    return std::move(out_);
+  }
+
+ private:
+  [[noreturn]] void fail(const std::string& what) const {
+    throw Error(ErrorKind::MeshingFailure, m_.name() + ": boundary mesh: " + what);
+  }
+
+  // The (u,v) a node can have on face f: one for a face node, one per pcurve for an edge or
+  // vertex node (two on a seam; a segment's ends at a pole).
+  std::vector<Candidate> candidates(int n, int f) const {
+    const NodeClass& c = raw_.classes[n];
+    std::vector<Candidate> out;
+    auto add_uses = [&](int e, double t, bool pole) {
+      const cad::Edge& edge = m_.edge(e);
+      for (int u = 0; u < static_cast<int>(edge.uses.size()); ++u)
+        if (edge.uses[u].face == f && edge.uses[u].pcurve)
+          out.push_back({edge.uses[u].pcurve->eval(t), e, u, t, pole});
+    };
+    switch (c.on) {
+      case NodeOn::Face:
+        if (c.entity == f) out.push_back({c.uv});
+        break;
+      case NodeOn::Edge: add_uses(c.entity, c.t, false); break;
+      case NodeOn::Vertex:
+        for (int e : m_.vertex(c.entity).edges) {
+          const cad::Edge& edge = m_.edge(e);
+          for (const auto& use : edge.uses) {
+            if (use.face != f) continue;
+            if (edge.v0 == c.entity) add_uses(e, use.range.lo, edge.degenerate);
+            if (edge.v1 == c.entity) add_uses(e, use.range.hi, edge.degenerate);
+            break;  // add_uses covers every use of the edge on f
+          }
+        }
+        break;
+      case NodeOn::Volume: break;
+    }
+    return out;
+  }
+
+  // The parameter of node n along CAD edge e, nearest to `near` on closed edges.
+  double edge_t(int n, int e, double near) const {
+    const NodeClass& c = raw_.classes[n];
+    if (c.on == NodeOn::Edge && c.entity == e) return c.t;
+    const cad::Edge& edge = m_.edge(e);
+    const cad::Interval r = edge.geometry->bounds();
+    if (edge.v0 == c.entity && edge.v1 == c.entity)
+      return std::abs(near - r.lo) <= std::abs(near - r.hi) ? r.lo : r.hi;
+    return edge.v0 == c.entity ? r.lo : r.hi;
+  }
+
+  void add_triangle(const RawSurface::Triangle& tri) {
+    const int f = tri.face;
+    const auto& g = *m_.face(f).geometry;
+    std::array<std::vector<Candidate>, 3> cand;
+    for (int k = 0; k < 3; ++k) {
+      cand[k] = candidates(tri.v[k], f);
+      if (cand[k].empty())
+        fail("node " + std::to_string(tri.v[k]) + " of a triangle on face " + std::to_string(f) +
+             " has no (u,v) on that face; its classification is broken");
+    }
+    // Pick the most compact combination in (u,v): seams then resolve to the triangle's side.
+    std::array<int, 3> pick{0, 0, 0}, best{0, 0, 0};
+    double best_cost = std::numeric_limits<double>::infinity();
+    for (pick[0] = 0; pick[0] < (int)cand[0].size(); ++pick[0])
+      for (pick[1] = 0; pick[1] < (int)cand[1].size(); ++pick[1])
+        for (pick[2] = 0; pick[2] < (int)cand[2].size(); ++pick[2]) {
+          double cost = 0;
+          for (int a = 0; a < 3; ++a)
+            for (int b = a + 1; b < 3; ++b)
+              if (!cand[a][pick[a]].pole && !cand[b][pick[b]].pole)
+                cost += (cand[a][pick[a]].uv - cand[b][pick[b]].uv).squaredNorm();
+          if (cost < best_cost) best_cost = cost, best = pick;
+        }
+    std::array<int, 3> v = tri.v;
+    std::array<Candidate, 3> c{cand[0][best[0]], cand[1][best[1]], cand[2][best[2]]};
+    const int poles = c[0].pole + c[1].pole + c[2].pole;
+    if (poles > 1)
+      fail("a triangle on face " + std::to_string(f) + " touches two singular points; refine --size");
+    // Rotate a pole to corner 0, and place it on the line of its degenerate pcurve.
+    if (poles == 1) {
+      while (!c[0].pole) {
+        std::rotate(v.begin(), v.begin() + 1, v.end());
+        std::rotate(c.begin(), c.begin() + 1, c.end());
+      }
+    }
+    auto uv_of = [&](int k, const Vec2& toward) {
+      if (!c[k].pole) return c[k].uv;
+      // The pole's (u,v) is a segment: take the point of its degenerate pcurve nearest `toward`
+      // along the segment (the iso-line through the other corner).
+      const cad::EdgeUse& use = m_.edge(c[k].edge).uses[c[k].use];
+      const Vec2 p0 = use.pcurve->eval(use.range.lo), p1 = use.pcurve->eval(use.range.hi);
+      const Vec2 d = p1 - p0;
+      const double s = std::clamp((toward - p0).dot(d) / std::max(d.squaredNorm(), 1e-300), 0.0, 1.0);
+      return Vec2(p0 + s * d);
+    };
+    const double sigma = g.reversed() ? -1.0 : 1.0;
+    // Orientation: the cell (or the pole quad) must be positive in sigma * (u,v).
+    {
+      const Vec2 a = uv_of(0, c[1].uv), b = c[1].uv, cc = c[2].uv, d = uv_of(0, c[2].uv);
+      double area2 = cross2(b - a, cc - a);
+      if (poles == 1) area2 += cross2(cc - a, d - a);
+      if (sigma * area2 < 0) {
+        std::swap(v[1], v[2]);
+        std::swap(c[1], c[2]);
+      }
+    }
+    BoundaryFace face;
+    face.nodes = v;
+    auto side = [&](int i, int j, const Vec2& uvi, const Vec2& uvj) {
+      CellSideSpec s;
+      auto it = segments_.find(edge_key(v[i], v[j]));
+      if (it != segments_.end()) {
+        const int e = it->second->edge;
+        const double ti = edge_t(v[i], e, raw_.classes[v[j]].t);
+        const double tj = edge_t(v[j], e, ti);
+        int use = -1;
+        double d = std::numeric_limits<double>::infinity();
+        const cad::Edge& edge = m_.edge(e);
+        for (int u = 0; u < (int)edge.uses.size(); ++u)
+          if (edge.uses[u].face == f) {
+            const double du = (edge.uses[u].pcurve->eval(ti) - uvi).norm() +
+                              (edge.uses[u].pcurve->eval(tj) - uvj).norm();
+            if (du < d) d = du, use = u;
+          }
+        s.kind = SideKind::CadEdge;
+        s.edge = e;
+        s.use = use;
+        s.t0 = ti;
+        s.t1 = tj;
+        EdgeCurveSpec spec;
+        spec.kind = SideKind::CadEdge;
+        spec.edge = e;
+        spec.t0 = ti;
+        spec.t1 = tj;
+        record(v[i], v[j], spec);
+      } else {
+        EdgeCurveSpec spec;
+        spec.face = f;
+        spec.uv0 = uvi;
+        spec.uv1 = uvj;
+        record(v[i], v[j], spec);
+      }
+      return s;
+    };
+    if (poles == 0) {
+      CellSpec cell;
+      cell.face = f;
+      cell.uv = {c[0].uv, c[1].uv, c[2].uv};
+      for (int k = 0; k < 3; ++k) cell.sides[k] = side(k, (k + 1) % 3, cell.uv[k], cell.uv[(k + 1) % 3]);
+      face.cells.push_back(cell);
+    } else {
+      const Vec2 pa = uv_of(0, c[1].uv), pb = uv_of(0, c[2].uv);
+      CellSpec first;
+      first.face = f;
+      first.uv = {pa, c[1].uv, c[2].uv};
+      first.sides = {side(0, 1, pa, c[1].uv), side(1, 2, c[1].uv, c[2].uv), CellSideSpec{}};
+      face.cells.push_back(first);
+      if ((pa - pb).norm() > 1e-14 * (1 + pa.norm())) {
+        CellSpec second;  // (P_a, b, P_b): its side along the pole maps to one point
+        second.face = f;
+        second.uv = {pa, c[2].uv, pb};
+        second.sides = {CellSideSpec{}, side(2, 0, c[2].uv, pb), CellSideSpec{}};
+        face.cells.push_back(second);
+      } else {
+        side(2, 0, c[2].uv, pb);
+      }
+    }
+    out_.faces.push_back(std::move(face));
+  }
+
+  static std::string describe(const EdgeCurveSpec& s) {
+    if (s.kind == SideKind::CadEdge)
+      return "CAD edge " + std::to_string(s.edge) + " t " + std::to_string(s.t0) + ".." + std::to_string(s.t1);
+    return "face " + std::to_string(s.face) + " uv (" + std::to_string(s.uv0.x()) + "," + std::to_string(s.uv0.y()) +
+           ")..(" + std::to_string(s.uv1.x()) + "," + std::to_string(s.uv1.y()) + ")";
+  }
+
+  // The canonical curve of mesh edge (a, b), stored from the smaller node id; two triangles
+  // that share the edge must agree on it.
+  void record(int a, int b, EdgeCurveSpec spec) {
+    if (a > b) {
+      std::swap(a, b);
+      std::swap(spec.uv0, spec.uv1);
+      std::swap(spec.t0, spec.t1);
+    }
+    auto [it, fresh] = out_.edges.try_emplace({a, b}, spec);
+    if (fresh) return;
+    const EdgeCurveSpec& o = it->second;
+    const double tol = 1e-12 * (1 + spec.uv0.norm() + spec.uv1.norm() + std::abs(spec.t0) + std::abs(spec.t1));
+    const bool same = o.kind == spec.kind && o.face == spec.face && o.edge == spec.edge &&
+                      (o.uv0 - spec.uv0).norm() <= tol && (o.uv1 - spec.uv1).norm() <= tol &&
+                      std::abs(o.t0 - spec.t0) <= tol && std::abs(o.t1 - spec.t1) <= tol;
+    if (!same)
+      fail("mesh edge (" + std::to_string(a) + ", " + std::to_string(b) + ") gets two different curves from its triangles (" +
+           describe(o) + " and " + describe(spec) + "); the mesh is not conforming");
+  }
+
+  const cad::Model& m_;
+  const RawSurface& raw_;
+  std::map<std::pair<int, int>, const RawSurface::Segment*> segments_;
+  BoundaryMesh out_;
+};
+
+}  // namespace
+
+BoundaryMesh build_boundary(const cad::Model& model, const RawSurface& raw) {
+  return Builder(model, raw).run();
+}
+
+}  // namespace nefem::surface

@@ -1,0 +1,280 @@
+// Gmsh adapter: the standard mesh on the model's own OpenCASCADE shape (DESIGN.md §9).
+#include <gmsh.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <unordered_map>
+
+#include "core/error.hpp"
+#include "mesh/surface/standard_mesh.hpp"
+
+namespace nefem::surface {
+namespace {
+
+// Gmsh is one process-wide library: initialise it once, and mesh one model at a time.
+std::mutex& gmsh_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+void ensure_initialized() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    gmsh::initialize(0, nullptr, false);
+    gmsh::option::setNumber("General.Terminal", 0);  // never on stdout
+    gmsh::option::setNumber("General.Verbosity", 1);
+  });
+}
+
+[[noreturn]] void fail(const cad::Model& m, const std::string& what) {
+  throw Error(ErrorKind::MeshingFailure, m.name() + ": Gmsh: " + what);
+}
+
+Vec3 at(const std::vector<double>& c, std::size_t i) { return {c[3 * i], c[3 * i + 1], c[3 * i + 2]}; }
+
+// The Gmsh-to-model entity maps, built by geometry and checked to be one-to-one.
+struct EntityMap {
+  std::unordered_map<int, int> face, edge, vertex;  // gmsh tag -> model id
+};
+
+int match_face(const cad::Model& m, int tag, double tol) {
+  std::vector<std::size_t> etags, enodes;
+  gmsh::model::mesh::getElementsByType(2, etags, enodes, tag);
+  std::vector<std::size_t> ntags;
+  std::vector<double> coord, param;
+  gmsh::model::mesh::getNodes(ntags, coord, param, 2, tag, true, true);
+  if (param.size() != 2 * ntags.size() || etags.empty()) return -1;
+  std::unordered_map<std::size_t, Vec2> uv;
+  for (std::size_t i = 0; i < ntags.size(); ++i) uv[ntags[i]] = {param[2 * i], param[2 * i + 1]};
+  std::unordered_map<int, int> votes;
+  const std::size_t tries = std::min<std::size_t>(etags.size(), 25);
+  for (std::size_t k = 0; k < tries; ++k) {
+    const std::size_t e = k * (etags.size() / tries);
+    Vec2 c(0, 0);
+    for (int j = 0; j < 3; ++j) c += uv[enodes[3 * e + j]] / 3.0;
+    std::vector<double> x;
+    gmsh::model::getValue(2, tag, {c.x(), c.y()}, x);
+    const Vec3 xc(x[0], x[1], x[2]);
+    for (int f = 0; f < m.num_faces(); ++f) {
+      const auto& g = *m.face(f).geometry;
+      if ((g.eval(c).x - xc).norm() <= tol && g.contains(c)) ++votes[f];
+    }
+  }
+  int best = -1, count = 0;
+  for (auto [f, n] : votes)
+    if (n > count || (n == count && f < best)) best = f, count = n;
+  return count * 2 > static_cast<int>(tries) ? best : -1;
+}
+
+int match_edge(const cad::Model& m, int tag, double tol) {
+  std::vector<double> lo, hi;
+  gmsh::model::getParametrizationBounds(1, tag, lo, hi);
+  if (lo.empty()) return -1;
+  int found = -1;
+  for (double frac : {0.3183, 0.5772}) {
+    const double t = lo[0] + frac * (hi[0] - lo[0]);
+    std::vector<double> x;
+    gmsh::model::getValue(1, tag, {t}, x);
+    const Vec3 xt(x[0], x[1], x[2]);
+    int here = -1;
+    for (int e = 0; e < m.num_edges(); ++e) {
+      const cad::Edge& edge = m.edge(e);
+      if (edge.degenerate) continue;
+      if (!edge.geometry->bounds().contains(t, 1e-9 * edge.geometry->bounds().length())) continue;
+      if ((edge.geometry->eval(t).x - xt).norm() <= tol) here = e;
+    }
+    if (here < 0 || (found >= 0 && here != found)) return -1;
+    found = here;
+  }
+  return found;
+}
+
+int match_vertex(const cad::Model& m, int tag, double tol) {
+  std::vector<double> x;
+  gmsh::model::getValue(0, tag, {}, x);
+  const Vec3 p(x[0], x[1], x[2]);
+  int best = -1;
+  double d = tol;
+  for (int v = 0; v < m.num_vertices(); ++v)
+    if ((m.vertex(v).x - p).norm() <= d) best = v, d = (m.vertex(v).x - p).norm();
+  return best;
+}
+
+EntityMap map_entities(const cad::Model& m) {
+  const double tol = 1e-7 * m.tolerances().size;
+  EntityMap map;
+  gmsh::vectorpair ents;
+  gmsh::model::getEntities(ents);
+  std::vector<int> face_hits(m.num_faces()), edge_hits(m.num_edges());
+  for (auto [dim, tag] : ents) {
+    const std::string ent = "entity (" + std::to_string(dim) + ", " + std::to_string(tag) + ")";
+    if (dim == 2) {
+      const int f = match_face(m, tag, tol);
+      if (f < 0) fail(m, ent + " matches no face of the model; the shape changed on import");
+      map.face[tag] = f;
+      ++face_hits[f];
+    } else if (dim == 1) {
+      std::vector<std::size_t> etags, enodes;
+      gmsh::model::mesh::getElementsByType(1, etags, enodes, tag);
+      if (etags.empty()) continue;  // a degenerate curve (a pole): no mesh
+      const int e = match_edge(m, tag, tol);
+      if (e < 0) fail(m, ent + " matches no edge of the model; the shape changed on import");
+      map.edge[tag] = e;
+      ++edge_hits[e];
+    } else if (dim == 0) {
+      const int v = match_vertex(m, tag, tol);
+      if (v < 0) fail(m, ent + " matches no vertex of the model");
+      map.vertex[tag] = v;
+    }
+  }
+  for (int f = 0; f < m.num_faces(); ++f)
+    if (face_hits[f] != 1)
+      fail(m, "face " + std::to_string(f) + " is matched by " + std::to_string(face_hits[f]) +
+                  " Gmsh surfaces (expected 1); the entity map is broken");
+  for (int e = 0; e < m.num_edges(); ++e)
+    if (!m.edge(e).degenerate && edge_hits[e] != 1)
+      fail(m, "edge " + std::to_string(e) + " is matched by " + std::to_string(edge_hits[e]) +
+                  " Gmsh curves (expected 1); the entity map is broken");
+  return map;
+}
+
+}  // namespace
+
+RawSurface gmsh_mesh_raw(const cad::Model& m, const Spacing& h, const GmshOptions& opt) {
+  std::lock_guard<std::mutex> lock(gmsh_mutex());
+  ensure_initialized();
+  static int counter = 0;  // guarded by the mutex: unique model names
+  gmsh::model::add("nefem_" + std::to_string(++counter));
+  struct Cleanup {
+    ~Cleanup() {
+      try {
+        gmsh::model::mesh::removeSizeCallback();
+        gmsh::model::remove();
+      } catch (...) {
+      }
+    }
+  } cleanup;
+  RawSurface raw;
+  try {
+    gmsh::vectorpair out;
+    gmsh::model::occ::importShapesNativePointer(m.native_shape(), out, true);
+    gmsh::model::occ::synchronize();
+    gmsh::option::setNumber("Mesh.MeshSizeFromPoints", 0);
+    gmsh::option::setNumber("Mesh.MeshSizeFromCurvature", 0);
+    gmsh::option::setNumber("Mesh.MeshSizeExtendFromBoundary", 0);
+    gmsh::option::setNumber("Mesh.MeshSizeMin", 0);
+    gmsh::option::setNumber("Mesh.MeshSizeMax", 1e22);
+    gmsh::option::setNumber("Mesh.Algorithm", opt.algorithm2d);
+    gmsh::option::setNumber("Mesh.Algorithm3D", opt.algorithm3d);
+    gmsh::option::setNumber("Mesh.Optimize", opt.optimize);
+    gmsh::option::setNumber("Mesh.RandomSeed", 1);
+    gmsh::model::mesh::setSizeCallback(
+        [&h](int, int, double x, double y, double z) { return h(Vec3(x, y, z)); });
+    gmsh::model::mesh::generate(opt.dim);
+
+    const EntityMap map = map_entities(m);
+
+    std::vector<std::size_t> tags;
+    std::vector<double> coord, param;
+    gmsh::model::mesh::getNodes(tags, coord, param, -1, -1, false, false);
+    std::unordered_map<std::size_t, int> index;
+    raw.nodes.resize(tags.size());
+    raw.classes.resize(tags.size());
+    for (std::size_t i = 0; i < tags.size(); ++i) {
+      index[tags[i]] = static_cast<int>(i);
+      raw.nodes[i] = at(coord, i);
+    }
+    // Classify and snap: a face node to S(u,v), an edge node to C(t), a vertex to its point.
+    for (auto [tag, f] : map.face) {
+      tags.clear(), coord.clear(), param.clear();
+      gmsh::model::mesh::getNodes(tags, coord, param, 2, tag, false, true);
+      for (std::size_t i = 0; i < tags.size(); ++i) {
+        const int n = index.at(tags[i]);
+        const auto& g = *m.face(f).geometry;
+        const auto p = g.project(raw.nodes[n], Vec2(param[2 * i], param[2 * i + 1]));
+        raw.classes[n] = {NodeOn::Face, f, 0, p.uv};
+        raw.nodes[n] = p.x;
+      }
+    }
+    for (auto [tag, e] : map.edge) {
+      tags.clear(), coord.clear(), param.clear();
+      gmsh::model::mesh::getNodes(tags, coord, param, 1, tag, false, true);
+      for (std::size_t i = 0; i < tags.size(); ++i) {
+        const int n = index.at(tags[i]);
+        const auto& c = *m.edge(e).geometry;
+        const double t = c.invert(raw.nodes[n], param[i]);
+        raw.classes[n] = {NodeOn::Edge, e, t, {0, 0}};
+        raw.nodes[n] = c.eval(t).x;
+      }
+    }
+    for (auto [tag, v] : map.vertex) {
+      tags.clear(), coord.clear(), param.clear();
+      gmsh::model::mesh::getNodes(tags, coord, param, 0, tag, false, false);
+      for (std::size_t i = 0; i < tags.size(); ++i) {
+        const int n = index.at(tags[i]);
+        raw.classes[n] = {NodeOn::Vertex, v, 0, {0, 0}};
+        raw.nodes[n] = m.vertex(v).x;
+      }
+    }
+    std::vector<std::size_t> etags, enodes;
+    for (auto [tag, f] : map.face) {
+      etags.clear();
+      enodes.clear();
+      gmsh::model::mesh::getElementsByType(2, etags, enodes, tag);
+      for (std::size_t k = 0; k < etags.size(); ++k)
+        raw.triangles.push_back({{index.at(enodes[3 * k]), index.at(enodes[3 * k + 1]),
+                                  index.at(enodes[3 * k + 2])}, f});
+    }
+    for (auto [tag, e] : map.edge) {
+      etags.clear();
+      enodes.clear();
+      gmsh::model::mesh::getElementsByType(1, etags, enodes, tag);
+      for (std::size_t k = 0; k < etags.size(); ++k)
+        raw.segments.push_back({{index.at(enodes[2 * k]), index.at(enodes[2 * k + 1])}, e});
+    }
+    if (opt.dim == 3) {
+      etags.clear();
+      enodes.clear();
+      gmsh::model::mesh::getElementsByType(4, etags, enodes, -1);
+      for (std::size_t k = 0; k < etags.size(); ++k) {
+        std::array<int, 4> t{index.at(enodes[4 * k]), index.at(enodes[4 * k + 1]),
+                             index.at(enodes[4 * k + 2]), index.at(enodes[4 * k + 3])};
+        const Vec3 a = raw.nodes[t[1]] - raw.nodes[t[0]], b = raw.nodes[t[2]] - raw.nodes[t[0]],
+                   c = raw.nodes[t[3]] - raw.nodes[t[0]];
+        if (a.dot(b.cross(c)) < 0) std::swap(t[2], t[3]);
+        raw.tets.push_back(t);
+      }
+      if (raw.tets.empty()) fail(m, "produced no tetrahedra; is the model a closed volume?");
+    }
+  } catch (const Error&) {
+    throw;
+  } catch (...) {
+    std::string last;
+    try {
+      gmsh::logger::getLastError(last);
+    } catch (...) {
+    }
+    fail(m, "meshing failed" + (last.empty() ? std::string() : " (" + last + ")") +
+                "; try another --size, or check the CAD for gaps");
+  }
+  // Deterministic order: Gmsh's entity maps are hash maps above, so sort the elements.
+  std::sort(raw.triangles.begin(), raw.triangles.end(),
+            [](const auto& a, const auto& b) { return std::tie(a.face, a.v) < std::tie(b.face, b.v); });
+  std::sort(raw.segments.begin(), raw.segments.end(),
+            [](const auto& a, const auto& b) { return std::tie(a.edge, a.v) < std::tie(b.edge, b.v); });
+  return raw;
+}
+
+StandardMesh gmsh_mesh(const cad::Model& m, const Spacing& h, const GmshOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  RawSurface raw = gmsh_mesh_raw(m, h, opt);
+  StandardMesh out;
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  out.boundary = build_boundary(m, raw);
+  out.tets = std::move(raw.tets);
+  return out;
+}
+
+}  // namespace nefem::surface

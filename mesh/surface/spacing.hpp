@@ -1,0 +1,64 @@
+// nefem — the spacing function h(x): one function object used by every stage and every metric.
+//
+//   h(x) = min( H_background, min_sources h_s(x), growth(x) )
+// Point source (centre c) and line source (segment [a, b]), as FLITE's sources: with d the
+// distance from x to the source,
+//   h_s(x) = h0                               for d <= r,
+//   h_s(x) = h0 * (1 + (ratio - 1) (d - r)/r) beyond: h grows by a factor `ratio` over each
+//                                             further distance r (linear growth).
+// Farfield growth (DESIGN.md §5): h(x) = min(H + g d_body(x), h_far) where d_body is the
+// distance to the body, given as a callable (mesh/cad owns the geometry).
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/vec.hpp"
+
+namespace nefem::surface {
+
+struct PointSource {
+  Vec3 centre{0, 0, 0};
+  double h = 1, radius = 1, ratio = 2;
+};
+
+struct LineSource {
+  Vec3 a{0, 0, 0}, b{1, 0, 0};
+  double h = 1, radius = 1, ratio = 2;
+};
+
+struct Growth {
+  double size = 1;     ///< H: the spacing at the body
+  double rate = 0.2;   ///< g: growth per unit distance (DESIGN.md default 0.2)
+  double far = 1;      ///< h_far: the cap (farfield size / 10)
+  std::function<double(const Vec3&)> distance;  ///< distance to the body
+};
+
+class Spacing {
+ public:
+  /// Uniform spacing H > 0.
+  explicit Spacing(double background);
+  /// Reads a spacing file: {"background": H, "point_sources": [{"centre": [x,y,z], "h": .., "radius": ..,
+  /// "ratio": ..}], "line_sources": [{"a": [..], "b": [..], "h": .., "radius": .., "ratio": ..}]}.
+  /// Throws Error(BadInput) naming the file and the field.
+  static Spacing from_json_file(const std::string& path);
+
+  void add(const PointSource& s);
+  void add(const LineSource& s);
+  void set_growth(Growth g);
+
+  double operator()(const Vec3& x) const;
+  double background() const { return background_; }
+  /// The smallest spacing anywhere (background or source).
+  double min_size() const;
+
+ private:
+  double background_;
+  std::vector<PointSource> points_;
+  std::vector<LineSource> lines_;
+  Growth growth_;
+  bool has_growth_ = false;
+};
+
+}  // namespace nefem::surface
