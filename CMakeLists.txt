@@ -22,6 +22,15 @@ find_package(OpenCASCADE REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_library(GMSH_LIBRARY gmsh REQUIRED)
+# HDF5 (mesh/io only): the OpenMPI flavour, as deal.II links it (DESIGN.md §9). FindHDF5 and
+# FindMPI try-compile C, and the parallel HDF5 headers include mpi.h.
+enable_language(C)
+set(HDF5_PREFER_PARALLEL TRUE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+if(NOT HDF5_IS_PARALLEL)
+  message(FATAL_ERROR "nefem needs the OpenMPI flavour of HDF5 (libhdf5-openmpi-dev), found ${HDF5_C_LIBRARIES}")
+endif()
+find_package(MPI REQUIRED COMPONENTS C)
 
 # ---------------------------------------------------------------------------------------------
 # The library: one shared object, stages in folders (DESIGN.md §2). Third-party headers stay in
@@ -31,8 +40,10 @@ file(GLOB NEFEM_CAD_SOURCES CONFIGURE_DEPENDS mesh/cad/*.cpp)
 file(GLOB NEFEM_SURFACE_SOURCES CONFIGURE_DEPENDS mesh/surface/*.cpp)
 file(GLOB NEFEM_VOLUME_SOURCES CONFIGURE_DEPENDS mesh/volume/*.cpp)
 file(GLOB NEFEM_QUAD_SOURCES CONFIGURE_DEPENDS quadrature/*.cpp)
+file(GLOB NEFEM_IO_SOURCES CONFIGURE_DEPENDS mesh/io/*.cpp)
+file(GLOB NEFEM_VERIFICATION_SOURCES CONFIGURE_DEPENDS verification/*.cpp)
 add_library(nefem SHARED ${NEFEM_CORE_SOURCES} ${NEFEM_CAD_SOURCES} ${NEFEM_SURFACE_SOURCES}
-  ${NEFEM_VOLUME_SOURCES} ${NEFEM_QUAD_SOURCES})
+  ${NEFEM_VOLUME_SOURCES} ${NEFEM_IO_SOURCES} ${NEFEM_QUAD_SOURCES} ${NEFEM_VERIFICATION_SOURCES})
 add_library(nefem::nefem ALIAS nefem)
 target_include_directories(nefem PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
@@ -42,6 +53,8 @@ target_link_libraries(nefem PUBLIC Eigen3::Eigen PRIVATE
   TKernel TKMath TKG2d TKG3d TKGeomBase TKBRep TKGeomAlgo TKTopAlgo TKPrim TKBO TKBool
   TKShHealing TKOffset TKFillet TKXSBase TKSTEP TKSTEPBase TKSTEPAttr TKSTEP209 TKIGES
   ${GMSH_LIBRARY} nlohmann_json::nlohmann_json)
+target_include_directories(nefem SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS})
+target_link_libraries(nefem PRIVATE ${HDF5_C_LIBRARIES} MPI::MPI_C)
 target_compile_options(nefem PRIVATE -Wall -Wextra)
 set_target_properties(nefem PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
 target_compile_definitions(nefem PRIVATE NEFEM_VERSION="${PROJECT_VERSION}")
@@ -61,7 +74,7 @@ set_target_properties(nefem_cli PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INS
 install(TARGETS nefem nefem_cli EXPORT nefemTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY core mesh quadrature DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/nefem
+install(DIRECTORY core mesh quadrature verification DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/nefem
   FILES_MATCHING PATTERN "*.hpp")
 install(EXPORT nefemTargets NAMESPACE nefem:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/nefem)
 include(CMakePackageConfigHelpers)

@@ -15,6 +15,8 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", NEFEM_VERSION);
   nefem::app::Commands cmds;
   nefem::app::register_info(app, cmds);
+  nefem::app::register_mesh(app, cmds);
+  nefem::app::register_verify(app, cmds);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -94,9 +94,17 @@ struct Sampler {
 
 std::array<Vec3, 3> flat_vertices(const ConeCell& cone) {
   if (const auto* t = std::get_if<FlatTriangle>(&cone.base)) return t->x;
+  if (const auto* b = std::get_if<BlendedTriangle>(&cone.base)) return b->corners();
   const auto& cell = std::get<SurfaceCell>(cone.base);
   return {cell.face().eval(cell.corner(0)).x, cell.face().eval(cell.corner(1)).x,
           cell.face().eval(cell.corner(2)).x};
+}
+
+// The reference rule of a cone's base (curved bases only; flat ones use the tet rule).
+const TriangleRule& base_rule(const ConeCell& cone, const CellRules& rules) {
+  if (const auto* cell = std::get_if<SurfaceCell>(&cone.base)) return rules.for_cell(*cell);
+  if (const auto* b = std::get_if<BlendedTriangle>(&cone.base)) return rules.for_sides(b->curved());
+  return rules.straight();
 }
 
 }  // namespace
@@ -233,11 +241,15 @@ CellRules::CellRules(int order) : order_(order) {
 }
 
 const TriangleRule& CellRules::for_cell(const SurfaceCell& cell) const {
-  switch (cell.curved_sides()) {
+  return for_sides({cell.side(0).curved(), cell.side(1).curved(), cell.side(2).curved()});
+}
+
+const TriangleRule& CellRules::for_sides(const std::array<bool, 3>& curved) const {
+  switch (int(curved[0]) + int(curved[1]) + int(curved[2])) {
     case 0: return straight_;
     case 1:
       for (int k = 0; k < 3; ++k)
-        if (cell.side(k).curved()) return collapsed_[opposite(k)];
+        if (curved[k]) return collapsed_[opposite(k)];
       [[fallthrough]];
     default: return split_;
   }
@@ -293,10 +305,80 @@ JacobianReport orientation(const SurfaceCell& cell, const CellRules& rules) {
 
 JacobianReport orientation(const SurfaceCell& cell, int order) { return orientation(cell, CellRules(order)); }
 
+// ---- blended triangles ----------------------------------------------------------------------
+
+namespace {
+cad::CurvePoint blend_curve(const BlendSide& side, double s) {
+  if (!side.reversed) return side.curve->eval(s);
+  const cad::CurvePoint p = side.curve->eval(1 - s);
+  return {p.x, -p.dt};
+}
+}  // namespace
+
+BlendedTriangle::BlendedTriangle(const std::array<Vec3, 3>& corners, const std::array<BlendSide, 3>& sides,
+                                 double tol)
+    : corners_(corners), sides_(sides) {
+  double scale = 1;
+  for (const auto& c : corners_) scale = std::max(scale, c.cwiseAbs().maxCoeff());
+  const double eps = tol * scale;
+  for (int k = 0; k < 3; ++k) {
+    const Vec3& a = corners_[k];
+    const Vec3& b = corners_[next(k)];
+    ends_[k] = sides_[k].curved() ? std::array<Vec3, 2>{blend_curve(sides_[k], 0).x, blend_curve(sides_[k], 1).x}
+                                  : std::array<Vec3, 2>{a, b};
+    const double d = std::max((ends_[k][0] - a).cwiseAbs().maxCoeff(), (ends_[k][1] - b).cwiseAbs().maxCoeff());
+    if (!(d <= eps))
+      throw_bad_input("blended triangle: side " + std::to_string(k) + " curve ends miss its corners by " +
+                      std::to_string(d) + " (tolerance " + std::to_string(eps) +
+                      "); the edge curve must run between the face's nodes");
+  }
+}
+
+int BlendedTriangle::curved_sides() const {
+  return int(sides_[0].curved()) + int(sides_[1].curved()) + int(sides_[2].curved());
+}
+
+std::array<bool, 3> BlendedTriangle::curved() const {
+  return {sides_[0].curved(), sides_[1].curved(), sides_[2].curved()};
+}
+
+Vec3 BlendedTriangle::side_point(int k, double s) const {
+  if (!sides_[k].curved()) return (1 - s) * corners_[k] + s * corners_[next(k)];
+  return blend_curve(sides_[k], s).x;
+}
+
+Vec3 BlendedTriangle::side_tangent(int k, double s) const {
+  if (!sides_[k].curved()) return corners_[next(k)] - corners_[k];
+  return blend_curve(sides_[k], s).dt;
+}
+
+ConeBasePoint BlendedTriangle::map(double xi, double eta) const {
+  const double l[3] = {1 - xi - eta, xi, eta};
+  ConeBasePoint p{l[0] * corners_[0] + l[1] * corners_[1] + l[2] * corners_[2], corners_[1] - corners_[0],
+                  corners_[2] - corners_[0]};
+  for (int k = 0; k < 3; ++k) {
+    if (!sides_[k].curved()) continue;
+    const int a = k, b = next(k);
+    const double sig = l[a] + l[b];
+    if (!(sig > 0)) continue;  // the corner opposite side k: the term is 0
+    const double s = l[b] / sig;
+    const cad::CurvePoint g = blend_curve(sides_[k], s);
+    const Vec3 c = g.x - ((1 - s) * ends_[k][0] + s * ends_[k][1]);
+    const Vec3 dc = g.dt - (ends_[k][1] - ends_[k][0]);
+    p.x += sig * c;
+    // T = sig c(s), s = l_b/sig:  dT/dl_a = c - s c',  dT/dl_b = c + (1-s) c'.
+    const Vec3 ta = c - s * dc, tb = c + (1 - s) * dc;
+    p.dxi += kDlXi[a] * ta + kDlXi[b] * tb;
+    p.deta += kDlEta[a] * ta + kDlEta[b] * tb;
+  }
+  return p;
+}
+
 // ---- cones ----------------------------------------------------------------------------------
 
 bool ConeCell::flat() const {
   if (std::holds_alternative<FlatTriangle>(base)) return true;
+  if (const auto* b = std::get_if<BlendedTriangle>(&base)) return b->curved_sides() == 0;
   return std::get<SurfaceCell>(base).affine();
 }
 
@@ -305,6 +387,7 @@ ConeBasePoint ConeCell::base_point(double xi, double eta) const {
     const Vec3 e0 = t->x[1] - t->x[0], e1 = t->x[2] - t->x[0];
     return {t->x[0] + xi * e0 + eta * e1, e0, e1};
   }
+  if (const auto* b = std::get_if<BlendedTriangle>(&base)) return b->map(xi, eta);
   const CellPoint p = std::get<SurfaceCell>(base).map(xi, eta);
   return {p.x, p.dxi, p.deta};
 }
@@ -334,8 +417,7 @@ VolumeRule cone_rule(const ConeCell& cone, const CellRules& rules) {
     }
     return out;
   }
-  const auto& cell = std::get<SurfaceCell>(cone.base);
-  const TriangleRule& ref = rules.for_cell(cell);
+  const TriangleRule& ref = base_rule(cone, rules);
   const Rule1D& th = rules.theta();
   out.points.reserve(ref.size() * th.size());
   out.weights.reserve(ref.size() * th.size());
@@ -359,14 +441,15 @@ double volume(const ConeCell& cone, int order) {
   return v;
 }
 
+std::vector<std::array<double, 2>> validity_points(const ConeCell& cone, const CellRules& rules) {
+  std::vector<std::array<double, 2>> pts = base_rule(cone, rules).points;
+  for_lattice(rules.order(), [&](double xi, double eta) { pts.push_back({xi, eta}); });
+  return pts;
+}
+
 JacobianReport validity(const ConeCell& cone, const CellRules& rules) {
   Sampler s;
-  const auto add = [&](double xi, double eta) { s.add(cone.base_jacobian(xi, eta)); };
-  if (const auto* cell = std::get_if<SurfaceCell>(&cone.base))
-    for (const auto& p : rules.for_cell(*cell).points) add(p[0], p[1]);
-  else
-    for (const auto& p : rules.straight().points) add(p[0], p[1]);
-  for_lattice(rules.order(), add);
+  for (const auto& p : validity_points(cone, rules)) s.add(cone.base_jacobian(p[0], p[1]));
   return s.report();
 }
 

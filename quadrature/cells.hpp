@@ -30,8 +30,17 @@
 // Each of these is exact for polynomials of degree q in (xi,eta). All sides straight on a planar
 // face (is_planar()) is affine: three evaluations of S, no per-point evaluation.
 //
-// Cone cell (paper Eq. (1)): base map F(xi,eta) (a surface cell, or a flat triangle
-// F = x0 + xi (x1-x0) + eta (x2-x0)) and apex a:
+// Blended triangle (an interior face with curved edges, DESIGN §3): corners x_i and, per side k,
+// an optional space curve g_k(s) from corner a = k to b = k+1 (s = l_b/(l_a+l_b)):
+//   X(l) = sum_i l_i x_i + sum_{k curved} (l_a+l_b) [g_k(s) - ((1-s) g_k(0) + s g_k(1))].
+// Same blend as the surface cell's, in R^3: corners exact, side k is g_k(s) (plus the linear
+// interpolant of its endpoint mismatch, zero when the curve ends at the corners); a face with one
+// curved side is the ruled surface from the opposite corner. A curve may be given in either
+// direction (BlendSide::reversed: g_k(s) = C(1-s)). Its rule selection is the surface cell's
+// (collapsed rules for curved sides, CellRules::for_sides), for the same corner non-smoothness.
+//
+// Cone cell (paper Eq. (1)): base map F(xi,eta) (a surface cell, a blended triangle, or a flat
+// triangle F = x0 + xi (x1-x0) + eta (x2-x0)) and apex a:
 //   Psi(xi,eta,theta) = (1-theta) F(xi,eta) + theta a,   theta in [0,1],
 //   det dPsi/d(xi,eta,theta) = (1-theta)^2 (F_xi x F_eta) . (a - F).
 // SIGN CONVENTION: nefem uses the volume element
@@ -45,7 +54,8 @@
 // Gauss-Jacobi(2,0) in theta with n = ceil((q+1)/2) points, which absorbs (1-theta)^2 and is
 // exact for (1-theta)^k, k <= q. For a flat base, f(Psi) for f of degree q is
 // sum_k (1-theta)^k Q_k(xi,eta) with deg Q_k <= q and j is constant, so straight cones are exact
-// to degree q. A flat cone (flat base, or an affine surface cell) uses tet_rule(q) instead.
+// to degree q. A flat cone (flat base, an affine surface cell, or a blended triangle without a
+// curved side) uses tet_rule(q) instead.
 //
 // Validity: j depends only on the base point, so it is sampled on the base only: at the base
 // quadrature points and on a lattice of (2q+4) nodes per direction of T (nodes pulled towards
@@ -170,6 +180,8 @@ class CellRules {
   int order() const { return order_; }
   /// The reference rule for a cell's set of curved sides (see the header comment).
   const TriangleRule& for_cell(const SurfaceCell& cell) const;
+  /// The same selection from the set of curved sides.
+  const TriangleRule& for_sides(const std::array<bool, 3>& curved) const;
   const TriangleRule& straight() const { return straight_; }
   const TriangleRule& collapsed(int corner) const { return collapsed_[corner]; }
   const TriangleRule& split() const { return split_; }
@@ -200,11 +212,52 @@ struct ConeBasePoint {
   Vec3 x, dxi, deta;
 };
 
+/// A curve in R^3 over s in [0,1]: eval(s) = {C(s), C'(s)} (CurvePoint::dt is d/ds).
+/// Implementations are immutable and thread-safe.
+class SpaceCurve {
+ public:
+  virtual ~SpaceCurve() = default;
+  virtual cad::CurvePoint eval(double s) const = 0;
+};
+
+/// One side of a blended triangle: straight (no curve), or a curve run forward (g(s) = C(s)) or
+/// reversed (g(s) = C(1-s), g'(s) = -C'(1-s)).
+struct BlendSide {
+  std::shared_ptr<const SpaceCurve> curve;
+  bool reversed = false;
+  bool curved() const { return static_cast<bool>(curve); }
+};
+
+class BlendedTriangle {
+ public:
+  static constexpr double kDefaultTol = 1e-7;
+  /// Validates that every curved side's ends are its corners within
+  /// tol * max(1, max_i |x_i|_inf); throws Error(BadInput) otherwise.
+  BlendedTriangle(const std::array<Vec3, 3>& corners, const std::array<BlendSide, 3>& sides = {},
+                  double tol = kDefaultTol);
+
+  const std::array<Vec3, 3>& corners() const { return corners_; }
+  const BlendSide& side(int k) const { return sides_[k]; }
+  int curved_sides() const;
+  std::array<bool, 3> curved() const;
+  /// g_k(s) and g_k'(s) (straight sides: the chord).
+  Vec3 side_point(int k, double s) const;
+  Vec3 side_tangent(int k, double s) const;
+  /// X, dX/dxi, dX/deta at a reference point.
+  ConeBasePoint map(double xi, double eta) const;
+
+ private:
+  std::array<Vec3, 3> corners_;
+  std::array<BlendSide, 3> sides_;
+  std::array<std::array<Vec3, 2>, 3> ends_;  // g_k(0), g_k(1)
+};
+
 struct ConeCell {
-  std::variant<FlatTriangle, SurfaceCell> base;
+  std::variant<FlatTriangle, SurfaceCell, BlendedTriangle> base;
   Vec3 apex = Vec3::Zero();
 
-  /// Flat base (a FlatTriangle or an affine surface cell): the cone is a straight tet.
+  /// Flat base (a FlatTriangle, an affine surface cell, a blended triangle with no curved side):
+  /// the cone is a straight tet.
   bool flat() const;
   ConeBasePoint base_point(double xi, double eta) const;
   Vec3 map(double xi, double eta, double theta) const;
@@ -216,6 +269,10 @@ VolumeRule cone_rule(const ConeCell& cone, const CellRules& rules);
 VolumeRule cone_rule(const ConeCell& cone, int order);
 double volume(const ConeCell& cone, int order);
 JacobianReport validity(const ConeCell& cone, const CellRules& rules);
+/// The base reference points (xi,eta) at which validity() samples j: the base rule's points, then
+/// the lattice. j is affine in the apex, j = n.F - n.a with n = F_xi x F_eta, so callers that
+/// search for an apex sample n and F there once.
+std::vector<std::array<double, 2>> validity_points(const ConeCell& cone, const CellRules& rules);
 JacobianReport validity(const ConeCell& cone, int order);
 
 /// Standard rule on a straight tetrahedron: x = v0 + xi (v1-v0) + eta (v2-v0) + zeta (v3-v0),

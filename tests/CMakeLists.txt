@@ -28,6 +28,7 @@ nefem_test_folder(apps nlohmann_json::nlohmann_json)
 if(TARGET test_apps)
   add_dependencies(test_apps nefem_cli)
 endif()
+nefem_test_folder(io)
 
 add_test(NAME "architecture: third-party headers only in their adapters"
   COMMAND ${PROJECT_SOURCE_DIR}/tests/architecture/check_includes.sh ${PROJECT_SOURCE_DIR})

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -176,7 +177,9 @@ std::string brep_text(const Model& m, const std::vector<int>& faces = {});
 
 /// Rebuilds a model from BREP text written by brep_text() (the copy embedded in a .nefem.h5
 /// file), with the same entity numbering. `name` is used in messages.
-Model load_brep_text(const std::string& text, const std::string& name, const LoadOptions& options = {});
+/// `reference`, when given, replaces BRepGProp's figures (a file keeps its exact ones).
+Model load_brep_text(const std::string& text, const std::string& name, const LoadOptions& options = {},
+                     const std::optional<ReferenceFigures>& reference = std::nullopt);
 
 /// The names accepted after "builtin:".
 std::vector<std::string> builtin_names();

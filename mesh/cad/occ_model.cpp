@@ -407,7 +407,8 @@ Model load_model(const std::string& spec, const LoadOptions& options) {
   }
 }
 
-Model load_brep_text(const std::string& text, const std::string& name, const LoadOptions& options) {
+Model load_brep_text(const std::string& text, const std::string& name, const LoadOptions& options,
+                     const std::optional<ReferenceFigures>& reference) {
   quiet_occt_messages();
   std::istringstream in(text);
   BRep_Builder builder;
@@ -418,7 +419,7 @@ Model load_brep_text(const std::string& text, const std::string& name, const Loa
     throw_bad_input(name + ": the embedded B-rep is not readable (" + std::string(f.GetMessageString()) + ")");
   }
   if (shape.IsNull()) throw_bad_input(name + ": the embedded B-rep is empty or corrupt");
-  return build_model(shape, name, ModelSource::File, std::nullopt, options);
+  return build_model(shape, name, ModelSource::File, reference, options);
 }
 
 // ------------------------------------------------------------------------------------------

@@ -1,0 +1,235 @@
+// nefem mesh MODEL --size H [--spacing F] [--farfield box:K|sphere:K] [--growth G] [--order Q]
+//            [--baseline] [--stage surface|volume] -o OUT.nefem.h5 [--json]
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <sstream>
+
+#include "apps/commands.hpp"
+#include "apps/common.hpp"
+#include "core/error.hpp"
+#include "mesh/cad/distance.hpp"
+#include "mesh/io/nefem_file.hpp"
+#include "mesh/surface/standard_mesh.hpp"
+#include "mesh/volume/conformity.hpp"
+#include "mesh/volume/metrics.hpp"
+#include "quadrature/element_rules.hpp"
+
+namespace nefem::app {
+namespace {
+
+struct MeshOptions {
+  std::string model, spacing_file, farfield, stage = "volume", output;
+  double size = 0, growth = 0.2;
+  int order = 0;
+  bool baseline = false, json = false, quiet = false;
+  std::string command_line;
+};
+
+std::vector<std::array<int, 3>> triangles(const surface::BoundaryMesh& b) {
+  std::vector<std::array<int, 3>> t;
+  t.reserve(b.faces.size());
+  for (const auto& f : b.faces) t.push_back(f.nodes);
+  return t;
+}
+
+io::PrecomputedRules precompute(const quad::ElementRules& rules, int order) {
+  io::PrecomputedRules p;
+  p.order = order;
+  p.element_offsets.push_back(0);
+  for (int t = 0; t < rules.num_tets(); ++t) {
+    const quad::VolumeRule q = rules.element_rule(t, order);
+    p.element_points.insert(p.element_points.end(), q.points.begin(), q.points.end());
+    p.element_weights.insert(p.element_weights.end(), q.weights.begin(), q.weights.end());
+    p.element_offsets.push_back(static_cast<std::int64_t>(p.element_points.size()));
+  }
+  p.face_offsets.push_back(0);
+  for (int f = 0; f < rules.num_boundary_faces(); ++f) {
+    const quad::FaceRule q = rules.boundary_face_rule(f, order);
+    p.face_points.insert(p.face_points.end(), q.points.begin(), q.points.end());
+    p.face_weights.insert(p.face_weights.end(), q.weights.begin(), q.weights.end());
+    p.face_normals.insert(p.face_normals.end(), q.normals.begin(), q.normals.end());
+    p.face_offsets.push_back(static_cast<std::int64_t>(p.face_points.size()));
+  }
+  return p;
+}
+
+int run_mesh(const MeshOptions& o) {
+  Progress progress(o.quiet);
+  nlohmann::json j;
+  nlohmann::json timings;
+  const auto start = std::chrono::steady_clock::now();
+  if (o.stage != "surface" && o.stage != "volume")
+    throw_bad_usage("--stage '" + o.stage + "': expected surface or volume");
+  if (o.size <= 0 && o.spacing_file.empty()) throw_bad_usage("mesh: give --size H or --spacing FILE");
+  if (o.order < 0) throw_bad_usage("--order must be >= 0");
+
+  // Spacing first: a bad spacing file costs no meshing.
+  std::unique_ptr<surface::Spacing> h = o.spacing_file.empty()
+                                            ? std::make_unique<surface::Spacing>(o.size)
+                                            : std::make_unique<surface::Spacing>(surface::Spacing::from_json_file(o.spacing_file));
+  const LoadedModel lm = load(o.model, o.farfield);
+  const cad::Model& model = lm.model();
+  timings["cad"] = progress.lap();
+  progress.say("cad", model.name() + ": " + std::to_string(model.num_faces()) + " faces, " +
+                          std::to_string(model.num_edges()) + " edges");
+  std::unique_ptr<cad::DistanceField> distance;
+  if (lm.domain) {
+    const double H = o.size > 0 ? o.size : h->background();
+    distance = std::make_unique<cad::DistanceField>(lm.body, 0.5 * h->min_size());
+    surface::Growth g;
+    g.size = H;
+    g.rate = o.growth;
+    g.far = model.bbox().max_extent() / 10;
+    g.distance = [d = distance.get()](const Vec3& x) { return (*d)(x); };
+    if (o.spacing_file.empty()) h = std::make_unique<surface::Spacing>(std::max(H, g.far));
+    h->set_growth(g);
+  }
+
+  surface::GmshOptions gopt;
+  gopt.dim = o.stage == "surface" ? 2 : 3;
+  // The standard mesh; where a tet is too coarse for the curvature (no valid cone split), the
+  // spacing is halved around it and the model meshed again, a few times at most.
+  surface::StandardMesh sm;
+  std::unique_ptr<quad::ElementRules> rules_holder;
+  volume::VolumeMesh vm;
+  int refinements = 0;
+  for (int attempt = 0;; ++attempt) {
+    progress.say("surface", "standard mesh by Gmsh" + (attempt ? " (refined around " + std::to_string(refinements) + " tets)" : std::string()));
+    sm = surface::gmsh_mesh(model, *h, gopt);
+    vm = volume::VolumeMesh{sm.boundary, sm.tets};
+    rules_holder = std::make_unique<quad::ElementRules>(model, vm);
+    const auto& v = rules_holder->validity();
+    if (v.invalid_tets == 0 || attempt == 3 || o.stage == "surface") break;
+    for (int t = 0; t < rules_holder->num_tets(); ++t) {
+      if (rules_holder->valid(t)) continue;
+      Vec3 c = Vec3::Zero();
+      double lmax = 0;
+      for (int i = 0; i < 4; ++i) {
+        c += vm.boundary.nodes[vm.tets[t][i]] / 4.0;
+        for (int k = i + 1; k < 4; ++k)
+          lmax = std::max(lmax, (vm.boundary.nodes[vm.tets[t][i]] - vm.boundary.nodes[vm.tets[t][k]]).norm());
+      }
+      h->add(surface::PointSource{c, 0.5 * (*h)(c), lmax, 2.0});
+      ++refinements;
+    }
+  }
+  j["refined_tets"] = refinements;
+  timings["surface"] = progress.lap();
+  const auto tris = triangles(sm.boundary);
+  const auto fem = volume::normalized_edge_lengths(sm.boundary.nodes, tris, *h);
+  progress.say("surface", std::to_string(tris.size()) + " triangles, min normalised edge " + std::to_string(fem.min));
+  j["fem_surface"] = {{"triangles", tris.size()}, {"min_normalized_edge", fem.min}, {"max_normalized_edge", fem.max}};
+  // The NEFEM remesher is not in yet: the NEFEM surface is the standard one, every boundary
+  // element curved with a one-face sub-mesh (no traversing elements).
+  timings["remesh"] = 0.0;
+  timings["layer"] = 0.0;
+
+  const quad::ElementRules& rules = *rules_holder;
+  const double area = quad::total_area(rules, 16);  // round-off on smooth cells (docs/QUADRATURE.md)
+  j["nefem_surface"] = {{"triangles", tris.size()}, {"traversing", 0}, {"gs_points", 0},
+                        {"min_normalized_edge", fem.min}, {"max_normalized_edge", fem.max},
+                        {"area_rel_error", std::abs(area - model.reference().area) / model.reference().area}};
+  j["method"] = "standard";
+  timings["interior"] = o.stage == "volume" ? sm.seconds : 0.0;
+
+  if (o.stage == "volume") {
+    const auto vol = volume::normalized_edge_lengths(vm.boundary.nodes, vm.tets, *h);
+    const auto q = volume::tet_quality(vm.boundary.nodes, vm.tets);
+    const auto counts = rules.counts();
+    j["volume"] = {{"nodes", vm.boundary.nodes.size()}, {"tets", vm.tets.size()}, {"layer_tets", 0},
+                   {"curved_tets", counts.face_cone + counts.split}, {"min_normalized_edge", vol.min},
+                   {"max_normalized_edge", vol.max}, {"min_dihedral_deg", q.min_dihedral_deg},
+                   {"max_dihedral_deg", q.max_dihedral_deg}, {"max_radius_edge", q.max_radius_edge}};
+    if (o.baseline) {
+      j["baseline"] = {{"tets", vm.tets.size()}, {"min_normalized_edge", vol.min}, {"seconds", sm.seconds}};
+      j["increase_factor"] = 1.0;
+    }
+  }
+  const auto& v = rules.validity();
+  const auto conf = volume::check_conformity(vm);
+  const bool conforming = o.stage == "surface" || conf.conforming();
+  j["validity"] = {{"negative_jacobian_cells", v.negative_cells + v.negative_surface_cells},
+                   {"invalid_tets", v.invalid_tets},
+                   {"min_jacobian_ratio", v.min_ratio},
+                   {"conforming", conforming}};
+  io::NefemFile file;
+  if (o.order > 0 && o.stage == "volume") file.rules.push_back(precompute(rules, o.order));
+  timings["quadrature"] = progress.lap();
+  if (!v.valid() || !conforming) {
+    throw Error(ErrorKind::MeshingFailure,
+                model.name() + ": the mesh is not valid (" + std::to_string(v.negative_cells) + " negative 3D cells, " +
+                    std::to_string(v.negative_surface_cells) + " inverted surface cells, " +
+                    std::to_string(v.invalid_tets) + " invalid tets" +
+                    (conforming ? std::string() : ", " + conf.first_problem) + "); nothing written");
+  }
+  for (int t = 0; t < rules.num_tets(); ++t) file.tet_kinds.push_back(static_cast<std::int8_t>(rules.kind(t)));
+  file.mesh = vm;
+  file.brep_text = cad::brep_text(model);
+  file.brep_counts = io::counts_of(model);
+  file.ref_volume = model.reference().volume;
+  file.ref_area = model.reference().area;
+  file.closed_form = model.reference().closed_form;
+  file.size_h = o.size > 0 ? o.size : h->background();
+  nlohmann::json sp = {{"size", o.size}, {"spacing_file", o.spacing_file}, {"farfield", o.farfield},
+                       {"growth", o.growth}, {"stage", o.stage}};
+  file.spacing_json = sp.dump();
+  file.provenance.tool_version = NEFEM_VERSION;
+  file.provenance.input_name = o.model;
+  file.provenance.input_hash = o.model.rfind("builtin:", 0) == 0 ? io::fnv1a64_hex(o.model) : io::hash_file(o.model);
+  file.provenance.options = o.command_line;
+  io::write(file, o.output);
+  timings["write"] = progress.lap();
+  timings["total"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  j["timings"] = timings;
+  j["output"] = o.output;
+  progress.say("done", "wrote " + o.output);
+  if (o.json) {
+    print_json(j);
+  } else {
+    std::printf("%s -> %s\n", model.name().c_str(), o.output.c_str());
+    std::printf("  %-34s %zu\n", "boundary triangles", tris.size());
+    std::printf("  %-34s %.4f / %.4f\n", "FEM surface min / max norm. edge", fem.min, fem.max);
+    if (j.contains("volume")) {
+      std::printf("  %-34s %zu / %zu\n", "nodes / tets", j["volume"]["nodes"].get<std::size_t>(), j["volume"]["tets"].get<std::size_t>());
+      std::printf("  %-34s %d\n", "curved tets", j["volume"]["curved_tets"].get<int>());
+      std::printf("  %-34s %.4f / %.4f\n", "volume min / max norm. edge", j["volume"]["min_normalized_edge"].get<double>(),
+                  j["volume"]["max_normalized_edge"].get<double>());
+      std::printf("  %-34s %.2f\n", "min dihedral (deg)", j["volume"]["min_dihedral_deg"].get<double>());
+    }
+    std::printf("  %-34s %.3g\n", "surface area rel. error", j["nefem_surface"]["area_rel_error"].get<double>());
+    std::printf("  %-34s %.3g\n", "min Jacobian ratio", v.min_ratio);
+    std::printf("  %-34s %.2f s\n", "total time", timings["total"].get<double>());
+  }
+  return 0;
+}
+
+}  // namespace
+
+void register_mesh(CLI::App& app, Commands& cmds) {
+  auto o = std::make_shared<MeshOptions>();
+  CLI::App* sub = app.add_subcommand("mesh", "mesh a model and write OUT.nefem.h5");
+  sub->add_option("model", o->model, "CAD file or builtin:NAME")->required();
+  sub->add_option("--size", o->size, "uniform spacing H (model units)");
+  sub->add_option("--spacing", o->spacing_file, "spacing file (JSON: background, point and line sources)");
+  sub->add_option("--farfield", o->farfield, "mesh the flow domain inside box:K or sphere:K");
+  sub->add_option("--growth", o->growth, "farfield growth rate g of h = H + g d (default 0.2)");
+  sub->add_option("--order", o->order, "also store element and face rules of order Q in the file");
+  sub->add_flag("--baseline", o->baseline, "report the standard Gmsh mesh's figures too");
+  sub->add_option("--stage", o->stage, "surface or volume (default volume)");
+  sub->add_option("-o,--output", o->output, "output .nefem.h5 file")->required();
+  sub->add_flag("--json", o->json, "print one JSON object on stdout");
+  sub->add_flag("--quiet", o->quiet, "no progress on stderr");
+  sub->callback([o, &cmds, sub] {
+    o->command_line.clear();
+    for (const auto* opt : sub->get_options())
+      // The output path and display flags are not inputs: the same mesh gives the same bytes.
+      if (opt->count() > 0 && !opt->get_name().empty() && opt->get_name() != "--help" &&
+          opt->get_name() != "--output" && opt->get_name() != "--json" && opt->get_name() != "--quiet")
+        o->command_line += (o->command_line.empty() ? "" : " ") + opt->get_name() + "=" + opt->as<std::string>();
+    cmds.run = [o] { return run_mesh(*o); };
+  });
+}
+
+}  // namespace nefem::app

@@ -1,0 +1,460 @@
+#include "quadrature/element_rules.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "core/error.hpp"
+
+namespace nefem::quad {
+namespace {
+
+using volume::TetKind;
+
+// Local faces of a positively oriented tet, outward, opposite vertex i.
+constexpr int kFaces[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
+
+std::string nodes_text(int a, int b) { return "(" + std::to_string(a) + ", " + std::to_string(b) + ")"; }
+
+// Whether b is a rotation of a (same orientation).
+bool same_cycle(const std::array<int, 3>& a, const std::array<int, 3>& b) {
+  for (int k = 0; k < 3; ++k)
+    if (a[0] == b[k] && a[1] == b[(k + 1) % 3] && a[2] == b[(k + 2) % 3]) return true;
+  return false;
+}
+
+std::array<int, 3> sorted(std::array<int, 3> f) {
+  std::sort(f.begin(), f.end());
+  return f;
+}
+
+void merge(JacobianReport& into, const JacobianReport& r) {
+  into.min_ratio = into.samples == 0 ? r.min_ratio : std::min(into.min_ratio, r.min_ratio);
+  into.negative_points += r.negative_points;
+  into.samples += r.samples;
+}
+
+// Validity of a tet's cones: the merged report; returns how many cones are invalid.
+int check_cones(const std::vector<ConeCell>& cones, const CellRules& rules, JacobianReport& report) {
+  report = {};
+  int bad = 0;
+  for (const auto& c : cones) {
+    const JacobianReport r = validity(c, rules);
+    merge(report, r);
+    bad += r.valid() ? 0 : 1;
+  }
+  return bad;
+}
+
+// A cone base sampled at validity_points: j(m) = nf - n.m.
+struct BaseSamples {
+  std::vector<Vec3> n;
+  std::vector<double> nf;
+};
+
+BaseSamples sample_base(const ConeCell& cone, const CellRules& rules) {
+  BaseSamples s;
+  for (const auto& p : validity_points(cone, rules)) {
+    const ConeBasePoint b = cone.base_point(p[0], p[1]);
+    s.n.push_back(b.dxi.cross(b.deta));
+    s.nf.push_back(s.n.back().dot(b.x));
+  }
+  return s;
+}
+
+// Smallest ratio (min j / mean |j|, as validity() reports it) over the cones, for apex m.
+double score(const std::vector<BaseSamples>& bases, const Vec3& m) {
+  double worst = std::numeric_limits<double>::infinity();
+  for (const auto& b : bases) {
+    double lo = std::numeric_limits<double>::infinity(), sum_abs = 0;
+    for (std::size_t i = 0; i < b.n.size(); ++i) {
+      const double j = b.nf[i] - b.n[i].dot(m);
+      lo = std::min(lo, j);
+      sum_abs += std::abs(j);
+    }
+    const double ratio = sum_abs > 0 ? lo / (sum_abs / double(b.n.size())) : -1;
+    worst = std::min(worst, ratio);
+  }
+  return worst;
+}
+
+}  // namespace
+
+// ---- edge curves and cells ------------------------------------------------------------------
+
+EdgeCurve::EdgeCurve(const cad::Model& model, const surface::EdgeCurveSpec& spec) : spec_(spec) {
+  switch (spec.kind) {
+    case surface::SideKind::StraightUV:
+      if (spec.face < 0 || spec.face >= model.num_faces())
+        throw_bad_input("edge curve: face " + std::to_string(spec.face) + " is not a face of model " + model.name());
+      face_ = model.face(spec.face).geometry.get();
+      if (!face_) throw_bad_input("edge curve: face " + std::to_string(spec.face) + " has no geometry");
+      break;
+    case surface::SideKind::CadEdge:
+      if (spec.edge < 0 || spec.edge >= model.num_edges())
+        throw_bad_input("edge curve: edge " + std::to_string(spec.edge) + " is not an edge of model " + model.name());
+      curve_ = model.edge(spec.edge).geometry.get();
+      if (!curve_)
+        throw_bad_input("edge curve: CAD edge " + std::to_string(spec.edge) +
+                        " is degenerate; a mesh edge cannot run along it");
+      break;
+    case surface::SideKind::CubicUV:
+      throw_bad_input("edge curve: a CubicUV mesh edge carries no control points; give the curve as StraightUV "
+                      "or CadEdge");
+  }
+}
+
+cad::CurvePoint EdgeCurve::eval(double s) const {
+  if (curve_) {
+    const double dt = spec_.t1 - spec_.t0;
+    const cad::CurvePoint p = curve_->eval(spec_.t0 + s * dt);
+    return {p.x, dt * p.dt};
+  }
+  const Vec2 d = spec_.uv1 - spec_.uv0;
+  const cad::SurfacePoint p = face_->eval((1 - s) * spec_.uv0 + s * spec_.uv1);
+  return {p.x, d.x() * p.du + d.y() * p.dv};
+}
+
+bool EdgeCurve::straight() const {
+  bool hint = false;
+  if (curve_) {
+    hint = curve_->is_straight();
+  } else {
+    const cad::SurfaceKind k = face_->kind();
+    hint = face_->is_planar() ||
+           (spec_.uv0.x() == spec_.uv1.x() &&
+            (k == cad::SurfaceKind::Cylinder || k == cad::SurfaceKind::Cone || k == cad::SurfaceKind::Extrusion));
+  }
+  if (!hint) return false;
+  const Vec3 a = eval(0).x, b = eval(1).x, chord = b - a;
+  const double len = chord.norm();
+  if (!(len > 0)) return false;
+  for (int k = 1; k <= 7; ++k) {
+    const double s = k / 8.0;
+    const cad::CurvePoint p = eval(s);
+    if ((p.x - ((1 - s) * a + s * b)).norm() > 1e-12 * len || (p.dt - chord).norm() > 1e-9 * len) return false;
+  }
+  return true;
+}
+
+SurfaceCell make_cell(const cad::Model& model, const surface::CellSpec& spec, double tol) {
+  if (spec.face < 0 || spec.face >= model.num_faces())
+    throw_bad_input("cell: face " + std::to_string(spec.face) + " is not a face of model " + model.name());
+  std::array<CellSide, 3> sides;
+  for (int k = 0; k < 3; ++k) {
+    const surface::CellSideSpec& s = spec.sides[k];
+    switch (s.kind) {
+      case surface::SideKind::StraightUV: sides[k] = CellSide::straight(); break;
+      case surface::SideKind::CubicUV: sides[k] = CellSide::cubic(s.cubic[0], s.cubic[1], s.cubic[2], s.cubic[3]); break;
+      case surface::SideKind::CadEdge: {
+        const std::string where = "cell on face " + std::to_string(spec.face) + ", side " + std::to_string(k);
+        if (s.edge < 0 || s.edge >= model.num_edges())
+          throw_bad_input(where + ": edge " + std::to_string(s.edge) + " is not an edge of model " + model.name());
+        const auto& uses = model.edge(s.edge).uses;
+        if (s.use < 0 || s.use >= int(uses.size()))
+          throw_bad_input(where + ": edge " + std::to_string(s.edge) + " has no use " + std::to_string(s.use));
+        if (uses[s.use].face != spec.face || !uses[s.use].pcurve)
+          throw_bad_input(where + ": use " + std::to_string(s.use) + " of edge " + std::to_string(s.edge) +
+                          " is not a pcurve on this face");
+        sides[k] = CellSide::on_pcurve(uses[s.use].pcurve, s.t0, s.t1);
+        break;
+      }
+    }
+  }
+  return SurfaceCell(model.face(spec.face).geometry.get(), spec.uv, sides, tol);
+}
+
+// ---- ElementRules ---------------------------------------------------------------------------
+
+struct ElementRules::Cache {
+  std::mutex mutex;
+  std::map<int, std::unique_ptr<const CellRules>> rules;
+  std::map<std::pair<int, int>, VolumeRule> elements;
+  std::map<std::pair<int, int>, FaceRule> faces;
+};
+
+ElementRules::~ElementRules() = default;
+ElementRules::ElementRules(ElementRules&&) noexcept = default;
+ElementRules& ElementRules::operator=(ElementRules&&) noexcept = default;
+
+ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& mesh, const ElementRulesOptions& options)
+    : mesh_(&mesh), options_(options), cache_(std::make_unique<Cache>()) {
+  const auto& nodes = mesh.boundary.nodes;
+  const int n = static_cast<int>(nodes.size());
+  const CellRules& check = rules(options.validity_order);
+  endpoint_tol_ = options.endpoint_tol * std::max(model.tolerances().size, 1e-300);
+
+  // Curved edges.
+  for (const auto& [key, spec] : mesh.boundary.edges) {
+    const auto [a, b] = key;
+    if (!(0 <= a && a < b && b < n))
+      throw_bad_input("boundary edge " + nodes_text(a, b) + ": node ids out of order or out of range (nodes: " +
+                      std::to_string(n) + ")");
+    auto curve = std::make_shared<const EdgeCurve>(model, spec);
+    const double miss = std::max((curve->eval(0).x - nodes[a]).norm(), (curve->eval(1).x - nodes[b]).norm());
+    if (!(miss <= endpoint_tol_))
+      throw_bad_input("boundary edge " + nodes_text(a, b) + ": its curve ends miss the nodes by " + std::to_string(miss) +
+                      " (tolerance " + std::to_string(endpoint_tol_) +
+                      "); orient it from the smaller node id to the larger");
+    if (!(options.detect_straight_edges && curve->straight())) curved_.emplace(key, std::move(curve));
+  }
+
+  // Boundary faces and their cells.
+  std::map<std::array<int, 3>, int> face_of;
+  face_cells_.reserve(mesh.boundary.faces.size());
+  for (std::size_t f = 0; f < mesh.boundary.faces.size(); ++f) {
+    const auto& bf = mesh.boundary.faces[f];
+    for (int v : bf.nodes)
+      if (v < 0 || v >= n) throw_bad_input("boundary face " + std::to_string(f) + ": node id out of range");
+    if (bf.cells.empty()) throw_bad_input("boundary face " + std::to_string(f) + " has no integration cells");
+    if (!face_of.emplace(sorted(bf.nodes), int(f)).second)
+      throw_bad_input("boundary face " + std::to_string(f) + " repeats another face's nodes");
+    std::vector<SurfaceCell> cells;
+    for (const auto& c : bf.cells) {
+      cells.push_back(make_cell(model, c));
+      const JacobianReport r = orientation(cells.back(), check);
+      ++validity_.surface_cells;
+      validity_.negative_surface_cells += r.valid() ? 0 : 1;
+      validity_.min_surface_ratio = std::min(validity_.min_surface_ratio, r.min_ratio);
+    }
+    face_cells_.push_back(std::move(cells));
+  }
+
+  // Tets.
+  tets_.resize(mesh.tets.size());
+  validity_.tets.resize(mesh.tets.size());
+  for (std::size_t ti = 0; ti < mesh.tets.size(); ++ti) {
+    const int tet = static_cast<int>(ti);
+    const auto& v = mesh.tets[ti];
+    for (int x : v)
+      if (x < 0 || x >= n) throw_bad_input("tet " + std::to_string(tet) + ": node id out of range");
+    Tet& t = tets_[ti];
+    int boundary = 0, opposite = -1;
+    bool misoriented = false;  // the tet lies outside one of its boundary faces
+    for (int i = 0; i < 4; ++i) {
+      const std::array<int, 3> f = {v[kFaces[i][0]], v[kFaces[i][1]], v[kFaces[i][2]]};
+      const auto it = face_of.find(sorted(f));
+      if (it == face_of.end()) continue;
+      t.faces[i] = it->second;
+      ++boundary;
+      opposite = i;
+      misoriented = misoriented || !same_cycle(f, mesh.boundary.faces[it->second].nodes);
+    }
+    bool any_curved = false, apex_curved = false;
+    for (int i = 0; i < 4; ++i)
+      for (int j = i + 1; j < 4; ++j)
+        if (curved_edge(v[i], v[j])) {
+          any_curved = true;
+          apex_curved = apex_curved || i == opposite || j == opposite;
+        }
+    JacobianReport report;
+    if (boundary == 0 && !any_curved) {
+      t.kind = TetKind::Straight;
+      const auto x = vertices(tet);
+      const double det = (x[1] - x[0]).dot((x[2] - x[0]).cross(x[3] - x[0]));
+      report.min_ratio = det > 0 ? 1.0 : (det < 0 ? -1.0 : 0.0);
+      report.negative_points = det > 0 ? 0 : 1;
+      report.samples = 1;
+      t.valid = det > 0;
+      t.bad = t.valid ? 0 : 1;
+    } else if (boundary == 1 && !apex_curved) {
+      t.kind = TetKind::FaceCone;
+      const Vec3 apex = nodes[v[opposite]];
+      for (const auto& cell : face_cells_[t.faces[opposite]]) t.cones.push_back(ConeCell{cell, apex});
+      t.bad = check_cones(t.cones, check, report);
+      t.valid = t.bad == 0;
+    } else {
+      build_split(tet, t, report, !misoriented);
+    }
+    if (misoriented) {
+      t.valid = false;
+      t.bad = std::max(t.bad, 1);
+      report.negative_points = std::max(report.negative_points, 1);
+      report.min_ratio = std::min(report.min_ratio, -1.0);
+    }
+    validity_.tets[ti] = report;
+    validity_.cells += t.kind == TetKind::Straight ? 1 : static_cast<int>(t.cones.size());
+    validity_.negative_cells += t.bad;
+    validity_.min_ratio = std::min(validity_.min_ratio, report.min_ratio);
+    validity_.invalid_tets += t.valid ? 0 : 1;
+    (t.kind == TetKind::Straight ? counts_.straight : t.kind == TetKind::FaceCone ? counts_.face_cone : counts_.split)++;
+  }
+}
+
+std::array<Vec3, 4> ElementRules::vertices(int tet) const {
+  const auto& v = mesh_->tets.at(tet);
+  const auto& x = mesh_->boundary.nodes;
+  return {x[v[0]], x[v[1]], x[v[2]], x[v[3]]};
+}
+
+bool ElementRules::curved_edge(int a, int b) const { return curved_.count(surface::edge_key(a, b)) > 0; }
+
+std::optional<Vec3> ElementRules::split_point(int tet) const { return tets_.at(tet).m; }
+
+std::vector<ConeCell> ElementRules::split_cones(int tet, const Tet& t, const Vec3& m) const {
+  const auto& v = mesh_->tets[tet];
+  const auto& x = mesh_->boundary.nodes;
+  std::vector<ConeCell> cones;
+  for (int i = 0; i < 4; ++i) {
+    const int bf = t.faces[i];
+    if (bf >= 0) {
+      for (const auto& cell : face_cells_[bf]) cones.push_back(ConeCell{cell, m});
+      continue;
+    }
+    const std::array<int, 3> f = {v[kFaces[i][0]], v[kFaces[i][1]], v[kFaces[i][2]]};
+    const std::array<Vec3, 3> corners = {x[f[0]], x[f[1]], x[f[2]]};
+    std::array<BlendSide, 3> sides;
+    bool curved = false;
+    for (int k = 0; k < 3; ++k) {
+      const int a = f[k], b = f[(k + 1) % 3];
+      const auto it = curved_.find(surface::edge_key(a, b));
+      if (it == curved_.end()) continue;
+      sides[k] = BlendSide{it->second, a > b};
+      curved = true;
+    }
+    if (curved)
+      cones.push_back(ConeCell{BlendedTriangle(corners, sides, endpoint_tol_), m});
+    else
+      cones.push_back(ConeCell{FlatTriangle{corners}, m});
+  }
+  return cones;
+}
+
+void ElementRules::build_split(int tet, Tet& t, JacobianReport& report, bool search) {
+  t.kind = TetKind::Split;
+  const auto x = vertices(tet);
+  const CellRules& check = rules(options_.validity_order);
+  const Vec3 centroid = 0.25 * (x[0] + x[1] + x[2] + x[3]);
+  std::vector<ConeCell> cones = split_cones(tet, t, centroid);
+  std::vector<BaseSamples> bases;
+  for (const auto& c : cones) bases.push_back(sample_base(c, check));
+
+  Vec3 best = centroid;
+  double best_score = score(bases, centroid);
+  if (search && !(best_score >= options_.accept_ratio)) {
+    const auto consider = [&](const Vec3& p) {
+      const double s = score(bases, p);
+      if (s > best_score) {
+        best_score = s;
+        best = p;
+      }
+    };
+    for (int d : {8, 12})
+      for (int i = 1; i < d; ++i)
+        for (int j = 1; i + j < d; ++j)
+          for (int k = 1; i + j + k < d; ++k) {
+            const int l = d - i - j - k;
+            consider((i * x[0] + j * x[1] + k * x[2] + l * x[3]) / double(d));
+          }
+    // Points on the curved geometry pulled towards the centroid: a thin curved tet (a shell
+    // between two boundary faces) is often star-shaped only from near its curved parts.
+    Vec3 lo = x[0], hi = x[0];
+    std::vector<Vec3> curved_points;
+    const auto& v = mesh_->tets[tet];
+    for (int i = 0; i < 4; ++i)
+      for (int j = i + 1; j < 4; ++j) {
+        const auto it = curved_.find(surface::edge_key(v[i], v[j]));
+        if (it != curved_.end())
+          for (double s : {0.25, 0.5, 0.75}) curved_points.push_back(it->second->eval(s).x);
+      }
+    for (int i = 0; i < 4; ++i)
+      if (t.faces[i] >= 0)
+        for (const auto& cell : face_cells_[t.faces[i]]) curved_points.push_back(cell.map(1.0 / 3, 1.0 / 3).x);
+    for (const auto& p : curved_points) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+      for (double lambda : {0.02, 0.1, 0.25, 0.5}) consider((1 - lambda) * p + lambda * centroid);
+    }
+    // Compass search from the best candidate, within the bounding box of the tet and its curves.
+    for (const auto& p : x) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    const double size = (hi - lo).maxCoeff();
+    double h = 0.05 * size;
+    for (int it = 0; it < 200 && h > 1e-4 * size; ++it) {
+      const Vec3 from = best;
+      for (int axis = 0; axis < 3; ++axis)
+        for (double sign : {1.0, -1.0}) {
+          Vec3 p = from;
+          p[axis] += sign * h;
+          if (p[axis] >= lo[axis] && p[axis] <= hi[axis]) consider(p);
+        }
+      if (best == from) h *= 0.5;
+    }
+  }
+  for (auto& c : cones) c.apex = best;
+  t.bad = check_cones(cones, check, report);
+  t.valid = t.bad == 0;
+  t.cones = std::move(cones);
+  t.m = best;
+}
+
+const CellRules& ElementRules::rules(int order) const {
+  std::lock_guard<std::mutex> lock(cache_->mutex);
+  auto it = cache_->rules.find(order);
+  if (it == cache_->rules.end()) it = cache_->rules.emplace(order, std::make_unique<const CellRules>(order)).first;
+  return *it->second;
+}
+
+VolumeRule ElementRules::compute_element_rule(int tet, int order) const {
+  const Tet& t = tets_.at(tet);
+  if (!t.valid)
+    throw Error(ErrorKind::MeshingFailure,
+                "tet " + std::to_string(tet) + " (" + volume::to_string(t.kind) + "): no valid decomposition, min Jacobian ratio " +
+                    std::to_string(validity_.tets[tet].min_ratio) + "; remesh around it (smaller or better shaped elements)");
+  const CellRules& r = rules(order);
+  if (t.kind == TetKind::Straight) return straight_tet_rule(vertices(tet), r);
+  VolumeRule out;
+  for (const auto& c : t.cones) out.append(cone_rule(c, r));
+  for (double w : out.weights)
+    if (!(w > 0))
+      throw Error(ErrorKind::MeshingFailure, "tet " + std::to_string(tet) + ": a cone has a non-positive weight at order " +
+                                                 std::to_string(order) + " though it passed the validity sampling");
+  return out;
+}
+
+VolumeRule ElementRules::element_rule(int tet, int order) const {
+  if (tets_.at(tet).kind == TetKind::Straight) return compute_element_rule(tet, order);
+  const std::pair<int, int> key{tet, order};
+  {
+    std::lock_guard<std::mutex> lock(cache_->mutex);
+    const auto it = cache_->elements.find(key);
+    if (it != cache_->elements.end()) return it->second;
+  }
+  VolumeRule r = compute_element_rule(tet, order);
+  std::lock_guard<std::mutex> lock(cache_->mutex);
+  return cache_->elements.emplace(key, std::move(r)).first->second;
+}
+
+FaceRule ElementRules::boundary_face_rule(int face, int order) const {
+  const auto& cells = face_cells_.at(face);
+  const std::pair<int, int> key{face, order};
+  {
+    std::lock_guard<std::mutex> lock(cache_->mutex);
+    const auto it = cache_->faces.find(key);
+    if (it != cache_->faces.end()) return it->second;
+  }
+  const CellRules& r = rules(order);
+  FaceRule out;
+  for (const auto& c : cells) out.append(surface_rule(c, r));
+  std::lock_guard<std::mutex> lock(cache_->mutex);
+  return cache_->faces.emplace(key, std::move(out)).first->second;
+}
+
+double total_volume(const ElementRules& rules, int order) {
+  double v = 0;
+  for (int t = 0; t < rules.num_tets(); ++t)
+    for (double w : rules.compute_element_rule(t, order).weights) v += w;
+  return v;
+}
+
+double total_area(const ElementRules& rules, int order) {
+  double a = 0;
+  for (int f = 0; f < rules.num_boundary_faces(); ++f)
+    for (double w : rules.boundary_face_rule(f, order).weights) a += w;
+  return a;
+}
+
+}  // namespace nefem::quad

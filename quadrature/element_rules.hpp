@@ -1,0 +1,173 @@
+// nefem — element and boundary-face quadratures of a NEFEM volume mesh (DESIGN.md §3-4).
+//
+// Edge curves. A boundary mesh edge (a, b), a < b, has one canonical curve C(s), s in [0,1]:
+//   StraightUV: C(s) = S_f((1-s) uv0 + s uv1),      C'(s) = S_u du + S_v dv, (du,dv) = uv1 - uv0;
+//   CadEdge:    C(s) = C_e(t0 + s (t1 - t0)),        C'(s) = (t1 - t0) C_e'(t).
+// EdgeCurve evaluates it (a SpaceCurve). An edge counts as curved when it is in
+// mesh.boundary.edges, unless (Options::detect_straight_edges) it is a straight segment with an
+// affine parametrisation: StraightUV on a planar face or along a ruling (u fixed on a cylinder,
+// cone or extrusion), or a CadEdge on a straight curve, confirmed at 7 samples to 1e-12 relative.
+//
+// Tet kinds (volume::TetKind). The faces of a tet are matched to mesh.boundary.faces by node set.
+//   Straight: no boundary face and no curved edge -> straight_tet_rule (tet_rule(q) mapped).
+//   FaceCone: exactly one boundary face, and none of the three edges at the opposite vertex
+//             curved -> one cone per cell of the face, apex at the opposite vertex (paper Eq. 1).
+//   Split:    anything else -> four cones from an interior point m, one over each face oriented
+//             outward from the tet: a boundary face by its cells, an interior face with curved
+//             edges by the BlendedTriangle of its curved edges, a straight face flat.
+// Faces of a positively oriented tet (v0..v3), outward: (1,2,3), (0,3,2), (0,1,3), (0,2,1).
+// Since each face's geometry is canonical (cells, or the edge blend of its edges, which for one
+// curved edge is the ruled surface the paper's cones give), neighbours agree on shared faces and
+// the choice between FaceCone and Split does not change the tet's geometry.
+//
+// Split point m. j = (F_xi x F_eta).(F - m) is affine in m, so each base is sampled once (at
+// validity_points of Options::validity_order) and candidates cost a dot product per sample. The
+// vertex centroid is taken when every cone's min ratio (min j / mean |j|) is >= accept_ratio;
+// otherwise the best (largest smallest ratio over the four cones) of: the centroid, the interior
+// barycentric lattices of denominators 8 and 12, points of the tet's curved edges (s = 1/4, 1/2,
+// 3/4) and boundary-cell centroids pulled towards the centroid by 2, 10, 25, 50 %, then a compass
+// search from the best of these within the bounding box of the vertices and those points.
+// A tet with no valid decomposition (FaceCone cones not all valid, or no split point found) is
+// invalid: it is reported, and its rule is never returned (throws). So is a tet
+// on the wrong side of one of its boundary faces (the face's node order, outward from the
+// domain, is not the tet's outward order): reported with min ratio <= -1, no search.
+//
+// Not yet: an edge curve is one piece (EdgeCurveSpec has no GS-point chain or s_k splits); when
+// it gets them, a blended face must be cut where each s_k split is met (DESIGN §3).
+//
+// Validity: every 3D cell (cone, or a straight tet: det of its affine map, ratio +-1) is sampled
+// as quad::validity does at validity_order; surface cells by quad::orientation.
+//
+// Lifetimes and threads: the Model and the VolumeMesh must outlive the ElementRules (cells point
+// into the model's geometry; straight tets read the mesh). Construction is single-threaded;
+// afterwards every const member is thread-safe (the caches are mutex-guarded) and deterministic:
+// the same input gives bitwise the same rules. Nothing prints. Bad input throws
+// Error(BadInput), an invalid tet's rule Error(MeshingFailure).
+#pragma once
+
+#include <array>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <utility>
+#include <vector>
+
+#include "mesh/cad/model.hpp"
+#include "mesh/surface/boundary_mesh.hpp"
+#include "mesh/volume/volume_mesh.hpp"
+#include "quadrature/cells.hpp"
+
+namespace nefem::quad {
+
+/// The canonical curve of a boundary mesh edge. Holds pointers into the model's geometry.
+class EdgeCurve final : public SpaceCurve {
+ public:
+  /// Throws Error(BadInput) on a bad face or edge index, a degenerate CAD edge, or a CubicUV spec
+  /// (edge specs carry no control points yet).
+  EdgeCurve(const cad::Model& model, const surface::EdgeCurveSpec& spec);
+  cad::CurvePoint eval(double s) const override;
+  /// A straight segment with an affine parametrisation (see the header comment).
+  bool straight() const;
+  const surface::EdgeCurveSpec& spec() const { return spec_; }
+
+ private:
+  surface::EdgeCurveSpec spec_;
+  const cad::FaceGeometry* face_ = nullptr;
+  const cad::CurveGeometry* curve_ = nullptr;
+};
+
+/// The surface cell of a cell spec: CadEdge sides follow uses[use].pcurve over [t0, t1], CubicUV
+/// sides are Bezier cubics. Throws Error(BadInput) on bad indices or a use on another face.
+SurfaceCell make_cell(const cad::Model& model, const surface::CellSpec& spec,
+                      double tol = SurfaceCell::kDefaultTol);
+
+struct ElementRulesOptions {
+  int validity_order = 8;                 ///< sampling order of the validity checks
+  bool detect_straight_edges = true;      ///< straight boundary edges do not count as curved
+  double accept_ratio = 0.1;              ///< centroid accepted as split point above this ratio
+  double endpoint_tol = 1e-7;             ///< edge curve ends vs nodes, relative to the model size
+};
+
+struct ElementValidity {
+  std::vector<JacobianReport> tets;  ///< per tet: min ratio over its cells, samples summed
+  int cells = 0;                     ///< 3D cells checked (a straight tet counts as one)
+  int negative_cells = 0;            ///< 3D cells with a sample j <= 0
+  int invalid_tets = 0;
+  double min_ratio = 1;              ///< over all 3D cells
+  int surface_cells = 0;
+  int negative_surface_cells = 0;    ///< boundary cells not positively oriented in (u,v)
+  double min_surface_ratio = 1;
+  bool valid() const { return negative_cells == 0 && invalid_tets == 0 && negative_surface_cells == 0; }
+};
+
+struct TetKindCounts {
+  int straight = 0, face_cone = 0, split = 0;
+};
+
+class ElementRules {
+ public:
+  ElementRules(const cad::Model& model, const volume::VolumeMesh& mesh, const ElementRulesOptions& options = {});
+  ~ElementRules();
+  ElementRules(ElementRules&&) noexcept;
+  ElementRules& operator=(ElementRules&&) noexcept;
+
+  int num_tets() const { return static_cast<int>(tets_.size()); }
+  int num_boundary_faces() const { return static_cast<int>(face_cells_.size()); }
+  volume::TetKind kind(int tet) const { return tets_.at(tet).kind; }
+  bool valid(int tet) const { return tets_.at(tet).valid; }
+  /// The tet's 3D cells (empty for a straight tet).
+  const std::vector<ConeCell>& cones(int tet) const { return tets_.at(tet).cones; }
+  /// The apex m of a Split tet's four cones.
+  std::optional<Vec3> split_point(int tet) const;
+  /// Whether the mesh edge (a, b) counts as curved.
+  bool curved_edge(int a, int b) const;
+  /// The boundary face on the tet's local face i (opposite vertex i), or -1.
+  int boundary_face(int tet, int local_face) const { return tets_.at(tet).faces[local_face]; }
+  const std::vector<SurfaceCell>& face_cells(int face) const { return face_cells_.at(face); }
+
+  /// Physical points and (positive) weights. Curved tets are cached per (tet, order); straight
+  /// ones are mapped on each call. Throws Error(MeshingFailure) for an invalid tet or if a weight
+  /// comes out non-positive.
+  VolumeRule element_rule(int tet, int order) const;
+  /// The same without touching the cache.
+  VolumeRule compute_element_rule(int tet, int order) const;
+  /// Union of the face's cells' surface rules, with exact outward normals; cached.
+  FaceRule boundary_face_rule(int face, int order) const;
+
+  const ElementValidity& validity() const { return validity_; }
+  TetKindCounts counts() const { return counts_; }
+  /// Reference rules of one order (cached).
+  const CellRules& rules(int order) const;
+
+ private:
+  struct Tet {
+    volume::TetKind kind = volume::TetKind::Straight;
+    bool valid = true;
+    int bad = 0;  // invalid 3D cells
+    std::array<int, 4> faces{-1, -1, -1, -1};
+    std::vector<ConeCell> cones;
+    std::optional<Vec3> m;
+  };
+  struct Cache;
+  std::array<Vec3, 4> vertices(int tet) const;
+  std::vector<ConeCell> split_cones(int tet, const Tet& t, const Vec3& m) const;
+  void build_split(int tet, Tet& t, JacobianReport& report, bool search);
+
+  const volume::VolumeMesh* mesh_ = nullptr;
+  ElementRulesOptions options_;
+  double endpoint_tol_ = 0;
+  std::map<std::pair<int, int>, std::shared_ptr<const EdgeCurve>> curved_;
+  std::vector<std::vector<SurfaceCell>> face_cells_;
+  std::vector<Tet> tets_;
+  ElementValidity validity_;
+  TetKindCounts counts_;
+  std::unique_ptr<Cache> cache_;
+};
+
+/// Sum of every element rule's weights (throws for an invalid tet; does not fill the cache).
+double total_volume(const ElementRules& rules, int order);
+/// Sum of every boundary face rule's weights.
+double total_area(const ElementRules& rules, int order);
+
+}  // namespace nefem::quad

@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Quadrature on exact geometry: meshes each model coarsely (about 10 elements across), then
+# `nefem verify` at increasing order. Prints markdown tables (docs/RESULTS.md, issue 4).
+# Usage: scripts/quadrature_study.sh [build/bin/nefem] [out-dir]
+set -euo pipefail
+NEFEM=${1:-build/bin/nefem}
+OUT=${2:-results/quadrature}
+CAD=$(dirname "$0")/../tests/data/cad
+mkdir -p "$OUT"
+# model, size (about a tenth of the model's extent)
+MODELS=(
+  "builtin:sphere 0.2"
+  "builtin:torus 0.28"
+  "$CAD/cylinder.brep 30"
+  "$CAD/cone.brep 30"
+  "$CAD/torus.brep 80"
+  "$CAD/sphere_bspline.brep 1.4"
+  "$CAD/plate_six_holes.stp 18"
+)
+ORDERS="2 4 6 8 10 12 16 20 24"
+field() { sed -n "s/.*\"$1\": \([^,}]*\).*/\1/p" | head -1; }
+echo "| model | H | tets | curved | straight-mesh vol. err | order | vol. rel. err | area rel. err | flux rel. err | min J ratio |"
+echo "|---|---|---|---|---|---|---|---|---|---|"
+for entry in "${MODELS[@]}"; do
+  set -- $entry
+  model=$1 size=$2
+  name=$(basename "$model" | sed 's/builtin://')
+  mesh="$OUT/$name.nefem.h5"
+  "$NEFEM" mesh "$model" --size "$size" -o "$mesh" --json --quiet > "$OUT/$name.mesh.json"
+  tets=$(python3 -c "import json;d=json.load(open('$OUT/$name.mesh.json'));print(d['volume']['tets'],d['volume']['curved_tets'])")
+  for q in $ORDERS; do
+    "$NEFEM" verify "$mesh" --order "$q" --json --quiet > "$OUT/$name.verify.$q.json"
+    python3 - "$OUT/$name.verify.$q.json" "$name" "$size" "$tets" "$q" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+tets, curved = sys.argv[4].split()
+print(f"| {sys.argv[2]} | {sys.argv[3]} | {tets} | {curved} | {d['volume']['straight_rel_error']:.2e} | {sys.argv[5]} | "
+      f"{d['volume']['rel_error']:.1e} | {d['area']['rel_error']:.1e} | {d['flux']['rel_error']:.1e} | {d['jacobians']['min_ratio']:.2g} |")
+PY
+  done
+done

@@ -1,0 +1,84 @@
+// apps: `nefem mesh` then `nefem verify` end to end, and their errors.
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "tests/support/cad_files.hpp"
+#include "tests/support/run_cli.hpp"
+
+using nefem::test::run_cli;
+using Catch::Matchers::Contains;
+namespace fs = std::filesystem;
+
+namespace {
+std::string tmp(const std::string& name) { return (fs::temp_directory_path() / ("nefem_cli_" + name)).string(); }
+std::string bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+}  // namespace
+
+TEST_CASE("mesh then verify builtin:sphere: exact volume, area and flux", "[cli][mesh][verify]") {
+  const std::string out = tmp("sphere.nefem.h5");
+  const auto m = run_cli("mesh builtin:sphere --size 0.5 --order 4 -o " + out + " --json --quiet");
+  INFO(m.err);
+  REQUIRE(m.code == 0);
+  const auto jm = nlohmann::json::parse(m.out);
+  CHECK(jm["validity"]["negative_jacobian_cells"] == 0);
+  CHECK(jm["validity"]["conforming"] == true);
+  CHECK(jm["volume"]["curved_tets"].get<int>() > 0);
+  CHECK(jm["nefem_surface"]["area_rel_error"].get<double>() <= 1e-10);
+  for (const char* k : {"cad", "surface", "remesh", "layer", "interior", "quadrature", "total"}) CHECK(jm["timings"].contains(k));
+  const auto v = run_cli("verify " + out + " --json --quiet");
+  INFO(v.err);
+  REQUIRE(v.code == 0);
+  const auto jv = nlohmann::json::parse(v.out);
+  CHECK(jv["volume"]["rel_error"].get<double>() <= 1e-12);
+  CHECK(jv["area"]["rel_error"].get<double>() <= 1e-12);
+  CHECK(jv["flux"]["rel_error"].get<double>() <= 1e-12);
+  CHECK(jv["volume"]["straight_rel_error"].get<double>() > 1e-3);  // the straight mesh is visibly off
+  CHECK(jv["jacobians"]["negative"] == 0);
+  fs::remove(out);
+}
+
+TEST_CASE("mesh writes byte-identical files for the same command", "[cli][mesh][determinism]") {
+  const std::string a = tmp("det_a.nefem.h5"), b = tmp("det_b.nefem.h5");
+  REQUIRE(run_cli("mesh builtin:torus --size 0.2 -o " + a + " --quiet").code == 0);
+  REQUIRE(run_cli("mesh builtin:torus --size 0.2 -o " + b + " --quiet").code == 0);
+  CHECK(bytes(a) == bytes(b));
+  CHECK(!bytes(a).empty());
+  fs::remove(a);
+  fs::remove(b);
+}
+
+TEST_CASE("mesh and verify reject bad usage and bad input with one clear line", "[cli][mesh][verify]") {
+  const std::string corrupt = tmp("corrupt.nefem.h5");
+  std::ofstream(corrupt) << "not an hdf5 file";
+  struct Case {
+    std::string args;
+    int code;
+    std::string mentions;
+  };
+  const std::vector<Case> cases = {
+      {"mesh builtin:sphere --size -1 -o " + tmp("x.nefem.h5"), 2, "size"},
+      {"mesh builtin:sphere --size 0.5", 2, "output"},
+      {"mesh builtin:sphere --size 0.5 --stage foo -o " + tmp("x.nefem.h5"), 2, "--stage"},
+      {"mesh builtin:sphere -o " + tmp("x.nefem.h5"), 2, "--size"},
+      {"mesh builtin:nope --size 1 -o " + tmp("x.nefem.h5"), 3, "builtin:nope"},
+      {"mesh builtin:sphere --size 0.5 --spacing /nonexistent.json -o " + tmp("x.nefem.h5"), 3, "/nonexistent.json"},
+      {"verify /nonexistent.nefem.h5", 3, "/nonexistent.nefem.h5"},
+      {"verify " + corrupt, 3, corrupt},
+  };
+  for (const auto& c : cases) {
+    INFO("nefem " << c.args);
+    const auto r = run_cli(c.args + " --quiet");
+    INFO("stderr: " << r.err);
+    CHECK(r.code == c.code);
+    CHECK(r.out.empty());
+    CHECK_THAT(r.err, Contains(c.mentions));
+  }
+  CHECK_FALSE(fs::exists(tmp("x.nefem.h5")));
+  fs::remove(corrupt);
+}

@@ -1,0 +1,77 @@
+#include "verification/verify.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "mesh/volume/metrics.hpp"
+#include "quadrature/element_rules.hpp"
+
+namespace nefem::verification {
+namespace {
+
+double rel(double a, double b) { return std::abs(a - b) / std::max(std::abs(b), 1e-300); }
+
+// The test field and its divergence, in scaled coordinates.
+struct Field {
+  Vec3 lo;
+  double L;
+  Vec3 F(const Vec3& x) const {
+    const Vec3 p = (x - lo) / L;
+    return {std::sin(p.x()) * p.y() * p.y(), std::cos(p.y()) * p.z(), p.x() * p.y() * p.z() * p.z() * p.z()};
+  }
+  double div(const Vec3& x) const {
+    const Vec3 p = (x - lo) / L;
+    return (std::cos(p.x()) * p.y() * p.y() - std::sin(p.y()) * p.z() + 3 * p.x() * p.y() * p.z() * p.z()) / L;
+  }
+};
+
+}  // namespace
+
+VerifyReport verify(const cad::Model& model, const volume::VolumeMesh& mesh, const VerifyOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  VerifyReport r;
+  r.order = opt.order;
+  r.conformity = volume::check_conformity(mesh);
+  const quad::ElementRules rules(model, mesh);
+  const auto& v = rules.validity();
+  r.negative_cells = v.negative_cells + v.negative_surface_cells;
+  r.invalid_tets = v.invalid_tets;
+  r.min_jacobian_ratio = v.min_ratio;
+  const auto counts = rules.counts();
+  r.straight_tets = counts.straight;
+  r.face_cone_tets = counts.face_cone;
+  r.split_tets = counts.split;
+
+  const Field field{model.bbox().lo, model.bbox().max_extent()};
+  // Kahan-free but ordered sums: deterministic, and the weights are all positive.
+  for (int t = 0; t < rules.num_tets(); ++t) {
+    if (!rules.valid(t)) continue;
+    const quad::VolumeRule q = rules.element_rule(t, opt.order);
+    for (std::size_t i = 0; i < q.size(); ++i) {
+      r.volume_nefem += q.weights[i];
+      r.flux_volume += q.weights[i] * field.div(q.points[i]);
+    }
+    r.volume_points += q.size();
+  }
+  for (int f = 0; f < rules.num_boundary_faces(); ++f) {
+    const quad::FaceRule q = rules.boundary_face_rule(f, opt.order);
+    for (std::size_t i = 0; i < q.size(); ++i) {
+      r.area_nefem += q.weights[i];
+      r.flux_surface += q.weights[i] * field.F(q.points[i]).dot(q.normals[i]);
+    }
+    r.surface_points += q.size();
+  }
+  r.volume_exact = model.reference().volume;
+  r.area_exact = model.reference().area;
+  r.volume_rel_error = rel(r.volume_nefem, r.volume_exact);
+  r.area_rel_error = rel(r.area_nefem, r.area_exact);
+  r.volume_straight = volume::straight_volume(mesh.boundary.nodes, mesh.tets);
+  r.volume_straight_rel_error = rel(r.volume_straight, r.volume_exact);
+  r.flux_rel_error = std::abs(r.flux_volume - r.flux_surface) /
+                     std::max({std::abs(r.flux_volume), std::abs(r.flux_surface), 1e-300});
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+}  // namespace nefem::verification

@@ -1,0 +1,44 @@
+// nefem — verification of a NEFEM mesh's geometry (`nefem verify`, DESIGN.md §7).
+//
+// volume: sum of the element rules' weights against the exact domain volume (and, for contrast,
+//         the straight-sided mesh's volume);
+// area:   sum of the boundary-face rules' weights against the exact B-rep area;
+// flux:   the divergence theorem, int_V div F dV = int_dV F.n dA, for the smooth non-polynomial
+//         field F = (sin X * Y^2, cos(Y) * Z, X * Y * Z^3) in scaled coordinates
+//         (X, Y, Z) = (x - lo) / L, with lo the bounding box's low corner and L its largest
+//         extent; relative error |V - S| / max(|V|, |S|);
+// jacobians: negative 3D cells and the minimum of det / mean |det| over all cells;
+// conformity of the tets with the boundary faces.
+#pragma once
+
+#include <string>
+
+#include "mesh/cad/model.hpp"
+#include "mesh/volume/conformity.hpp"
+#include "mesh/volume/volume_mesh.hpp"
+
+namespace nefem::verification {
+
+struct VerifyOptions {
+  int order = 20;  ///< quadrature order: flux of the test field reaches round-off near 20
+};
+
+struct VerifyReport {
+  int order = 0;
+  double volume_exact = 0, volume_nefem = 0, volume_rel_error = 0;
+  double volume_straight = 0, volume_straight_rel_error = 0;
+  double area_exact = 0, area_nefem = 0, area_rel_error = 0;
+  double flux_volume = 0, flux_surface = 0, flux_rel_error = 0;
+  int negative_cells = 0, invalid_tets = 0;
+  double min_jacobian_ratio = 0;
+  int straight_tets = 0, face_cone_tets = 0, split_tets = 0;
+  std::size_t volume_points = 0, surface_points = 0;
+  volume::ConformityReport conformity;
+  double seconds = 0;
+};
+
+/// Throws Error(MeshingFailure) only for an invalid tet whose rule cannot be built; the report
+/// otherwise records what failed.
+VerifyReport verify(const cad::Model& model, const volume::VolumeMesh& mesh, const VerifyOptions& options = {});
+
+}  // namespace nefem::verification
