@@ -1,5 +1,5 @@
 // nefem mesh MODEL --size H [--spacing F] [--farfield box:K|sphere:K] [--growth G] [--order Q]
-//            [--baseline] [--stage surface|volume] -o OUT.nefem.h5 [--json]
+//            [--baseline] [--stage surface|volume] -o OUT.nefem.h5 [--msh FILE] [--json]
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -10,7 +10,9 @@
 #include "apps/common.hpp"
 #include "core/error.hpp"
 #include "mesh/cad/distance.hpp"
+#include "mesh/io/msh.hpp"
 #include "mesh/io/nefem_file.hpp"
+#include "mesh/io/xdmf.hpp"
 #include "mesh/surface/standard_mesh.hpp"
 #include "mesh/volume/conformity.hpp"
 #include "mesh/volume/metrics.hpp"
@@ -25,6 +27,7 @@ struct MeshOptions {
   int order = 0;
   bool baseline = false, json = false, quiet = false;
   std::string command_line;
+  std::string msh_file;  // --msh FILE: also a Gmsh 4.1 export
 };
 
 std::vector<std::array<int, 3>> triangles(const surface::BoundaryMesh& b) {
@@ -102,6 +105,8 @@ int run_mesh(const MeshOptions& o) {
     rules_holder = std::make_unique<quad::ElementRules>(model, vm);
     const auto& v = rules_holder->validity();
     if (v.invalid_tets == 0 || attempt == 3 || o.stage == "surface") break;
+    // Sizes are taken from the spacing as it was, so each pass halves h at most once locally.
+    std::vector<surface::PointSource> sources;
     for (int t = 0; t < rules_holder->num_tets(); ++t) {
       if (rules_holder->valid(t)) continue;
       Vec3 c = Vec3::Zero();
@@ -111,9 +116,10 @@ int run_mesh(const MeshOptions& o) {
         for (int k = i + 1; k < 4; ++k)
           lmax = std::max(lmax, (vm.boundary.nodes[vm.tets[t][i]] - vm.boundary.nodes[vm.tets[t][k]]).norm());
       }
-      h->add(surface::PointSource{c, 0.5 * (*h)(c), lmax, 2.0});
-      ++refinements;
+      sources.push_back(surface::PointSource{c, 0.5 * (*h)(c), lmax, 2.0});
     }
+    for (const auto& ps : sources) h->add(ps);
+    refinements += static_cast<int>(sources.size());
   }
   j["refined_tets"] = refinements;
   timings["surface"] = progress.lap();
@@ -180,6 +186,15 @@ int run_mesh(const MeshOptions& o) {
   file.provenance.input_hash = o.model.rfind("builtin:", 0) == 0 ? io::fnv1a64_hex(o.model) : io::hash_file(o.model);
   file.provenance.options = o.command_line;
   io::write(file, o.output);
+  // Exports of the straight mesh: the XDMF sidecar (always) and, with --msh, Gmsh 4.1.
+  j["xdmf"] = io::write_xdmf(file, o.output);
+  progress.say("done", "wrote " + j["xdmf"].get<std::string>());
+  j["msh"] = nullptr;
+  if (!o.msh_file.empty()) {
+    io::write_msh(file, o.msh_file);
+    j["msh"] = o.msh_file;
+    progress.say("done", "wrote " + o.msh_file);
+  }
   timings["write"] = progress.lap();
   timings["total"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   j["timings"] = timings;
@@ -219,6 +234,7 @@ void register_mesh(CLI::App& app, Commands& cmds) {
   sub->add_flag("--baseline", o->baseline, "report the standard Gmsh mesh's figures too");
   sub->add_option("--stage", o->stage, "surface or volume (default volume)");
   sub->add_option("-o,--output", o->output, "output .nefem.h5 file")->required();
+  sub->add_option("--msh", o->msh_file, "also write the straight mesh as a Gmsh 4.1 .msh file");
   sub->add_flag("--json", o->json, "print one JSON object on stdout");
   sub->add_flag("--quiet", o->quiet, "no progress on stderr");
   sub->callback([o, &cmds, sub] {
@@ -226,7 +242,8 @@ void register_mesh(CLI::App& app, Commands& cmds) {
     for (const auto* opt : sub->get_options())
       // The output path and display flags are not inputs: the same mesh gives the same bytes.
       if (opt->count() > 0 && !opt->get_name().empty() && opt->get_name() != "--help" &&
-          opt->get_name() != "--output" && opt->get_name() != "--json" && opt->get_name() != "--quiet")
+          opt->get_name() != "--output" && opt->get_name() != "--json" && opt->get_name() != "--quiet" &&
+          opt->get_name() != "--msh")
         o->command_line += (o->command_line.empty() ? "" : " ") + opt->get_name() + "=" + opt->as<std::string>();
     cmds.run = [o] { return run_mesh(*o); };
   });

@@ -26,6 +26,17 @@ struct Field {
   }
 };
 
+// Neumaier's compensated sum: millions of terms stay at round-off of the total.
+struct Sum {
+  double s = 0, c = 0;
+  void add(double x) {
+    const double t = s + x;
+    c += std::abs(s) >= std::abs(x) ? (s - t) + x : (x - t) + s;
+    s = t;
+  }
+  double value() const { return s + c; }
+};
+
 }  // namespace
 
 VerifyReport verify(const cad::Model& model, const volume::VolumeMesh& mesh, const VerifyOptions& opt) {
@@ -44,24 +55,29 @@ VerifyReport verify(const cad::Model& model, const volume::VolumeMesh& mesh, con
   r.split_tets = counts.split;
 
   const Field field{model.bbox().lo, model.bbox().max_extent()};
-  // Kahan-free but ordered sums: deterministic, and the weights are all positive.
+  // Compensated sums in a fixed order: deterministic and at round-off of the totals.
+  Sum vol, fv, area, fs;
   for (int t = 0; t < rules.num_tets(); ++t) {
     if (!rules.valid(t)) continue;
-    const quad::VolumeRule q = rules.element_rule(t, opt.order);
+    const quad::VolumeRule q = rules.compute_element_rule(t, opt.order);
     for (std::size_t i = 0; i < q.size(); ++i) {
-      r.volume_nefem += q.weights[i];
-      r.flux_volume += q.weights[i] * field.div(q.points[i]);
+      vol.add(q.weights[i]);
+      fv.add(q.weights[i] * field.div(q.points[i]));
     }
     r.volume_points += q.size();
   }
   for (int f = 0; f < rules.num_boundary_faces(); ++f) {
     const quad::FaceRule q = rules.boundary_face_rule(f, opt.order);
     for (std::size_t i = 0; i < q.size(); ++i) {
-      r.area_nefem += q.weights[i];
-      r.flux_surface += q.weights[i] * field.F(q.points[i]).dot(q.normals[i]);
+      area.add(q.weights[i]);
+      fs.add(q.weights[i] * field.F(q.points[i]).dot(q.normals[i]));
     }
     r.surface_points += q.size();
   }
+  r.volume_nefem = vol.value();
+  r.flux_volume = fv.value();
+  r.area_nefem = area.value();
+  r.flux_surface = fs.value();
   r.volume_exact = model.reference().volume;
   r.area_exact = model.reference().area;
   r.volume_rel_error = rel(r.volume_nefem, r.volume_exact);
