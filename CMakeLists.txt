@@ -1,4 +1,12 @@
 cmake_minimum_required(VERSION 3.25)
+# deal.II (solver_bridge only) must be found before project(): deal_ii_initialize_cached_variables
+# seeds the cached build type, compiler and flags (DESIGN.md §9). It would default the build type
+# to Debug (the Debian package has both flavours), so Release is cached first.
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+find_package(deal.II 9.4 REQUIRED HINTS /usr/share/cmake/deal.II)
+deal_ii_initialize_cached_variables()
 project(nefem VERSION 0.1.0 LANGUAGES CXX)
 
 # C++20 for the library and the tool; the deal.II bridge (added later) compiles as C++17.
@@ -42,8 +50,13 @@ file(GLOB NEFEM_VOLUME_SOURCES CONFIGURE_DEPENDS mesh/volume/*.cpp)
 file(GLOB NEFEM_QUAD_SOURCES CONFIGURE_DEPENDS quadrature/*.cpp)
 file(GLOB NEFEM_IO_SOURCES CONFIGURE_DEPENDS mesh/io/*.cpp)
 file(GLOB NEFEM_VERIFICATION_SOURCES CONFIGURE_DEPENDS verification/*.cpp)
+# The bridge's C++20 half (it fills solver_bridge/bridge.hpp's plain Mesh); dealii_*.cpp are the
+# C++17 deal.II half, in nefem_dealii below.
+file(GLOB NEFEM_BRIDGE_SOURCES CONFIGURE_DEPENDS solver_bridge/*.cpp)
+list(FILTER NEFEM_BRIDGE_SOURCES EXCLUDE REGEX "/dealii_[^/]*\\.cpp$")
 add_library(nefem SHARED ${NEFEM_CORE_SOURCES} ${NEFEM_CAD_SOURCES} ${NEFEM_SURFACE_SOURCES}
-  ${NEFEM_VOLUME_SOURCES} ${NEFEM_IO_SOURCES} ${NEFEM_QUAD_SOURCES} ${NEFEM_VERIFICATION_SOURCES})
+  ${NEFEM_VOLUME_SOURCES} ${NEFEM_IO_SOURCES} ${NEFEM_QUAD_SOURCES} ${NEFEM_VERIFICATION_SOURCES}
+  ${NEFEM_BRIDGE_SOURCES})
 add_library(nefem::nefem ALIAS nefem)
 target_include_directories(nefem PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
@@ -54,27 +67,45 @@ target_link_libraries(nefem PUBLIC Eigen3::Eigen PRIVATE
   TKShHealing TKOffset TKFillet TKXSBase TKSTEP TKSTEPBase TKSTEPAttr TKSTEP209 TKIGES
   ${GMSH_LIBRARY} nlohmann_json::nlohmann_json)
 target_include_directories(nefem SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS})
-target_link_libraries(nefem PRIVATE ${HDF5_C_LIBRARIES} MPI::MPI_C)
+find_package(ZLIB REQUIRED)
+target_link_libraries(nefem PRIVATE ${HDF5_C_LIBRARIES} MPI::MPI_C ZLIB::ZLIB)
 target_compile_options(nefem PRIVATE -Wall -Wextra)
 set_target_properties(nefem PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
 target_compile_definitions(nefem PRIVATE NEFEM_VERSION="${PROJECT_VERSION}")
+
+# ---------------------------------------------------------------------------------------------
+# The deal.II bridge (solver_bridge/dealii_*.cpp): C++17, it includes only bridge.hpp and deal.II.
+# deal_ii_setup_target uses the plain target_link_libraries signature, so this target uses only
+# that; its link interface and its flags (-std=c++17, ...), which deal.II's macro makes PUBLIC,
+# are then cleared: nefem and deal.II are private to it, and C++20 targets can link it.
+file(GLOB NEFEM_DEALII_SOURCES CONFIGURE_DEPENDS solver_bridge/dealii_*.cpp)
+add_library(nefem_dealii SHARED ${NEFEM_DEALII_SOURCES})
+set_target_properties(nefem_dealii PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF
+  VERSION ${PROJECT_VERSION} SOVERSION 0)
+target_include_directories(nefem_dealii PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/nefem>)
+deal_ii_setup_target(nefem_dealii)
+target_link_libraries(nefem_dealii nefem)
+set_target_properties(nefem_dealii PROPERTIES INTERFACE_COMPILE_OPTIONS "" INTERFACE_COMPILE_DEFINITIONS ""
+  INTERFACE_LINK_LIBRARIES "")
 
 # ---------------------------------------------------------------------------------------------
 # The command line tool.
 file(GLOB NEFEM_APP_SOURCES CONFIGURE_DEPENDS apps/*.cpp)
 add_executable(nefem_cli ${NEFEM_APP_SOURCES})
 set_target_properties(nefem_cli PROPERTIES OUTPUT_NAME nefem)
-target_link_libraries(nefem_cli PRIVATE nefem nlohmann_json::nlohmann_json CLI11::CLI11)
+target_link_libraries(nefem_cli PRIVATE nefem nefem_dealii nlohmann_json::nlohmann_json CLI11::CLI11)
 target_compile_definitions(nefem_cli PRIVATE NEFEM_VERSION="${PROJECT_VERSION}")
 target_compile_options(nefem_cli PRIVATE -Wall -Wextra)
 set_target_properties(nefem_cli PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
 # ---------------------------------------------------------------------------------------------
 # Install and package export: find_package(nefem) gives nefem::nefem.
-install(TARGETS nefem nefem_cli EXPORT nefemTargets
+install(TARGETS nefem nefem_dealii nefem_cli EXPORT nefemTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY core mesh quadrature verification DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/nefem
+install(DIRECTORY core mesh quadrature solver_bridge verification DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/nefem
   FILES_MATCHING PATTERN "*.hpp")
 install(EXPORT nefemTargets NAMESPACE nefem:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/nefem)
 include(CMakePackageConfigHelpers)

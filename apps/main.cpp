@@ -17,6 +17,9 @@ int main(int argc, char** argv) {
   nefem::app::register_info(app, cmds);
   nefem::app::register_mesh(app, cmds);
   nefem::app::register_verify(app, cmds);
+  nefem::app::register_solve(app, cmds);
+  nefem::app::register_study(app, cmds);
+  nefem::app::register_render(app, cmds);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include "core/error.hpp"
 
@@ -255,6 +256,30 @@ const TriangleRule& CellRules::for_sides(const std::array<bool, 3>& curved) cons
   }
 }
 
+namespace {
+// The per-point loop of surface_rule: SurfaceCell::map() without dx/dxi, dx/deta, written in
+// place. uv_of(xi, eta) gives U and |det dU/d(xi,eta)| by map_uv()'s arithmetic, so the rule is
+// bitwise map()'s (bench/bench_quadrature.cpp times this loop against the bare evaluation).
+template <class UvOf>
+void fill_surface_rule(const SurfaceCell& cell, const TriangleRule& ref, FaceRule& out, UvOf&& uv_of) {
+  const cad::FaceGeometry& face = cell.face();
+  const double sigma = cell.sigma();
+  const std::size_t nq = ref.size();
+  out.points.resize(nq);
+  out.weights.resize(nq);
+  out.normals.resize(nq);
+  for (std::size_t q = 0; q < nq; ++q) {
+    const auto [uv, det] = uv_of(ref.points[q][0], ref.points[q][1]);
+    const cad::SurfacePoint sp = face.eval(uv);
+    const Vec3 n = sp.du.cross(sp.dv);
+    const double len = n.norm();
+    out.points[q] = sp.x;
+    out.weights[q] = ref.weights[q] * (det * len);
+    out.normals[q] = len > 0 ? Vec3(sigma / len * n) : Vec3::Zero();
+  }
+}
+}  // namespace
+
 FaceRule surface_rule(const SurfaceCell& cell, const CellRules& rules) {
   FaceRule out;
   if (cell.affine()) {
@@ -274,14 +299,21 @@ FaceRule surface_rule(const SurfaceCell& cell, const CellRules& rules) {
     return out;
   }
   const TriangleRule& ref = rules.for_cell(cell);
-  out.points.reserve(ref.size());
-  out.weights.reserve(ref.size());
-  out.normals.reserve(ref.size());
-  for (std::size_t q = 0; q < ref.size(); ++q) {
-    const CellPoint p = cell.map(ref.points[q][0], ref.points[q][1]);
-    out.points.push_back(p.x);
-    out.weights.push_back(ref.weights[q] * p.area_density);
-    out.normals.push_back(p.normal);
+  if (cell.curved_sides() == 0) {
+    // map_uv() of a cell with straight sides: U(l) = sum_i l_i U_i, constant Jacobian.
+    const Vec2 &u0 = cell.corner(0), &u1 = cell.corner(1), &u2 = cell.corner(2);
+    Mat2 jac;
+    jac.col(0) = u1 - u0;
+    jac.col(1) = u2 - u0;
+    const double det = std::abs(jac.determinant());
+    fill_surface_rule(cell, ref, out, [&](double xi, double eta) {
+      return std::pair<Vec2, double>(Vec2((1 - xi - eta) * u0 + xi * u1 + eta * u2), det);
+    });
+  } else {
+    fill_surface_rule(cell, ref, out, [&](double xi, double eta) {
+      const UvMap m = cell.map_uv(xi, eta);
+      return std::pair<Vec2, double>(m.uv, std::abs(m.jac.determinant()));
+    });
   }
   return out;
 }
@@ -388,8 +420,11 @@ ConeBasePoint ConeCell::base_point(double xi, double eta) const {
     return {t->x[0] + xi * e0 + eta * e1, e0, e1};
   }
   if (const auto* b = std::get_if<BlendedTriangle>(&base)) return b->map(xi, eta);
-  const CellPoint p = std::get<SurfaceCell>(base).map(xi, eta);
-  return {p.x, p.dxi, p.deta};
+  // SurfaceCell::map() without the normal and area density (not needed for a cone).
+  const SurfaceCell& cell = std::get<SurfaceCell>(base);
+  const UvMap m = cell.map_uv(xi, eta);
+  const cad::SurfacePoint sp = cell.face().eval(m.uv);
+  return {sp.x, sp.du * m.jac(0, 0) + sp.dv * m.jac(1, 0), sp.du * m.jac(0, 1) + sp.dv * m.jac(1, 1)};
 }
 
 Vec3 ConeCell::map(double xi, double eta, double theta) const {

@@ -264,7 +264,7 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
       for (const auto& cell : face_cells_[t.faces[opposite]]) t.cones.push_back(ConeCell{cell, apex});
       t.bad = check_cones(t.cones, check, report);
       t.valid = t.bad == 0;
-    } else {
+    } else if (misoriented || !options_.vertex_cones || !build_vertex_cone(tet, t, report)) {
       build_split(tet, t, report, !misoriented);
     }
     if (misoriented) {
@@ -292,33 +292,63 @@ bool ElementRules::curved_edge(int a, int b) const { return curved_.count(surfac
 
 std::optional<Vec3> ElementRules::split_point(int tet) const { return tets_.at(tet).m; }
 
-std::vector<ConeCell> ElementRules::split_cones(int tet, const Tet& t, const Vec3& m) const {
+void ElementRules::face_cones(int tet, const Tet& t, int i, const Vec3& apex, std::vector<ConeCell>& cones) const {
   const auto& v = mesh_->tets[tet];
   const auto& x = mesh_->boundary.nodes;
-  std::vector<ConeCell> cones;
-  for (int i = 0; i < 4; ++i) {
-    const int bf = t.faces[i];
-    if (bf >= 0) {
-      for (const auto& cell : face_cells_[bf]) cones.push_back(ConeCell{cell, m});
-      continue;
-    }
-    const std::array<int, 3> f = {v[kFaces[i][0]], v[kFaces[i][1]], v[kFaces[i][2]]};
-    const std::array<Vec3, 3> corners = {x[f[0]], x[f[1]], x[f[2]]};
-    std::array<BlendSide, 3> sides;
-    bool curved = false;
-    for (int k = 0; k < 3; ++k) {
-      const int a = f[k], b = f[(k + 1) % 3];
-      const auto it = curved_.find(surface::edge_key(a, b));
-      if (it == curved_.end()) continue;
-      sides[k] = BlendSide{it->second, a > b};
-      curved = true;
-    }
-    if (curved)
-      cones.push_back(ConeCell{BlendedTriangle(corners, sides, endpoint_tol_), m});
-    else
-      cones.push_back(ConeCell{FlatTriangle{corners}, m});
+  const int bf = t.faces[i];
+  if (bf >= 0) {
+    for (const auto& cell : face_cells_[bf]) cones.push_back(ConeCell{cell, apex});
+    return;
   }
+  const std::array<int, 3> f = {v[kFaces[i][0]], v[kFaces[i][1]], v[kFaces[i][2]]};
+  const std::array<Vec3, 3> corners = {x[f[0]], x[f[1]], x[f[2]]};
+  std::array<BlendSide, 3> sides;
+  bool curved = false;
+  for (int k = 0; k < 3; ++k) {
+    const int a = f[k], b = f[(k + 1) % 3];
+    const auto it = curved_.find(surface::edge_key(a, b));
+    if (it == curved_.end()) continue;
+    sides[k] = BlendSide{it->second, a > b};
+    curved = true;
+  }
+  if (curved)
+    cones.push_back(ConeCell{BlendedTriangle(corners, sides, endpoint_tol_), apex});
+  else
+    cones.push_back(ConeCell{FlatTriangle{corners}, apex});
+}
+
+std::vector<ConeCell> ElementRules::split_cones(int tet, const Tet& t, const Vec3& m) const {
+  std::vector<ConeCell> cones;
+  for (int i = 0; i < 4; ++i) face_cones(tet, t, i, m, cones);
   return cones;
+}
+
+bool ElementRules::build_vertex_cone(int tet, Tet& t, JacobianReport& report) {
+  const auto& v = mesh_->tets[tet];
+  const CellRules& check = rules(options_.validity_order);
+  // Vertices opposite a boundary face first: that is the paper's case when it applies.
+  std::array<int, 4> order{0, 1, 2, 3};
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return (t.faces[a] >= 0) > (t.faces[b] >= 0); });
+  for (int i : order) {
+    bool ruled = true;  // every face through v_i is the cone from v_i over its opposite edge
+    for (int j = 0; j < 4 && ruled; ++j) {
+      if (j != i && curved_edge(v[i], v[j])) ruled = false;
+      if (j != i && t.faces[j] >= 0)
+        for (const auto& cell : face_cells_[t.faces[j]]) ruled = ruled && cell.face().is_planar();
+    }
+    if (!ruled) continue;
+    std::vector<ConeCell> cones;
+    face_cones(tet, t, i, mesh_->boundary.nodes[v[i]], cones);
+    JacobianReport r;
+    if (check_cones(cones, check, r) != 0) continue;
+    t.kind = TetKind::FaceCone;
+    t.cones = std::move(cones);
+    t.bad = 0;
+    t.valid = true;
+    report = r;
+    return true;
+  }
+  return false;
 }
 
 void ElementRules::build_split(int tet, Tet& t, JacobianReport& report, bool search) {
@@ -437,8 +467,9 @@ FaceRule ElementRules::boundary_face_rule(int face, int order) const {
     if (it != cache_->faces.end()) return it->second;
   }
   const CellRules& r = rules(order);
-  FaceRule out;
-  for (const auto& c : cells) out.append(surface_rule(c, r));
+  // One cell (the usual case) moves its rule in; more are appended.
+  FaceRule out = surface_rule(cells.front(), r);
+  for (std::size_t c = 1; c < cells.size(); ++c) out.append(surface_rule(cells[c], r));
   std::lock_guard<std::mutex> lock(cache_->mutex);
   return cache_->faces.emplace(key, std::move(out)).first->second;
 }

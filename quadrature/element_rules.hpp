@@ -12,6 +12,11 @@
 //   Straight: no boundary face and no curved edge -> straight_tet_rule (tet_rule(q) mapped).
 //   FaceCone: exactly one boundary face, and none of the three edges at the opposite vertex
 //             curved -> one cone per cell of the face, apex at the opposite vertex (paper Eq. 1).
+//             More generally (vertex cone): any tet with a vertex v such that no curved edge
+//             touches v and every boundary face through v is planar is the cone from v over
+//             its opposite face (cells, blend or flat): the faces through v are then ruled from
+//             v. This takes the tets at a sharp CAD edge (a planar cap and a curved side), which
+//             no single interior point can see. Their kind is FaceCone too.
 //   Split:    anything else -> four cones from an interior point m, one over each face oriented
 //             outward from the tet: a boundary face by its cells, an interior face with curved
 //             edges by the BlendedTriangle of its curved edges, a straight face flat.
@@ -84,6 +89,7 @@ SurfaceCell make_cell(const cad::Model& model, const surface::CellSpec& spec,
 
 struct ElementRulesOptions {
   int validity_order = 8;                 ///< sampling order of the validity checks
+  bool vertex_cones = true;               ///< try cones from a vertex before a Split
   bool detect_straight_edges = true;      ///< straight boundary edges do not count as curved
   double accept_ratio = 0.1;              ///< centroid accepted as split point above this ratio
   double endpoint_tol = 1e-7;             ///< edge curve ends vs nodes, relative to the model size
@@ -152,6 +158,11 @@ class ElementRules {
   struct Cache;
   std::array<Vec3, 4> vertices(int tet) const;
   std::vector<ConeCell> split_cones(int tet, const Tet& t, const Vec3& m) const;
+  /// Appends the cones from `apex` over the tet's local face i (its cells, blend or flat).
+  void face_cones(int tet, const Tet& t, int i, const Vec3& apex, std::vector<ConeCell>& cones) const;
+  /// Cones from one vertex over its opposite face, when every face through that vertex is ruled
+  /// from it (no curved edge at the vertex; boundary faces through it planar). True if valid.
+  bool build_vertex_cone(int tet, Tet& t, JacobianReport& report);
   void build_split(int tet, Tet& t, JacobianReport& report, bool search);
 
   const volume::VolumeMesh* mesh_ = nullptr;

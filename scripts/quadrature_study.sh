@@ -26,7 +26,10 @@ for entry in "${MODELS[@]}"; do
   model=$1 size=$2
   name=$(basename "$model" | sed 's/builtin://')
   mesh="$OUT/$name.nefem.h5"
-  "$NEFEM" mesh "$model" --size "$size" -o "$mesh" --json --quiet > "$OUT/$name.mesh.json"
+  if ! "$NEFEM" mesh "$model" --size "$size" -o "$mesh" --json --quiet > "$OUT/$name.mesh.json" 2> "$OUT/$name.mesh.err"; then
+    echo "| $name | $size | - | - | - | - | mesh failed: $(head -c 200 "$OUT/$name.mesh.err" | tr '|\n' '/ ') | | | |"
+    continue
+  fi
   tets=$(python3 -c "import json;d=json.load(open('$OUT/$name.mesh.json'));print(d['volume']['tets'],d['volume']['curved_tets'])")
   for q in $ORDERS; do
     "$NEFEM" verify "$mesh" --order "$q" --json --quiet > "$OUT/$name.verify.$q.json"

@@ -29,6 +29,10 @@ if(TARGET test_apps)
   add_dependencies(test_apps nefem_cli)
 endif()
 nefem_test_folder(io)
+nefem_test_folder(solver_bridge nefem_dealii nlohmann_json::nlohmann_json)
+if(TARGET test_solver_bridge)
+  add_dependencies(test_solver_bridge nefem_cli)
+endif()
 
 add_test(NAME "architecture: third-party headers only in their adapters"
   COMMAND ${PROJECT_SOURCE_DIR}/tests/architecture/check_includes.sh ${PROJECT_SOURCE_DIR})

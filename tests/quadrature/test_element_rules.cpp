@@ -457,6 +457,7 @@ TEST_CASE("Split tet with two boundary faces sharing a curved edge (the cylinder
   const bool detect = GENERATE(true, false);
   ElementRulesOptions options;
   options.detect_straight_edges = detect;
+  options.vertex_cones = false;  // this case tests the Split machinery
   const MeshBuilder b = corner.build(cyl);
   const ElementRules rules(cyl, b.mesh, options);
   INFO("ud " << corner.ud << " detect straight edges " << detect);
@@ -507,7 +508,9 @@ TEST_CASE("Split tet with one curved edge (the cylinder's rim): volume against a
   const int n2 = b.node(x2), n3 = b.node(x3);
   b.cad_edge(n0, n1, 0);
   b.tet(n0, n1, n2, n3);
-  const ElementRules rules(cyl, b.mesh);
+  ElementRulesOptions split_only;
+  split_only.vertex_cones = false;
+  const ElementRules rules(cyl, b.mesh, split_only);
   REQUIRE(rules.kind(0) == TetKind::Split);
   REQUIRE(rules.valid(0));
   const auto rim = [&](double s) {
@@ -535,9 +538,10 @@ TEST_CASE("Split point search: a curved edge bowing past the centroid (torus inn
   const cad::Model torus = cad::load_model("builtin:torus");
   const double d = 0.3, a = 0.05, c = 0.2;  // sagitta 0.6 (1 - cos d) = 0.027 < a
   const MeshBuilder b = torus_bowed_edge(torus, d, a, c);
-  ElementRulesOptions centroid_only;
+  ElementRulesOptions centroid_only, split_only;
   centroid_only.accept_ratio = -1e300;
-  const ElementRules at_centroid(torus, b.mesh, centroid_only), searched(torus, b.mesh);
+  centroid_only.vertex_cones = split_only.vertex_cones = false;
+  const ElementRules at_centroid(torus, b.mesh, centroid_only), searched(torus, b.mesh, split_only);
   const Vec3 centroid = 0.25 * (b.x(0) + b.x(1) + b.x(2) + b.x(3));
   CHECK((*at_centroid.split_point(0) - centroid).norm() == 0);
   CHECK_FALSE(at_centroid.valid(0));  // the centroid lies outside the curved tet
@@ -578,6 +582,7 @@ TEST_CASE("tets touching only straight boundary edges are straight and cost a st
   b.tet(n2, n3, n4, n0);  // fully interior
   ElementRulesOptions no_detect;
   no_detect.detect_straight_edges = false;
+  no_detect.vertex_cones = false;
   const ElementRules detect(cyl, b.mesh), plain(cyl, b.mesh, no_detect);
   CHECK(detect.kind(0) == TetKind::Straight);
   CHECK(detect.kind(1) == TetKind::Straight);
@@ -743,4 +748,22 @@ TEST_CASE("element rules are deterministic: rebuilt, cached and concurrent rules
       }
     }
   }
+}
+
+TEST_CASE("vertex cones take the cylinder's rim tets and agree with the Split volume",
+          "[quadrature][element][regression]") {
+  // Caught: tets at a sharp CAD edge (a planar cap and a curved side) that no interior point
+  // can see, so the Split failed on cone.brep's rim; the cone from the cap vertex is exact.
+  const cad::Model cyl = cad::load_model("builtin:cylinder");
+  CylinderCorner corner;
+  corner.ud = GENERATE(0.3, 0.55);
+  const MeshBuilder b = corner.build(cyl);
+  ElementRulesOptions split_only;
+  split_only.vertex_cones = false;
+  const ElementRules vertex(cyl, b.mesh), split(cyl, b.mesh, split_only);
+  INFO("ud " << corner.ud);
+  REQUIRE(vertex.valid(0));
+  CHECK(vertex.kind(0) == TetKind::FaceCone);
+  CHECK(split.kind(0) == TetKind::Split);
+  for (int q : {8, 12}) CHECK(rel(sum(vertex.element_rule(0, q).weights), sum(split.element_rule(0, q).weights)) < 1e-12);
 }

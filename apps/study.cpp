@@ -1,0 +1,121 @@
+// nefem study MODEL --problem poisson --degrees 1,2,3 --sizes H1,H2,H3 [--order Q] [--penalty G]
+//             [--preconditioner amg|ssor] [--no-baseline] [--neumann F1,F2] [--json]
+// Convergence study of the manufactured Poisson problem: NEFEM (exact geometry) and the
+// straight-sided baseline on the same Gmsh meshes (verification/poisson_study.hpp).
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+#include "apps/commands.hpp"
+#include "apps/common.hpp"
+#include "apps/poisson.hpp"
+#include "verification/poisson_study.hpp"
+
+namespace nefem::app {
+namespace {
+
+struct StudyArgs {
+  std::string model, problem = "poisson", preconditioner = "amg";
+  std::vector<int> degrees{1, 2, 3};
+  std::vector<double> sizes;
+  int order = 0;
+  double penalty = 10;
+  std::vector<int> neumann;
+  bool no_baseline = false, json = false, quiet = false;
+};
+
+nlohmann::json rows_json(const std::vector<verification::StudyRow>& rows) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& r : rows) {
+    nlohmann::json j = {{"h", r.h}, {"h_eff", r.h_eff}, {"degree", r.degree}, {"tets", r.tets}, {"dofs", r.dofs},
+                        {"l2_error", r.l2_error}, {"h1_error", r.h1_error}, {"iterations", r.iterations},
+                        {"seconds", r.seconds}};
+    j["rate_l2"] = r.rate_l2 ? nlohmann::json(*r.rate_l2) : nlohmann::json(nullptr);
+    j["rate_h1"] = r.rate_h1 ? nlohmann::json(*r.rate_h1) : nlohmann::json(nullptr);
+    a.push_back(j);
+  }
+  return a;
+}
+
+void print_rows(const char* title, const std::vector<verification::StudyRow>& rows) {
+  std::printf("%s\n  %-3s %-6s %-8s %-8s %-12s %-7s %-12s %-7s %s\n", title, "p", "h", "h_eff", "dofs", "L2 error", "rate",
+              "H1 error", "rate", "CG");
+  for (const auto& r : rows) {
+    char r2[16] = "-", r1[16] = "-";
+    if (r.rate_l2) std::snprintf(r2, sizeof r2, "%.2f", *r.rate_l2);
+    if (r.rate_h1) std::snprintf(r1, sizeof r1, "%.2f", *r.rate_h1);
+    std::printf("  %-3d %-6g %-8.4f %-8zu %-12.4e %-7s %-12.4e %-7s %d\n", r.degree, r.h, r.h_eff, r.dofs, r.l2_error, r2,
+                r.h1_error, r1, r.iterations);
+  }
+}
+
+int run_study(const StudyArgs& a) {
+  Progress progress(a.quiet);
+  check_problem(a.problem);
+  verification::StudyOptions so;
+  so.sizes = a.sizes;
+  so.degrees = a.degrees;
+  so.order = a.order;
+  so.baseline = !a.no_baseline;
+  so.penalty = a.penalty;
+  so.preconditioner = parse_preconditioner(a.preconditioner);
+  so.neumann_faces = a.neumann;
+  if (a.order < 0) throw_bad_usage("--order must be >= 1 (0: 2p + 2)");
+  if (!(a.penalty > 0)) throw_bad_usage("--penalty must be > 0");
+  if (a.sizes.empty()) throw_bad_usage("study: give --sizes H1,H2,...");
+  const LoadedModel lm = load(a.model, "");
+  const verification::PoissonSolver solver = [](const bridge::Mesh& m, const bridge::PoissonProblem& p,
+                                                const bridge::SolveOptions& o) {
+    return call_bridge([&] { return bridge::solve_poisson(m, p, o); });
+  };
+  const verification::StudyReport r = verification::poisson_study(
+      lm.model(), so, solver, [&](const std::string& s) { progress.say("study", s); });
+  nlohmann::json j;
+  j["model"] = a.model;
+  j["problem"] = a.problem;
+  j["solution"] = r.solution;
+  j["order"] = a.order > 0 ? nlohmann::json(a.order) : nlohmann::json("2p+2");
+  j["penalty"] = a.penalty;
+  j["preconditioner"] = a.preconditioner;
+  j["rate_against"] = "h_eff = (volume / tets)^(1/3)";
+  j["rows"] = rows_json(r.rows);
+  j["baseline_rows"] = rows_json(r.baseline_rows);
+  j["baseline"] = "straight tets: QGaussSimplex, straight faces and normals, Nitsche data u(closest boundary point)";
+  nlohmann::json meshes = nlohmann::json::array();
+  for (const auto& m : r.meshes)
+    meshes.push_back({{"h", m.h}, {"h_eff", m.h_eff}, {"nodes", m.nodes}, {"tets", m.tets}, {"curved_tets", m.curved_tets},
+                      {"boundary_faces", m.boundary_faces}, {"refined_tets", m.refined_tets}, {"seconds", m.seconds}});
+  j["meshes"] = meshes;
+  j["dealii"] = bridge::dealii_version();
+  j["seconds"] = r.seconds;
+  if (a.json) {
+    print_json(j);
+  } else {
+    std::printf("%s: Poisson, %s\n", a.model.c_str(), r.solution.c_str());
+    print_rows("NEFEM (exact geometry)", r.rows);
+    if (!r.baseline_rows.empty()) print_rows("straight-sided baseline", r.baseline_rows);
+    std::printf("  total %.1f s\n", r.seconds);
+  }
+  return 0;
+}
+
+}  // namespace
+
+void register_study(CLI::App& app, Commands& cmds) {
+  auto a = std::make_shared<StudyArgs>();
+  CLI::App* sub = app.add_subcommand("study", "convergence study: NEFEM and the straight-sided baseline (deal.II)");
+  sub->add_option("model", a->model, "CAD file or builtin:NAME")->required();
+  sub->add_option("--problem", a->problem, "poisson (default)");
+  sub->add_option("--degrees", a->degrees, "FE degrees, e.g. 1,2,3 (default)")->delimiter(',');
+  sub->add_option("--sizes", a->sizes, "mesh sizes H, e.g. 0.5,0.35,0.25")->delimiter(',')->required();
+  sub->add_option("--order", a->order, "quadrature order (default 2p + 2)");
+  sub->add_option("--penalty", a->penalty, "Nitsche penalty gamma (default 10)");
+  sub->add_option("--preconditioner", a->preconditioner, "amg (default) or ssor");
+  sub->add_option("--neumann", a->neumann, "CAD faces with Neumann data")->delimiter(',');
+  sub->add_flag("--no-baseline", a->no_baseline, "skip the straight-sided baseline");
+  sub->add_flag("--json", a->json, "print one JSON object on stdout");
+  sub->add_flag("--quiet", a->quiet, "no progress on stderr");
+  sub->callback([a, &cmds] { cmds.run = [a] { return run_study(*a); }; });
+}
+
+}  // namespace nefem::app

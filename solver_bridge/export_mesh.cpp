@@ -1,0 +1,180 @@
+#include "solver_bridge/export_mesh.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "core/error.hpp"
+
+namespace nefem::bridge {
+namespace {
+
+Point point(const Vec3& x) { return {x.x(), x.y(), x.z()}; }
+Vec3 vec(const Point& p) { return {p[0], p[1], p[2]}; }
+
+// What the projector needs of a boundary face: each cell's CAD face and (u,v) centroid.
+struct CellSeed {
+  int face;
+  Vec2 uv;
+};
+
+}  // namespace
+
+Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh, const quad::ElementRules& rules, int order) {
+  if (order < 1) throw_bad_usage("bridge: quadrature order must be >= 1, got " + std::to_string(order));
+  if (rules.num_tets() != static_cast<int>(mesh.tets.size()))
+    throw_bad_input("bridge: the element rules do not belong to this mesh (" + std::to_string(rules.num_tets()) +
+                    " tets vs " + std::to_string(mesh.tets.size()) + ")");
+  Mesh out;
+  out.order = order;
+  out.nodes.reserve(mesh.boundary.nodes.size());
+  for (const auto& x : mesh.boundary.nodes) out.nodes.push_back(point(x));
+  out.tets = mesh.tets;
+  out.curved.assign(mesh.tets.size(), 0);
+  out.cell_rules.resize(mesh.tets.size());
+  for (int t = 0; t < rules.num_tets(); ++t) {
+    if (rules.kind(t) == volume::TetKind::Straight) continue;
+    out.curved[t] = 1;
+    const quad::VolumeRule q = rules.compute_element_rule(t, order);
+    CellRule& r = out.cell_rules[t];
+    r.points.reserve(q.size());
+    for (const auto& x : q.points) r.points.push_back(point(x));
+    r.weights = q.weights;
+  }
+
+  const quad::CellRules& ref = rules.rules(order);
+  std::vector<char> seen(mesh.boundary.faces.size(), 0);
+  for (int t = 0; t < rules.num_tets(); ++t) {
+    for (int i = 0; i < 4; ++i) {
+      const int f = rules.boundary_face(t, i);
+      if (f < 0) continue;
+      seen[f] = 1;
+      const surface::BoundaryFace& bf = mesh.boundary.faces[f];
+      BoundaryFace face;
+      face.tet = t;
+      face.local_face = i;
+      face.nodes = bf.nodes;
+      face.cad_face = bf.cells.empty() ? -1 : bf.cells.front().face;
+      const auto& cells = rules.face_cells(f);
+      for (std::size_t c = 0; c < cells.size(); ++c) {
+        const quad::FaceRule q = quad::surface_rule(cells[c], ref);
+        for (std::size_t k = 0; k < q.size(); ++k) {
+          face.points.push_back(point(q.points[k]));
+          face.weights.push_back(q.weights[k]);
+          face.normals.push_back(point(q.normals[k]));
+          face.point_cad_face.push_back(bf.cells[c].face);
+        }
+      }
+      out.faces.push_back(std::move(face));
+    }
+  }
+  for (std::size_t f = 0; f < seen.size(); ++f)
+    if (!seen[f]) throw_bad_input("bridge: boundary face " + std::to_string(f) + " bounds no tet of the mesh");
+
+  // Interior faces with a curved edge: the edge blend of their curved edges (as ElementRules
+  // builds them), with the rule ElementRules would use on that base.
+  constexpr int kFaces[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};  // outward, as in element_rules.cpp
+  std::map<std::array<int, 3>, std::pair<int, int>> open;  // sorted nodes -> (tet, local face)
+  std::map<std::pair<int, int>, std::shared_ptr<const quad::EdgeCurve>> curves;
+  auto curve = [&](int a, int b) -> std::shared_ptr<const quad::EdgeCurve> {
+    const auto key = surface::edge_key(a, b);
+    auto it = curves.find(key);
+    if (it == curves.end()) {
+      const auto spec = mesh.boundary.edges.find(key);
+      if (spec == mesh.boundary.edges.end())
+        throw_bad_input("bridge: curved edge (" + std::to_string(a) + ", " + std::to_string(b) + ") has no curve");
+      it = curves.emplace(key, std::make_shared<const quad::EdgeCurve>(model, spec->second)).first;
+    }
+    return it->second;
+  };
+  for (int t = 0; t < rules.num_tets(); ++t) {
+    for (int i = 0; i < 4; ++i) {
+      if (rules.boundary_face(t, i) >= 0) continue;
+      const auto& v = mesh.tets[t];
+      const std::array<int, 3> f = {v[kFaces[i][0]], v[kFaces[i][1]], v[kFaces[i][2]]};
+      std::array<int, 3> key = f;
+      std::sort(key.begin(), key.end());
+      const auto it = open.find(key);
+      if (it == open.end()) {
+        open.emplace(key, std::pair{t, i});
+        continue;
+      }
+      // The second tet: build the face from the first one's side.
+      const auto [t0, i0] = it->second;
+      open.erase(it);
+      const auto& v0 = mesh.tets[t0];
+      const std::array<int, 3> g = {v0[kFaces[i0][0]], v0[kFaces[i0][1]], v0[kFaces[i0][2]]};
+      std::array<quad::BlendSide, 3> sides;
+      bool curved = false;
+      for (int k = 0; k < 3; ++k) {
+        const int a = g[k], b = g[(k + 1) % 3];
+        if (!rules.curved_edge(a, b)) continue;
+        sides[k] = quad::BlendSide{curve(a, b), a > b};
+        curved = true;
+      }
+      if (!curved) continue;
+      const std::array<Vec3, 3> corners = {mesh.boundary.nodes[g[0]], mesh.boundary.nodes[g[1]], mesh.boundary.nodes[g[2]]};
+      const quad::BlendedTriangle face(corners, sides);
+      const Vec3 straight_normal = (corners[1] - corners[0]).cross(corners[2] - corners[0]);
+      const quad::TriangleRule& tr = ref.for_sides(face.curved());
+      InteriorFace out_face;
+      out_face.tets = {t0, t};
+      out_face.nodes = g;
+      for (std::size_t q = 0; q < tr.size(); ++q) {
+        const quad::ConeBasePoint p = face.map(tr.points[q][0], tr.points[q][1]);
+        Vec3 n = p.dxi.cross(p.deta);
+        const double len = n.norm();
+        if (!(len > 0) || n.dot(straight_normal) <= 0)
+          throw nefem::Error(ErrorKind::MeshingFailure, "bridge: interior face (" + std::to_string(g[0]) + ", " + std::to_string(g[1]) +
+                                                     ", " + std::to_string(g[2]) + ") folds over its straight triangle");
+        out_face.points.push_back(point(p.x));
+        out_face.weights.push_back(tr.weights[q] * len);
+        out_face.normals.push_back(point(n / len));
+      }
+      out.interior_faces.push_back(std::move(out_face));
+    }
+  }
+
+  out.exact_volume = model.reference().volume;
+  out.exact_area = model.reference().area;
+
+  // The projector: per bridge face, the seeds of its cells.
+  auto seeds = std::make_shared<std::vector<std::vector<CellSeed>>>();
+  seeds->reserve(out.faces.size());
+  for (const auto& face : out.faces) {
+    const int f = rules.boundary_face(face.tet, face.local_face);
+    std::vector<CellSeed> s;
+    for (const auto& c : mesh.boundary.faces[f].cells) s.push_back({c.face, (c.uv[0] + c.uv[1] + c.uv[2]) / 3.0});
+    seeds->push_back(std::move(s));
+  }
+  const cad::Model* m = &model;
+  out.to_boundary = [m, seeds](int face, const Point& p) {
+    if (face < 0 || face >= static_cast<int>(seeds->size()))
+      throw_bad_input("bridge: boundary face " + std::to_string(face) + " out of range");
+    const Vec3 x = vec(p);
+    BoundaryPoint best;
+    double best_d = std::numeric_limits<double>::infinity();
+    for (const auto& s : (*seeds)[face]) {
+      const cad::FaceGeometry& g = *m->face(s.face).geometry;
+      const cad::SurfaceProjection pr = g.project(x, s.uv);
+      if (pr.distance < best_d) {
+        best_d = pr.distance;
+        best.x = point(pr.x);
+        Vec3 n = g.normal(pr.uv);
+        // At a pole S_u x S_v vanishes: take the normal a little towards the cell's centroid.
+        if (!(n.norm() > 0.5)) n = g.normal(0.999 * pr.uv + 0.001 * s.uv);
+        best.normal = point(n);
+      }
+    }
+    return best;
+  };
+  return out;
+}
+
+// Defined here (libnefem), not in the deal.II half: verification uses them without deal.II.
+const char* to_string(Geometry g) { return g == Geometry::Nefem ? "nefem" : "straight"; }
+const char* to_string(Preconditioner p) { return p == Preconditioner::AMG ? "amg" : "ssor"; }
+
+}  // namespace nefem::bridge

@@ -1,0 +1,176 @@
+// solver_bridge: deal.II on NEFEM rules — the quadrature path, polynomial reproduction, and the
+// convergence of the manufactured Poisson problem (small sizes: the whole file runs in seconds).
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "mesh/cad/model.hpp"
+#include "mesh/surface/standard_mesh.hpp"
+#include "quadrature/element_rules.hpp"
+#include "solver_bridge/bridge.hpp"
+#include "solver_bridge/export_mesh.hpp"
+#include "tests/support/run_cli.hpp"
+#include "verification/poisson_study.hpp"
+
+using namespace nefem;
+
+namespace {
+
+struct Fixture {
+  cad::Model model;
+  volume::VolumeMesh mesh;
+  std::unique_ptr<quad::ElementRules> rules;
+};
+
+std::unique_ptr<Fixture> make(const std::string& name, double h) {
+  auto f = std::make_unique<Fixture>();
+  f->model = cad::load_model(name);
+  const surface::StandardMesh sm = surface::gmsh_mesh(f->model, surface::Spacing(h));
+  f->mesh = volume::VolumeMesh{sm.boundary, sm.tets};
+  f->rules = std::make_unique<quad::ElementRules>(f->model, f->mesh);
+  REQUIRE(f->rules->validity().invalid_tets == 0);
+  return f;
+}
+
+double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
+
+// A polynomial of degree p (in physical coordinates) and its data.
+bridge::PoissonProblem polynomial(int p) {
+  bridge::PoissonProblem pb;
+  pb.u = [p](const bridge::Point& x) {
+    const double a = 0.3 + x[0] - 0.5 * x[1] + 0.25 * x[2];
+    return p == 1 ? a : p == 2 ? a + x[0] * x[1] - 0.5 * x[2] * x[2] : a + x[0] * x[1] * x[2] + x[0] * x[0] * x[0] - x[1] * x[2] * x[2];
+  };
+  pb.grad_u = [p](const bridge::Point& x) {
+    bridge::Point g{{1.0, -0.5, 0.25}};
+    if (p == 2) {
+      g[0] += x[1];
+      g[1] += x[0];
+      g[2] -= x[2];
+    } else if (p == 3) {
+      g[0] += x[1] * x[2] + 3 * x[0] * x[0];
+      g[1] += x[0] * x[2] - x[2] * x[2];
+      g[2] += x[0] * x[1] - 2 * x[1] * x[2];
+    }
+    return g;
+  };
+  pb.f = [p](const bridge::Point& x) { return p == 1 ? 0.0 : p == 2 ? 1.0 : -6 * x[0] + 2 * x[1]; };
+  return pb;
+}
+
+}  // namespace
+
+TEST_CASE("volume of 1 through deal.II FEValues on the NEFEM rules is the rules' volume", "[bridge][quadrature]") {
+  const auto f = make("builtin:sphere", 0.5);
+  const int order = 6;
+  const bridge::Mesh m = bridge::export_mesh(f->model, f->mesh, *f->rules, order);
+  const bridge::Integrals in = bridge::integrate(m, {}, bridge::Geometry::Nefem);
+  CHECK(rel(in.volume, quad::total_volume(*f->rules, order)) <= 1e-12);
+  CHECK(rel(in.area, quad::total_area(*f->rules, order)) <= 1e-12);
+  CHECK(rel(in.volume, f->model.reference().volume) <= 1e-6);
+  // The straight path measures the polyhedron, visibly smaller.
+  const bridge::Integrals straight = bridge::integrate(m, {}, bridge::Geometry::Straight);
+  CHECK(rel(straight.volume, f->model.reference().volume) > 1e-3);
+  // A non-polynomial integrand through the same path: int x^2 over the unit ball = 4 pi / 15.
+  const bridge::Integrals x2 = bridge::integrate(m, [](const bridge::Point& x) { return x[0] * x[0]; }, bridge::Geometry::Nefem);
+  CHECK(rel(x2.integral, 4 * M_PI / 15) <= 1e-5);
+}
+
+TEST_CASE("NEFEM reproduces polynomials of the FE degree exactly on the curved domain", "[bridge][poisson]") {
+  // u in V_h: with exact geometry, exact normals and the interior-penalty terms on the curved
+  // interior faces the method is consistent, so u_h = u up to quadrature and round-off. (Without
+  // those terms the error here was 1e-2; the straight baseline cannot do it with boundary data
+  // from the true boundary.)
+  const auto f = make("builtin:sphere", 0.6);
+  const bridge::Mesh m = bridge::export_mesh(f->model, f->mesh, *f->rules, 20);
+  CHECK(!m.interior_faces.empty());
+  for (int p = 1; p <= 3; ++p) {
+    for (auto pc : {bridge::Preconditioner::AMG, bridge::Preconditioner::SSOR}) {
+      bridge::SolveOptions o;
+      o.degree = p;
+      o.preconditioner = pc;
+      const bridge::SolveResult r = bridge::solve_poisson(m, polynomial(p), o);
+      INFO("p = " << p << " " << bridge::to_string(pc) << ": L2 " << r.l2_error << ", H1 " << r.h1_error);
+      CHECK(r.l2_error <= 1e-10 * r.l2_norm);
+      CHECK(r.h1_error <= 1e-9 * r.h1_seminorm);
+      CHECK(r.max_point_error <= 1e-12);
+      CHECK(r.curved_cells == r.cells);  // h = 0.6: every tet touches the sphere
+      CHECK(r.interior_faces == m.interior_faces.size());
+    }
+    // The straight path on the polyhedron with data u(x) there: exact as well.
+    bridge::SolveOptions o;
+    o.degree = p;
+    o.geometry = bridge::Geometry::Straight;
+    o.project_boundary_data = false;
+    const bridge::SolveResult r = bridge::solve_poisson(m, polynomial(p), o);
+    CHECK(r.l2_error <= 1e-10 * r.l2_norm);
+  }
+}
+
+TEST_CASE("Poisson P2 on the sphere converges at rate > 2.5 in L2", "[bridge][poisson][convergence]") {
+  double e[2], h[2], straight[2];
+  const double sizes[2] = {0.5, 0.25};  // Gmsh meshes both validly without local refinement
+  for (int k = 0; k < 2; ++k) {
+    const auto f = make("builtin:sphere", sizes[k]);
+    const bridge::Mesh m = bridge::export_mesh(f->model, f->mesh, *f->rules, bridge::default_order(2));
+    bridge::SolveOptions o;
+    o.degree = 2;
+    const bridge::SolveResult r = bridge::solve_poisson(m, verification::Manufactured::for_model(f->model).problem(), o);
+    e[k] = r.l2_error;
+    h[k] = std::cbrt(f->model.reference().volume / f->mesh.tets.size());
+    CHECK(r.iterations > 0);
+    o.geometry = bridge::Geometry::Straight;
+    straight[k] = bridge::solve_poisson(m, verification::Manufactured::for_model(f->model).problem(), o).l2_error;
+  }
+  const double rate = std::log(e[0] / e[1]) / std::log(h[0] / h[1]);
+  const double straight_rate = std::log(straight[0] / straight[1]) / std::log(h[0] / h[1]);
+  INFO("L2 errors " << e[0] << ", " << e[1] << "; h_eff " << h[0] << ", " << h[1] << "; rate " << rate
+                    << "; straight baseline " << straight[0] << ", " << straight[1] << ", rate " << straight_rate);
+  CHECK(rate > 2.5);
+  CHECK(straight_rate < 2.5);  // the geometric error of straight faces caps it near 2
+  CHECK(e[1] < 0.25 * straight[1]);
+}
+
+TEST_CASE("the bridge rejects a mesh whose faces do not match its tets", "[bridge][errors]") {
+  const auto f = make("builtin:sphere", 0.6);
+  bridge::Mesh m = bridge::export_mesh(f->model, f->mesh, *f->rules, 4);
+  m.faces.front().local_face = (m.faces.front().local_face + 1) % 4;
+  std::swap(m.faces.front().nodes[0], m.faces.back().nodes[0]);
+  bridge::SolveOptions o;
+  CHECK_THROWS_AS(bridge::solve_poisson(m, polynomial(1), o), bridge::Error);
+  o.degree = 4;
+  CHECK_THROWS_AS(bridge::solve_poisson(bridge::export_mesh(f->model, f->mesh, *f->rules, 4), polynomial(1), o), bridge::Error);
+}
+
+TEST_CASE("nefem solve and nefem study print the JSON contract", "[bridge][cli]") {
+  namespace fs = std::filesystem;
+  const std::string mesh = (fs::temp_directory_path() / "nefem_bridge_sphere.nefem.h5").string();
+  REQUIRE(test::run_cli("mesh builtin:sphere --size 0.6 -o " + mesh + " --quiet").code == 0);
+  const auto s = test::run_cli("solve " + mesh + " --problem poisson --degree 2 --json --quiet");
+  INFO(s.err);
+  REQUIRE(s.code == 0);
+  const auto j = nlohmann::json::parse(s.out);
+  for (const char* k : {"dofs", "l2_error", "h1_error", "iterations", "seconds"}) CHECK(j.contains(k));
+  CHECK(j["dofs"].get<int>() > 0);
+  CHECK(j["l2_error"].get<double>() < 0.05);
+  const auto bad = test::run_cli("solve " + mesh + " --degree 4 --json --quiet");
+  CHECK(bad.code == 2);
+  CHECK(bad.out.empty());
+  CHECK(test::run_cli("solve " + mesh + " --problem heat --quiet").code == 2);
+  CHECK(test::run_cli("solve /nonexistent.nefem.h5 --degree 1 --quiet").code == 3);
+  fs::remove(mesh);
+
+  const auto st = test::run_cli("study builtin:sphere --problem poisson --degrees 1,2 --sizes 0.6,0.5 --json --quiet");
+  INFO(st.err);
+  REQUIRE(st.code == 0);
+  const auto js = nlohmann::json::parse(st.out);
+  REQUIRE(js["rows"].size() == 4);
+  REQUIRE(js["baseline_rows"].size() == 4);
+  for (const auto& r : js["rows"])
+    for (const char* k : {"h", "degree", "dofs", "l2_error", "h1_error", "rate_l2"}) CHECK(r.contains(k));
+  CHECK(js["rows"][0]["rate_l2"].is_null());
+  CHECK(js["rows"][1]["rate_l2"].is_number());
+}
