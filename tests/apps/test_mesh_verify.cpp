@@ -41,6 +41,7 @@ TEST_CASE("mesh then verify builtin:sphere: exact volume, area and flux", "[cli]
   CHECK(jv["volume"]["straight_rel_error"].get<double>() > 1e-3);  // the straight mesh is visibly off
   CHECK(jv["jacobians"]["negative"] == 0);
   fs::remove(out);
+  fs::remove(tmp("sphere.xdmf"));
 }
 
 TEST_CASE("mesh writes byte-identical files for the same command", "[cli][mesh][determinism]") {
@@ -49,8 +50,7 @@ TEST_CASE("mesh writes byte-identical files for the same command", "[cli][mesh][
   REQUIRE(run_cli("mesh builtin:torus --size 0.2 -o " + b + " --quiet").code == 0);
   CHECK(bytes(a) == bytes(b));
   CHECK(!bytes(a).empty());
-  fs::remove(a);
-  fs::remove(b);
+  for (const auto& p : {a, b, tmp("det_a.xdmf"), tmp("det_b.xdmf")}) fs::remove(p);
 }
 
 TEST_CASE("mesh and verify reject bad usage and bad input with one clear line", "[cli][mesh][verify]") {

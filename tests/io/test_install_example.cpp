@@ -50,6 +50,13 @@ TEST_CASE("installed nefem: examples/cpp finds it, builds and integrates 1 over 
   const fs::path d = fs::temp_directory_path() / ("nefem_install_test_" + std::to_string(::getpid()));
   fs::remove_all(d);
   fs::create_directories(d);
+  struct Cleanup {
+    fs::path dir;
+    ~Cleanup() {
+      std::error_code ec;
+      fs::remove_all(dir, ec);
+    }
+  } cleanup{d};  // also when a REQUIRE fails
   const fs::path prefix = d / "prefix", example = d / "example", log = d / "log.txt";
 
   {
@@ -96,6 +103,4 @@ TEST_CASE("installed nefem: examples/cpp finds it, builds and integrates 1 over 
 
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (seconds > 60) WARN("the install test took " << seconds << " s (budget 60 s)");
-  std::error_code ec;
-  fs::remove_all(d, ec);
 }
