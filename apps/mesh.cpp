@@ -16,6 +16,7 @@
 #include "mesh/surface/standard_mesh.hpp"
 #include "mesh/volume/conformity.hpp"
 #include "mesh/volume/metrics.hpp"
+#include "quadrature/curved_mesh.hpp"
 #include "quadrature/element_rules.hpp"
 
 namespace nefem::app {
@@ -92,39 +93,18 @@ int run_mesh(const MeshOptions& o) {
 
   surface::GmshOptions gopt;
   gopt.dim = o.stage == "surface" ? 2 : 3;
-  // The standard mesh; where a tet is too coarse for the curvature (no valid cone split), the
-  // spacing is halved around it and the model meshed again, a few times at most.
-  surface::StandardMesh sm;
-  std::unique_ptr<quad::ElementRules> rules_holder;
-  volume::VolumeMesh vm;
-  int refinements = 0;
-  for (int attempt = 0;; ++attempt) {
-    progress.say("surface", "standard mesh by Gmsh" + (attempt ? " (refined around " + std::to_string(refinements) + " tets)" : std::string()));
-    sm = surface::gmsh_mesh(model, *h, gopt);
-    vm = volume::VolumeMesh{sm.boundary, sm.tets};
-    rules_holder = std::make_unique<quad::ElementRules>(model, vm);
-    const auto& v = rules_holder->validity();
-    if (v.invalid_tets == 0 || attempt == 3 || o.stage == "surface") break;
-    // Sizes are taken from the spacing as it was, so each pass halves h at most once locally.
-    std::vector<surface::PointSource> sources;
-    for (int t = 0; t < rules_holder->num_tets(); ++t) {
-      if (rules_holder->valid(t)) continue;
-      Vec3 c = Vec3::Zero();
-      double lmax = 0;
-      for (int i = 0; i < 4; ++i) {
-        c += vm.boundary.nodes[vm.tets[t][i]] / 4.0;
-        for (int k = i + 1; k < 4; ++k)
-          lmax = std::max(lmax, (vm.boundary.nodes[vm.tets[t][i]] - vm.boundary.nodes[vm.tets[t][k]]).norm());
-      }
-      sources.push_back(surface::PointSource{c, 0.5 * (*h)(c), lmax, 2.0});
-    }
-    for (const auto& ps : sources) h->add(ps);
-    refinements += static_cast<int>(sources.size());
-  }
+  // The standard mesh, refined where a tet is too coarse for the curvature (curved_mesh.hpp).
+  progress.say("surface", "standard mesh by Gmsh");
+  quad::CurvedStandardMesh cm = quad::curved_standard_mesh(model, *h, gopt, o.stage == "surface" ? 0 : 3);
+  if (cm.passes > 0)
+    progress.say("surface", "meshed " + std::to_string(cm.passes) + " more times, refined around " +
+                                std::to_string(cm.refined_tets) + " tets with no valid cone split");
+  const volume::VolumeMesh& vm = *cm.mesh;
+  const int refinements = cm.refined_tets;
   j["refined_tets"] = refinements;
   timings["surface"] = progress.lap();
-  const auto tris = triangles(sm.boundary);
-  const auto fem = volume::normalized_edge_lengths(sm.boundary.nodes, tris, *h);
+  const auto tris = triangles(vm.boundary);
+  const auto fem = volume::normalized_edge_lengths(vm.boundary.nodes, tris, *h);
   progress.say("surface", std::to_string(tris.size()) + " triangles, min normalised edge " + std::to_string(fem.min));
   j["fem_surface"] = {{"triangles", tris.size()}, {"min_normalized_edge", fem.min}, {"max_normalized_edge", fem.max}};
   // The NEFEM remesher is not in yet: the NEFEM surface is the standard one, every boundary
@@ -132,13 +112,13 @@ int run_mesh(const MeshOptions& o) {
   timings["remesh"] = 0.0;
   timings["layer"] = 0.0;
 
-  const quad::ElementRules& rules = *rules_holder;
+  const quad::ElementRules& rules = *cm.rules;
   const double area = quad::total_area(rules, 16);  // round-off on smooth cells (docs/QUADRATURE.md)
   j["nefem_surface"] = {{"triangles", tris.size()}, {"traversing", 0}, {"gs_points", 0},
                         {"min_normalized_edge", fem.min}, {"max_normalized_edge", fem.max},
                         {"area_rel_error", std::abs(area - model.reference().area) / model.reference().area}};
   j["method"] = "standard";
-  timings["interior"] = o.stage == "volume" ? sm.seconds : 0.0;
+  timings["interior"] = o.stage == "volume" ? cm.gmsh_seconds : 0.0;
 
   if (o.stage == "volume") {
     const auto vol = volume::normalized_edge_lengths(vm.boundary.nodes, vm.tets, *h);
@@ -149,7 +129,7 @@ int run_mesh(const MeshOptions& o) {
                    {"max_normalized_edge", vol.max}, {"min_dihedral_deg", q.min_dihedral_deg},
                    {"max_dihedral_deg", q.max_dihedral_deg}, {"max_radius_edge", q.max_radius_edge}};
     if (o.baseline) {
-      j["baseline"] = {{"tets", vm.tets.size()}, {"min_normalized_edge", vol.min}, {"seconds", sm.seconds}};
+      j["baseline"] = {{"tets", vm.tets.size()}, {"min_normalized_edge", vol.min}, {"seconds", cm.gmsh_seconds}};
       j["increase_factor"] = 1.0;
     }
   }

@@ -9,6 +9,7 @@
 #include "core/error.hpp"
 #include "mesh/surface/standard_mesh.hpp"
 #include "mesh/volume/metrics.hpp"
+#include "quadrature/curved_mesh.hpp"
 #include "quadrature/element_rules.hpp"
 #include "solver_bridge/export_mesh.hpp"
 
@@ -107,32 +108,14 @@ StudyReport poisson_study(const cad::Model& model, const StudyOptions& o, const 
   for (double H : o.sizes) {
     const auto tm = std::chrono::steady_clock::now();
     surface::Spacing spacing(H);
-    volume::VolumeMesh vm;
-    std::unique_ptr<quad::ElementRules> rules;
-    int refined = 0;
-    for (int attempt = 0;; ++attempt) {
-      const surface::StandardMesh sm = surface::gmsh_mesh(model, spacing);
-      vm = volume::VolumeMesh{sm.boundary, sm.tets};
-      rules = std::make_unique<quad::ElementRules>(model, vm);
-      if (rules->validity().invalid_tets == 0) break;
-      if (attempt == 3)
-        throw Error(ErrorKind::MeshingFailure, model.name() + ": no valid NEFEM mesh at size " + fmt("%g", H) + " (" +
-                                                   std::to_string(rules->validity().invalid_tets) +
-                                                   " invalid tets after 3 refinements); try another size");
-      // As `nefem mesh` does: halve the spacing around each invalid tet, then mesh again.
-      for (int t = 0; t < rules->num_tets(); ++t) {
-        if (rules->valid(t)) continue;
-        Vec3 c = Vec3::Zero();
-        double lmax = 0;
-        for (int i = 0; i < 4; ++i) {
-          c += vm.boundary.nodes[vm.tets[t][i]] / 4.0;
-          for (int k = i + 1; k < 4; ++k)
-            lmax = std::max(lmax, (vm.boundary.nodes[vm.tets[t][i]] - vm.boundary.nodes[vm.tets[t][k]]).norm());
-        }
-        spacing.add(surface::PointSource{c, 0.5 * spacing(c), lmax, 2.0});
-        ++refined;
-      }
-    }
+    const quad::CurvedStandardMesh cm = quad::curved_standard_mesh(model, spacing);  // as `nefem mesh`
+    if (cm.rules->validity().invalid_tets > 0)
+      throw Error(ErrorKind::MeshingFailure, model.name() + ": no valid NEFEM mesh at size " + fmt("%g", H) + " (" +
+                                                 std::to_string(cm.rules->validity().invalid_tets) +
+                                                 " invalid tets after 3 refinements); try another size");
+    const volume::VolumeMesh& vm = *cm.mesh;
+    const std::unique_ptr<quad::ElementRules>& rules = cm.rules;
+    const int refined = cm.refined_tets;
     StudyMesh sm;
     sm.h = H;
     const double volume = model.reference().volume > 0 ? model.reference().volume

@@ -1,6 +1,8 @@
 // mesh/io: the .nefem.h5 file — round trip, determinism, damaged files, atomic writes.
 #include <catch2/catch.hpp>
 
+#include "tests/support/temp_dir.hpp"
+
 #include <unistd.h>
 
 #include <cstring>
@@ -20,21 +22,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-/// A fresh directory per test case, removed at the end.
-struct TempDir {
-  fs::path dir;
-  TempDir() {
-    static int counter = 0;
-    dir = fs::temp_directory_path() /
-          ("nefem_io_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(dir, ec);
-  }
-  std::string operator/(const std::string& name) const { return (dir / name).string(); }
+struct TempDir : test::TempDir {
+  TempDir() : test::TempDir("nefem_io_test") {}
 };
 
 std::string slurp(const std::string& path) {
