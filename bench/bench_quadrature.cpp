@@ -148,7 +148,7 @@ void BM_FaceRules(benchmark::State& state, std::size_t model) {
     for (int f = 0; f < c.rules->num_boundary_faces(); ++f) {
       // boundary_face_rule without its cache.
       quad::FaceRule rule;
-      for (const quad::SurfaceCell& cell : c.rules->face_cells(f)) rule.append(quad::surface_rule(cell, r));
+      for (const quad::SurfaceCell& cell : c.rules->face_cells(f)) quad::append_surface_rule(cell, r, rule);
       points += rule.size();
       benchmark::DoNotOptimize(rule.points.data());
     }

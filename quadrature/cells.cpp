@@ -264,24 +264,29 @@ template <class UvOf>
 void fill_surface_rule(const SurfaceCell& cell, const TriangleRule& ref, FaceRule& out, UvOf&& uv_of) {
   const cad::FaceGeometry& face = cell.face();
   const double sigma = cell.sigma();
-  const std::size_t nq = ref.size();
-  out.points.resize(nq);
-  out.weights.resize(nq);
-  out.normals.resize(nq);
+  const std::size_t nq = ref.size(), base = out.points.size();  // appends after `base`
+  out.points.resize(base + nq);
+  out.weights.resize(base + nq);
+  out.normals.resize(base + nq);
   for (std::size_t q = 0; q < nq; ++q) {
     const auto [uv, det] = uv_of(ref.points[q][0], ref.points[q][1]);
     const cad::SurfacePoint sp = face.eval(uv);
     const Vec3 n = sp.du.cross(sp.dv);
     const double len = n.norm();
-    out.points[q] = sp.x;
-    out.weights[q] = ref.weights[q] * (det * len);
-    out.normals[q] = len > 0 ? Vec3(sigma / len * n) : Vec3::Zero();
+    out.points[base + q] = sp.x;
+    out.weights[base + q] = ref.weights[q] * (det * len);
+    out.normals[base + q] = len > 0 ? Vec3(sigma / len * n) : Vec3::Zero();
   }
 }
 }  // namespace
 
 FaceRule surface_rule(const SurfaceCell& cell, const CellRules& rules) {
   FaceRule out;
+  append_surface_rule(cell, rules, out);
+  return out;
+}
+
+void append_surface_rule(const SurfaceCell& cell, const CellRules& rules, FaceRule& out) {
   if (cell.affine()) {
     const TriangleRule& ref = rules.straight();
     const cad::SurfacePoint p0 = cell.face().eval(cell.corner(0));
@@ -290,13 +295,13 @@ FaceRule surface_rule(const SurfaceCell& cell, const CellRules& rules) {
     const double dens = e0.cross(e1).norm();
     const Vec3 n = p0.du.cross(p0.dv);
     const Vec3 normal = n.norm() > 0 ? Vec3(cell.sigma() / n.norm() * n) : Vec3::Zero();
-    out.points.reserve(ref.size());
+    out.points.reserve(out.points.size() + ref.size());
     for (std::size_t q = 0; q < ref.size(); ++q) {
       out.points.push_back(p0.x + ref.points[q][0] * e0 + ref.points[q][1] * e1);
       out.weights.push_back(ref.weights[q] * dens);
     }
-    out.normals.assign(ref.size(), normal);
-    return out;
+    out.normals.insert(out.normals.end(), ref.size(), normal);
+    return;
   }
   const TriangleRule& ref = rules.for_cell(cell);
   if (cell.curved_sides() == 0) {
@@ -315,7 +320,6 @@ FaceRule surface_rule(const SurfaceCell& cell, const CellRules& rules) {
       return std::pair<Vec2, double>(m.uv, std::abs(m.jac.determinant()));
     });
   }
-  return out;
 }
 
 FaceRule surface_rule(const SurfaceCell& cell, int order) { return surface_rule(cell, CellRules(order)); }

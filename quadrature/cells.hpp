@@ -197,6 +197,8 @@ class CellRules {
 };
 
 FaceRule surface_rule(const SurfaceCell& cell, const CellRules& rules);
+/// Appends the cell's rule to `out` (no temporary rule: a face's cells fill one FaceRule).
+void append_surface_rule(const SurfaceCell& cell, const CellRules& rules, FaceRule& out);
 FaceRule surface_rule(const SurfaceCell& cell, int order);
 double area(const SurfaceCell& cell, int order);
 /// sigma det d(u,v)/d(xi,eta) sampled at the quadrature points and the lattice.

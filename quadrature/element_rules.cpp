@@ -467,9 +467,8 @@ FaceRule ElementRules::boundary_face_rule(int face, int order) const {
     if (it != cache_->faces.end()) return it->second;
   }
   const CellRules& r = rules(order);
-  // One cell (the usual case) moves its rule in; more are appended.
-  FaceRule out = surface_rule(cells.front(), r);
-  for (std::size_t c = 1; c < cells.size(); ++c) out.append(surface_rule(cells[c], r));
+  FaceRule out;
+  for (const auto& c : cells) append_surface_rule(c, r, out);
   std::lock_guard<std::mutex> lock(cache_->mutex);
   return cache_->faces.emplace(key, std::move(out)).first->second;
 }
