@@ -440,21 +440,35 @@ double ConeCell::base_jacobian(double xi, double eta) const {
   return p.dxi.cross(p.deta).dot(p.x - apex);
 }
 
+namespace {
+// The reference tet mapped by x = o + xi e0 + eta e1 + zeta e2, weights times `scale`
+// (|det| for a straight tet, the signed cone Jacobian for a flat cone).
+VolumeRule affine_tet_rule(const Vec3& o, const Vec3& e0, const Vec3& e1, const Vec3& e2, const TetRule& ref,
+                           double scale) {
+  VolumeRule out;
+  out.points.reserve(ref.size());
+  out.weights.reserve(ref.size());
+  for (std::size_t q = 0; q < ref.size(); ++q) {
+    const auto& p = ref.points[q];
+    out.points.push_back(o + p[0] * e0 + p[1] * e1 + p[2] * e2);
+    out.weights.push_back(ref.weights[q] * scale);
+  }
+  return out;
+}
+
+VolumeRule mapped_tet(const std::array<Vec3, 4>& v, const TetRule& ref) {
+  const Vec3 e0 = v[1] - v[0], e1 = v[2] - v[0], e2 = v[3] - v[0];
+  return affine_tet_rule(v[0], e0, e1, e2, ref, std::abs(e0.cross(e1).dot(e2)));
+}
+}  // namespace
+
 VolumeRule cone_rule(const ConeCell& cone, const CellRules& rules) {
   VolumeRule out;
   if (cone.flat()) {
     // Straight tet (x0, x1, x2, a): x = x0 + xi e0 + eta e1 + zeta (a - x0), |det| = |j|.
     const auto x = flat_vertices(cone);
     const Vec3 e0 = x[1] - x[0], e1 = x[2] - x[0], e2 = cone.apex - x[0];
-    const double j = e0.cross(e1).dot(x[0] - cone.apex);
-    const TetRule& ref = rules.tet();
-    out.points.reserve(ref.size());
-    for (std::size_t q = 0; q < ref.size(); ++q) {
-      const auto& p = ref.points[q];
-      out.points.push_back(x[0] + p[0] * e0 + p[1] * e1 + p[2] * e2);
-      out.weights.push_back(ref.weights[q] * j);
-    }
-    return out;
+    return affine_tet_rule(x[0], e0, e1, e2, rules.tet(), e0.cross(e1).dot(x[0] - cone.apex));
   }
   const TriangleRule& ref = base_rule(cone, rules);
   const Rule1D& th = rules.theta();
@@ -494,21 +508,6 @@ JacobianReport validity(const ConeCell& cone, const CellRules& rules) {
 
 JacobianReport validity(const ConeCell& cone, int order) { return validity(cone, CellRules(order)); }
 
-namespace {
-VolumeRule mapped_tet(const std::array<Vec3, 4>& v, const TetRule& ref) {
-  const Vec3 e0 = v[1] - v[0], e1 = v[2] - v[0], e2 = v[3] - v[0];
-  const double det = std::abs(e0.cross(e1).dot(e2));
-  VolumeRule out;
-  out.points.reserve(ref.size());
-  out.weights.reserve(ref.size());
-  for (std::size_t q = 0; q < ref.size(); ++q) {
-    const auto& p = ref.points[q];
-    out.points.push_back(v[0] + p[0] * e0 + p[1] * e1 + p[2] * e2);
-    out.weights.push_back(ref.weights[q] * det);
-  }
-  return out;
-}
-}  // namespace
 
 VolumeRule straight_tet_rule(const std::array<Vec3, 4>& v, const CellRules& rules) {
   return mapped_tet(v, rules.tet());

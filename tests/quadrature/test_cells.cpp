@@ -3,6 +3,8 @@
 // interpolation, Jacobians against finite differences, validity reports).
 #include <catch2/catch.hpp>
 
+#include "tests/support/errors.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <functional>
@@ -260,14 +262,7 @@ SolidSums integrate_solid(const Solid& s, int order) {
 
 namespace {
 
-ErrorKind kind_of_error(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.kind();
-  }
-  return ErrorKind::Internal;  // nothing thrown
-}
+using test::kind_of_error;
 
 /// A cell with all three kinds of sides on a plane: side 0 a cubic, side 1 a circle pcurve
 /// piece, side 2 a cubic.

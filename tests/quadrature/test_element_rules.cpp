@@ -5,6 +5,8 @@
 // curved edge, and cones over the surface cells alone.
 #include <catch2/catch.hpp>
 
+#include "tests/support/errors.hpp"
+
 #include <cmath>
 #include <cstring>
 #include <functional>
@@ -124,14 +126,7 @@ double one_curved_edge_volume(const std::function<cad::CurvePoint(double)>& c, c
   return v / 6;
 }
 
-ErrorKind kind_of_error(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.kind();
-  }
-  return ErrorKind::Internal;  // nothing thrown
-}
+using test::kind_of_error;
 
 bool bitwise_equal(const VolumeRule& a, const VolumeRule& b) {
   return a.size() == b.size() && std::memcmp(a.points.data(), b.points.data(), a.size() * sizeof(Vec3)) == 0 &&
