@@ -39,6 +39,12 @@ if(NOT HDF5_IS_PARALLEL)
   message(FATAL_ERROR "nefem needs the OpenMPI flavour of HDF5 (libhdf5-openmpi-dev), found ${HDF5_C_LIBRARIES}")
 endif()
 find_package(MPI REQUIRED COMPONENTS C)
+# VTK (mesh/io/vtk_render.cpp only: pictures and plots). Debian's VTK 9.1 draws through GLX, so
+# it needs an X server (Xvfb when headless; vtk_render.hpp). Only the modules used are requested.
+find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel CommonExecutionModel
+  FiltersExtraction FiltersGeometry RenderingCore RenderingOpenGL2 RenderingFreeType
+  RenderingContext2D RenderingContextOpenGL2 ChartsCore ViewsContext2D IOImage)
+find_package(X11 REQUIRED)
 
 # ---------------------------------------------------------------------------------------------
 # The library: one shared object, stages in folders (DESIGN.md §2). Third-party headers stay in
@@ -67,8 +73,9 @@ target_link_libraries(nefem PUBLIC Eigen3::Eigen PRIVATE
   TKShHealing TKOffset TKFillet TKXSBase TKSTEP TKSTEPBase TKSTEPAttr TKSTEP209 TKIGES
   ${GMSH_LIBRARY} nlohmann_json::nlohmann_json)
 target_include_directories(nefem SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS})
-find_package(ZLIB REQUIRED)
-target_link_libraries(nefem PRIVATE ${HDF5_C_LIBRARIES} MPI::MPI_C ZLIB::ZLIB)
+target_link_libraries(nefem PRIVATE ${HDF5_C_LIBRARIES} MPI::MPI_C)
+target_link_libraries(nefem PRIVATE ${VTK_LIBRARIES} X11::X11)
+vtk_module_autoinit(TARGETS nefem MODULES ${VTK_LIBRARIES})
 target_compile_options(nefem PRIVATE -Wall -Wextra)
 set_target_properties(nefem PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
 target_compile_definitions(nefem PRIVATE NEFEM_VERSION="${PROJECT_VERSION}")

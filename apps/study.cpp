@@ -2,6 +2,7 @@
 //             [--preconditioner amg|ssor] [--no-baseline] [--neumann F1,F2] [--json]
 // Convergence study of the manufactured Poisson problem: NEFEM (exact geometry) and the
 // straight-sided baseline on the same Gmsh meshes (verification/poisson_study.hpp).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -9,6 +10,7 @@
 #include "apps/commands.hpp"
 #include "apps/common.hpp"
 #include "apps/poisson.hpp"
+#include "mesh/io/vtk_render.hpp"
 #include "verification/poisson_study.hpp"
 
 namespace nefem::app {
@@ -21,6 +23,7 @@ struct StudyArgs {
   int order = 0;
   double penalty = 10;
   std::vector<int> neumann;
+  std::string plot;  // --plot F.png
   bool no_baseline = false, json = false, quiet = false;
 };
 
@@ -47,6 +50,41 @@ void print_rows(const char* title, const std::vector<verification::StudyRow>& ro
     std::printf("  %-3d %-6g %-8.4f %-8zu %-12.4e %-7s %-12.4e %-7s %d\n", r.degree, r.h, r.h_eff, r.dofs, r.l2_error, r2,
                 r.h1_error, r1, r.iterations);
   }
+}
+
+// The convergence plot: L2 error against h_eff on log-log axes, one colour per degree p, NEFEM
+// solid and each baseline geometry in its own dashed style.
+template <class Row>
+void add_series(std::vector<io::PlotSeries>& out, const std::vector<Row>& rows, const std::string& name, int style) {
+  std::vector<std::pair<int, std::string>> keys;  // (degree, geometry), in order of first row
+  auto geometry = [&](const Row& r) {
+    if constexpr (requires { r.geometry; }) return name + " " + r.geometry;  // rows that carry their geometry
+    else return name;
+  };
+  for (const Row& r : rows)
+    if (std::find(keys.begin(), keys.end(), std::pair{r.degree, geometry(r)}) == keys.end())
+      keys.emplace_back(r.degree, geometry(r));
+  std::vector<std::string> seen;
+  for (const auto& [p, g] : keys) {
+    if (std::find(seen.begin(), seen.end(), g) == seen.end()) seen.push_back(g);
+    io::PlotSeries s;
+    s.label = g + ", p = " + std::to_string(p);
+    s.colour = io::palette(p - 1);
+    s.style = static_cast<io::LineStyle>(std::min<int>(style + static_cast<int>(std::find(seen.begin(), seen.end(), g) - seen.begin()), 3));
+    for (const Row& r : rows)
+      if (r.degree == p && geometry(r) == g) s.x.push_back(r.h_eff), s.y.push_back(r.l2_error);
+    out.push_back(std::move(s));
+  }
+}
+
+void write_plot(const StudyArgs& a, const verification::StudyReport& r) {
+  io::Plot plot;
+  plot.title = "Poisson on " + a.model + ": L2 error";
+  plot.x_label = "h_eff = (volume / tets)^(1/3)";
+  plot.y_label = "L2 error";
+  add_series(plot.series, r.rows, "NEFEM", 0);
+  add_series(plot.series, r.baseline_rows, "baseline", 1);
+  io::write_plot_png(plot, a.plot);
 }
 
 int run_study(const StudyArgs& a) {
@@ -88,6 +126,11 @@ int run_study(const StudyArgs& a) {
   j["meshes"] = meshes;
   j["dealii"] = bridge::dealii_version();
   j["seconds"] = r.seconds;
+  if (!a.plot.empty()) {
+    write_plot(a, r);
+    j["plot"] = a.plot;
+    progress.say("study", "convergence plot -> " + a.plot);
+  }
   if (a.json) {
     print_json(j);
   } else {
@@ -113,6 +156,7 @@ void register_study(CLI::App& app, Commands& cmds) {
   sub->add_option("--preconditioner", a->preconditioner, "amg (default) or ssor");
   sub->add_option("--neumann", a->neumann, "CAD faces with Neumann data")->delimiter(',');
   sub->add_flag("--no-baseline", a->no_baseline, "skip the straight-sided baseline");
+  sub->add_option("--plot", a->plot, "write the convergence plot (L2 error against h, log-log) as PNG");
   sub->add_flag("--json", a->json, "print one JSON object on stdout");
   sub->add_flag("--quiet", a->quiet, "no progress on stderr");
   sub->callback([a, &cmds] { cmds.run = [a] { return run_study(*a); }; });
