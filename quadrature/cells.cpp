@@ -28,13 +28,18 @@ Vec2 bezier_deriv(const std::array<Vec2, 4>& b, double s) {
 }
 
 Vec2 curve_point(const CellSide& side, double s) {
-  if (side.kind == SideKind::Cubic) return bezier(side.control, s);
-  return side.pcurve->eval(side.t0 + s * (side.t1 - side.t0));
+  return side.curve_point(s);
+}
+Vec2 curve_deriv(const CellSide& side, double s) {
+  return side.curve_deriv(s);
 }
 
-Vec2 curve_deriv(const CellSide& side, double s) {
-  if (side.kind == SideKind::Cubic) return bezier_deriv(side.control, s);
-  return (side.t1 - side.t0) * side.pcurve->deriv(side.t0 + s * (side.t1 - side.t0));
+// The cubic's sub-arc over [0, s] by de Casteljau (exact).
+std::array<Vec2, 4> bezier_head(const std::array<Vec2, 4>& b, double s) {
+  const Vec2 b01 = (1 - s) * b[0] + s * b[1], b12 = (1 - s) * b[1] + s * b[2],
+             b23 = (1 - s) * b[2] + s * b[3];
+  const Vec2 b012 = (1 - s) * b01 + s * b12, b123 = (1 - s) * b12 + s * b23;
+  return {b[0], b01, b012, (1 - s) * b012 + s * b123};
 }
 
 void check_order(int order) {
@@ -104,7 +109,8 @@ std::array<Vec3, 3> flat_vertices(const ConeCell& cone) {
 // The reference rule of a cone's base (curved bases only; flat ones use the tet rule).
 const TriangleRule& base_rule(const ConeCell& cone, const CellRules& rules) {
   if (const auto* cell = std::get_if<SurfaceCell>(&cone.base)) return rules.for_cell(*cell);
-  if (const auto* b = std::get_if<BlendedTriangle>(&cone.base)) return rules.for_sides(b->curved());
+  if (const auto* b = std::get_if<BlendedTriangle>(&cone.base))
+    return rules.for_corners(b->singular_corners());
   return rules.straight();
 }
 
@@ -117,6 +123,34 @@ CellSide CellSide::cubic(const Vec2& b0, const Vec2& b1, const Vec2& b2, const V
   s.kind = SideKind::Cubic;
   s.control = {b0, b1, b2, b3};
   return s;
+}
+
+Vec2 CellSide::curve_point(double s) const {
+  if (kind == SideKind::Cubic) return bezier(control, s);
+  return pcurve->eval(t0 + s * (t1 - t0));
+}
+
+Vec2 CellSide::curve_deriv(double s) const {
+  if (kind == SideKind::Cubic) return bezier_deriv(control, s);
+  return (t1 - t0) * pcurve->deriv(t0 + s * (t1 - t0));
+}
+
+CellSide CellSide::restricted(double s0, double s1) const {
+  CellSide r = *this;
+  if (kind == SideKind::PCurve) {
+    r.t0 = t0 + s0 * (t1 - t0);
+    r.t1 = t0 + s1 * (t1 - t0);
+  } else if (kind == SideKind::Cubic) {
+    // [s0, s1] = the head [0, s1] of the curve, then the tail of that from s0 / s1.
+    const std::array<Vec2, 4> head = s1 < 1 ? bezier_head(control, s1) : control;
+    const double u = s1 > 0 ? s0 / s1 : 0;
+    const std::array<Vec2, 4> rev = {head[3], head[2], head[1], head[0]};
+    const std::array<Vec2, 4> tail = u > 0 ? bezier_head(rev, 1 - u) : rev;
+    r.control = {tail[3], tail[2], tail[1], tail[0]};
+    r.control[0] = curve_point(s0);  // the corners of a piece are the curve's own points
+    r.control[3] = curve_point(s1);
+  }
+  return r;
 }
 
 CellSide CellSide::on_pcurve(std::shared_ptr<const cad::PCurve> p, double t0, double t1) {
@@ -246,11 +280,16 @@ const TriangleRule& CellRules::for_cell(const SurfaceCell& cell) const {
 }
 
 const TriangleRule& CellRules::for_sides(const std::array<bool, 3>& curved) const {
-  switch (int(curved[0]) + int(curved[1]) + int(curved[2])) {
+  // A curved side k makes its opposite corner (k + 2) mod 3 singular.
+  return for_corners({curved[1], curved[2], curved[0]});
+}
+
+const TriangleRule& CellRules::for_corners(const std::array<bool, 3>& singular) const {
+  switch (int(singular[0]) + int(singular[1]) + int(singular[2])) {
     case 0: return straight_;
     case 1:
-      for (int k = 0; k < 3; ++k)
-        if (curved[k]) return collapsed_[opposite(k)];
+      for (int i = 0; i < 3; ++i)
+        if (singular[i]) return collapsed_[i];
       [[fallthrough]];
     default: return split_;
   }
@@ -388,7 +427,45 @@ Vec3 BlendedTriangle::side_tangent(int k, double s) const {
   return blend_curve(sides_[k], s).dt;
 }
 
+BlendedTriangle BlendedTriangle::piece(const std::array<Vec2, 3>& ref) const {
+  BlendedTriangle p = *this;
+  if (!piece_) {
+    p.piece_ = ref;
+    return p;
+  }
+  const auto to_whole = [&](const Vec2& r) {  // a piece of a piece: compose the affine maps
+    const auto& q = *piece_;
+    return Vec2(q[0] + r.x() * (q[1] - q[0]) + r.y() * (q[2] - q[0]));
+  };
+  p.piece_ = std::array<Vec2, 3>{to_whole(ref[0]), to_whole(ref[1]), to_whole(ref[2])};
+  return p;
+}
+
+std::array<bool, 3> BlendedTriangle::singular_corners() const {
+  const std::array<Vec2, 3> v = {Vec2(0, 0), Vec2(1, 0), Vec2(0, 1)};
+  std::array<bool, 3> out{false, false, false};
+  for (int k = 0; k < 3; ++k) {
+    if (!sides_[k].curved()) continue;
+    const Vec2& c = v[opposite(k)];
+    if (!piece_) {
+      out[opposite(k)] = true;
+      continue;
+    }
+    for (int i = 0; i < 3; ++i)
+      out[i] = out[i] || ((*piece_)[i] - c).cwiseAbs().maxCoeff() <= 1e-14;
+  }
+  return out;
+}
+
 ConeBasePoint BlendedTriangle::map(double xi, double eta) const {
+  if (!piece_) return map_whole(xi, eta);
+  const auto& q = *piece_;
+  const Vec2 e0 = q[1] - q[0], e1 = q[2] - q[0], r = q[0] + xi * e0 + eta * e1;
+  const ConeBasePoint w = map_whole(r.x(), r.y());
+  return {w.x, e0.x() * w.dxi + e0.y() * w.deta, e1.x() * w.dxi + e1.y() * w.deta};
+}
+
+ConeBasePoint BlendedTriangle::map_whole(double xi, double eta) const {
   const double l[3] = {1 - xi - eta, xi, eta};
   ConeBasePoint p{l[0] * corners_[0] + l[1] * corners_[1] + l[2] * corners_[2], corners_[1] - corners_[0],
                   corners_[2] - corners_[0]};

@@ -70,6 +70,7 @@
 
 #include <array>
 #include <memory>
+#include <optional>
 #include <variant>
 #include <vector>
 
@@ -94,6 +95,12 @@ struct CellSide {
   static CellSide cubic(const Vec2& b0, const Vec2& b1, const Vec2& b2, const Vec2& b3);
   static CellSide on_pcurve(std::shared_ptr<const cad::PCurve> p, double t0, double t1);
   bool curved() const { return kind != SideKind::Straight; }
+  /// g(s), g'(s) of a curved side (not for straight ones: their chord is the cell's).
+  Vec2 curve_point(double s) const;
+  Vec2 curve_deriv(double s) const;
+  /// The piece s in [s0, s1] reparametrised over [0,1]: the pcurve's range [t(s0), t(s1)], a
+  /// cubic's de Casteljau sub-arc (exact), a straight side stays straight.
+  CellSide restricted(double s0, double s1) const;
 };
 
 /// The blended map to (u,v) at one reference point.
@@ -182,6 +189,9 @@ class CellRules {
   const TriangleRule& for_cell(const SurfaceCell& cell) const;
   /// The same selection from the set of curved sides.
   const TriangleRule& for_sides(const std::array<bool, 3>& curved) const;
+  /// The rule for a map smooth on T but at the corners flagged (homogeneous of degree 1 there):
+  /// straight() for none, collapsed(i) for corner i alone, split() for two or three.
+  const TriangleRule& for_corners(const std::array<bool, 3>& singular) const;
   const TriangleRule& straight() const { return straight_; }
   const TriangleRule& collapsed(int corner) const { return collapsed_[corner]; }
   const TriangleRule& split() const { return split_; }
@@ -245,13 +255,26 @@ class BlendedTriangle {
   /// g_k(s) and g_k'(s) (straight sides: the chord).
   Vec3 side_point(int k, double s) const;
   Vec3 side_tangent(int k, double s) const;
-  /// X, dX/dxi, dX/deta at a reference point.
+  /// X, dX/dxi, dX/deta at a reference point (of the piece, for a piece).
   ConeBasePoint map(double xi, double eta) const;
 
+  /// The restriction to the sub-triangle `ref` of T (corners in (xi,eta), counter-clockwise):
+  /// its map is X(A(xi,eta)), A the affine map of T onto `ref`, with the chain-rule derivatives.
+  /// Used to integrate X piecewise where a side's curve has breaks (its knots, or the knot lines
+  /// it crosses): X is smooth off the rays from each curved side's opposite corner through its
+  /// breaks, so pieces cut along those rays are smooth. corners() and side() stay the whole's.
+  BlendedTriangle piece(const std::array<Vec2, 3>& ref) const;
+  bool is_piece() const { return piece_.has_value(); }
+  /// The corners of the map's domain where X is not smooth (homogeneous of degree 1): the whole
+  /// triangle's corner opposite each curved side, as a corner of the piece.
+  std::array<bool, 3> singular_corners() const;
+
  private:
+  ConeBasePoint map_whole(double xi, double eta) const;
   std::array<Vec3, 3> corners_;
   std::array<BlendSide, 3> sides_;
   std::array<std::array<Vec3, 2>, 3> ends_;  // g_k(0), g_k(1)
+  std::optional<std::array<Vec2, 3>> piece_;
 };
 
 struct ConeCell {

@@ -103,6 +103,21 @@ EdgeCurve::EdgeCurve(const cad::Model& model, const surface::EdgeCurveSpec& spec
       throw_bad_input("edge curve: a CubicUV mesh edge carries no control points; give the curve as StraightUV "
                       "or CadEdge");
   }
+  const auto add = [&](double s) {
+    if (s > 1e-12 && s < 1 - 1e-12) breaks_.push_back(s);
+  };
+  if (curve_) {
+    if (spec.t1 != spec.t0)
+      for (double t : curve_->breaks()) add((t - spec.t0) / (spec.t1 - spec.t0));
+  } else {
+    const std::array<std::vector<double>, 2> lines = {face_->u_breaks(), face_->v_breaks()};
+    for (int axis = 0; axis < 2; ++axis) {
+      const double a = spec.uv0[axis], b = spec.uv1[axis];
+      for (double c : lines[axis])
+        if ((a - c) * (b - c) < 0) add((c - a) / (b - a));
+    }
+  }
+  std::sort(breaks_.begin(), breaks_.end());
 }
 
 cad::CurvePoint EdgeCurve::eval(double s) const {
@@ -202,6 +217,7 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
 
   // Boundary faces and their cells.
   std::map<std::array<int, 3>, int> face_of;
+  CellSplitter splitter(check);
   face_cells_.reserve(mesh.boundary.faces.size());
   for (std::size_t f = 0; f < mesh.boundary.faces.size(); ++f) {
     const auto& bf = mesh.boundary.faces[f];
@@ -211,15 +227,16 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
     if (!face_of.emplace(sorted(bf.nodes), int(f)).second)
       throw_bad_input("boundary face " + std::to_string(f) + " repeats another face's nodes");
     std::vector<SurfaceCell> cells;
-    for (const auto& c : bf.cells) {
-      cells.push_back(make_cell(model, c));
-      const JacobianReport r = orientation(cells.back(), check);
+    for (const auto& c : bf.cells) splitter.split(make_cell(model, c), cells);
+    for (const auto& cell : cells) {
+      const JacobianReport r = orientation(cell, check);
       ++validity_.surface_cells;
       validity_.negative_surface_cells += r.valid() ? 0 : 1;
       validity_.min_surface_ratio = std::min(validity_.min_surface_ratio, r.min_ratio);
     }
     face_cells_.push_back(std::move(cells));
   }
+  validity_.breaks = splitter.stats();
 
   // Tets.
   tets_.resize(mesh.tets.size());
@@ -303,18 +320,29 @@ void ElementRules::face_cones(int tet, const Tet& t, int i, const Vec3& apex, st
   const std::array<int, 3> f = {v[kFaces[i][0]], v[kFaces[i][1]], v[kFaces[i][2]]};
   const std::array<Vec3, 3> corners = {x[f[0]], x[f[1]], x[f[2]]};
   std::array<BlendSide, 3> sides;
-  bool curved = false;
+  std::array<std::vector<double>, 3> breaks;  // along each side's own direction
+  bool curved = false, kinked = false;
   for (int k = 0; k < 3; ++k) {
     const int a = f[k], b = f[(k + 1) % 3];
     const auto it = curved_.find(surface::edge_key(a, b));
     if (it == curved_.end()) continue;
     sides[k] = BlendSide{it->second, a > b};
     curved = true;
+    for (double s : it->second->breaks()) breaks[k].push_back(a > b ? 1 - s : s);
+    std::sort(breaks[k].begin(), breaks[k].end());
+    kinked = kinked || !breaks[k].empty();
   }
-  if (curved)
-    cones.push_back(ConeCell{BlendedTriangle(corners, sides, endpoint_tol_), apex});
-  else
+  if (!curved) {
     cones.push_back(ConeCell{FlatTriangle{corners}, apex});
+    return;
+  }
+  const BlendedTriangle blend(corners, sides, endpoint_tol_);
+  if (!kinked) {
+    cones.push_back(ConeCell{blend, apex});
+    return;
+  }
+  for (auto& piece : split_at_breaks(blend, breaks))
+    cones.push_back(ConeCell{std::move(piece), apex});
 }
 
 std::vector<ConeCell> ElementRules::split_cones(int tet, const Tet& t, const Vec3& m) const {

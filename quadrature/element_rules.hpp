@@ -61,6 +61,7 @@
 #include "mesh/cad/model.hpp"
 #include "mesh/surface/boundary_mesh.hpp"
 #include "mesh/volume/volume_mesh.hpp"
+#include "quadrature/breaks.hpp"
 #include "quadrature/cells.hpp"
 
 namespace nefem::quad {
@@ -75,9 +76,13 @@ class EdgeCurve final : public SpaceCurve {
   /// A straight segment with an affine parametrisation (see the header comment).
   bool straight() const;
   const surface::EdgeCurveSpec& spec() const { return spec_; }
+  /// Values of s in (0,1), sorted, where C is not smooth: the CAD curve's knots (CadEdge), or
+  /// where the (u,v) segment crosses a knot line of its face (StraightUV).
+  const std::vector<double>& breaks() const { return breaks_; }
 
  private:
   surface::EdgeCurveSpec spec_;
+  std::vector<double> breaks_;
   const cad::FaceGeometry* face_ = nullptr;
   const cad::CurveGeometry* curve_ = nullptr;
 };
@@ -101,8 +106,9 @@ struct ElementValidity {
   int negative_cells = 0;            ///< 3D cells with a sample j <= 0
   int invalid_tets = 0;
   double min_ratio = 1;              ///< over all 3D cells
-  int surface_cells = 0;
+  int surface_cells = 0;             ///< boundary cells, after the cuts at knot lines
   int negative_surface_cells = 0;    ///< boundary cells not positively oriented in (u,v)
+  BreakStats breaks;                 ///< cells cut at knot lines (quadrature/breaks.hpp)
   double min_surface_ratio = 1;
   bool valid() const { return negative_cells == 0 && invalid_tets == 0 && negative_surface_cells == 0; }
 };

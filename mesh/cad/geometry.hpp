@@ -14,6 +14,7 @@
 
 #include <optional>
 #include <span>
+#include <vector>
 
 #include "core/vec.hpp"
 
@@ -71,6 +72,13 @@ class FaceGeometry {
   /// Closest point on the (untrimmed) surface near the face; `guess` seeds a local Newton
   /// search, without it a global search over the face's box is made first.
   virtual SurfaceProjection project(const Vec3& x, const std::optional<Vec2>& guess = {}) const = 0;
+  /// Parameter values strictly inside bounds() where S is less smooth than C^infinity: the
+  /// interior knots of a B-spline (every one: a knot of multiplicity m on degree p is only
+  /// C^(p-m)), sorted and distinct. Across the line u = u_breaks()[i] (or v = v_breaks()[j]) S
+  /// is piecewise polynomial/rational, so a quadrature must not straddle it. Default: none
+  /// (analytic surfaces).
+  virtual std::vector<double> u_breaks() const { return {}; }
+  virtual std::vector<double> v_breaks() const { return {}; }
 
   /// Outward unit normal at (u,v).
   Vec3 normal(const Vec2& uv) const;
@@ -90,6 +98,9 @@ class CurveGeometry {
   virtual bool is_straight() const = 0;
   /// Parameter of the closest point on the curve within bounds().
   virtual double invert(const Vec3& x, const std::optional<double>& guess = {}) const = 0;
+  /// Parameter values strictly inside bounds() where C is less smooth than C^infinity (the
+  /// interior knots of a B-spline), sorted and distinct. Default: none.
+  virtual std::vector<double> breaks() const { return {}; }
 };
 
 /// The trace of an edge in a face's parameter plane.
@@ -99,6 +110,9 @@ class PCurve {
   /// p(t) and p'(t), t in the edge's parameter interval.
   virtual Vec2 eval(double t) const = 0;
   virtual Vec2 deriv(double t) const = 0;
+  /// Parameter values where p is less smooth than C^infinity (the interior knots of a 2D
+  /// B-spline), sorted and distinct; they may lie outside the edge's range. Default: none.
+  virtual std::vector<double> breaks() const { return {}; }
 };
 
 }  // namespace nefem::cad

@@ -4,11 +4,15 @@
 #include <BRepTools.hxx>
 #include <BRep_Tool.hxx>
 #include <GProp_GProps.hxx>
+#include <Geom2dAdaptor_Curve.hxx>
+#include <Geom2d_BSplineCurve.hxx>
 #include <GeomAPI_ProjectPointOnCurve.hxx>
 #include <GeomAPI_ProjectPointOnSurf.hxx>
 #include <GeomAdaptor_Curve.hxx>
 #include <GeomAdaptor_Surface.hxx>
 #include <Geom_BSplineCurve.hxx>
+#include <Geom_BSplineSurface.hxx>
+#include <TColStd_Array1OfReal.hxx>
 #include <gp_Pnt.hxx>
 #include <gp_Pnt2d.hxx>
 #include <gp_Vec.hxx>
@@ -62,6 +66,38 @@ bool collinear_poles(const Handle(Geom_BSplineCurve)& c, double tol) {
   return true;
 }
 
+// The knots of a B-spline basis (every interior knot is a break: continuity C^(p-m) < C^inf)
+// strictly inside (lo, hi), repeated over the period if the basis is periodic.
+std::vector<double> knots_inside(const TColStd_Array1OfReal& knots, bool periodic, double lo,
+                                 double hi) {
+  std::vector<double> out;
+  const double first = knots(knots.Lower()), last = knots(knots.Upper()), period = last - first;
+  const double eps = 1e-12 * std::max({hi - lo, std::abs(lo), std::abs(hi), 1e-300});
+  const auto add = [&](double k) {
+    if (k > lo + eps && k < hi - eps) out.push_back(k);
+  };
+  for (int i = knots.Lower(); i <= knots.Upper(); ++i) {
+    if (!periodic) {
+      add(knots(i));
+      continue;
+    }
+    if (i == knots.Upper() || !(period > 0)) continue;  // the last knot is the first shifted
+    const double k = knots(i);
+    for (double shift = std::floor((lo - k) / period) * period; k + shift < hi; shift += period)
+      add(k + shift);
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end(), [&](double a, double b) { return b - a <= eps; }),
+            out.end());
+  return out;
+}
+
+std::vector<double> curve_breaks(const Handle(Adaptor3d_Curve) & c, double lo, double hi) {
+  if (c.IsNull() || c->GetType() != GeomAbs_BSplineCurve) return {};
+  const Handle(Geom_BSplineCurve) b = c->BSpline();
+  return knots_inside(b->Knots(), b->IsPeriodic(), lo, hi);
+}
+
 }  // namespace
 
 // ------------------------------------------------------------------------------------------
@@ -71,6 +107,26 @@ OccFace::OccFace(const TopoDS_Face& face, double tolerance) : face_(face), tol_(
   reversed_ = face_.Orientation() == TopAbs_REVERSED;
   kind_ = surface_kind(GeomAdaptor_Surface(surface_).GetType());
   classifier_ = std::make_unique<BRepTopAdaptor_FClass2d>(face_, tol_);
+  // Knot lines inside the face's box: B-spline surfaces in both directions; surfaces of
+  // extrusion (u = the basis curve's parameter) and revolution (v = the curve's parameter) on
+  // a B-spline basis curve.
+  GeomAdaptor_Surface adaptor(surface_);
+  switch (adaptor.GetType()) {
+    case GeomAbs_BSplineSurface: {
+      const Handle(Geom_BSplineSurface) b = adaptor.BSpline();
+      u_breaks_ = knots_inside(b->UKnots(), b->IsUPeriodic(), box_.u.lo, box_.u.hi);
+      v_breaks_ = knots_inside(b->VKnots(), b->IsVPeriodic(), box_.v.lo, box_.v.hi);
+      break;
+    }
+    case GeomAbs_SurfaceOfExtrusion:
+      u_breaks_ = curve_breaks(adaptor.BasisCurve(), box_.u.lo, box_.u.hi);
+      break;
+    case GeomAbs_SurfaceOfRevolution:
+      v_breaks_ = curve_breaks(adaptor.BasisCurve(), box_.v.lo, box_.v.hi);
+      break;
+    default:
+      break;
+  }
 }
 
 SurfacePoint OccFace::eval(const Vec2& uv) const {
@@ -141,7 +197,11 @@ OccCurve::OccCurve(const TopoDS_Edge& edge) {
   BRepGProp::LinearProperties(edge, props);
   length_ = props.Mass();
   straight_ = kind_ == CurveKind::Line;
-  if (kind_ == CurveKind::BSpline) straight_ = collinear_poles(adaptor.BSpline(), 1e-12 * length_);
+  if (kind_ == CurveKind::BSpline) {
+    const Handle(Geom_BSplineCurve) b = adaptor.BSpline();
+    straight_ = collinear_poles(b, 1e-12 * length_);
+    breaks_ = knots_inside(b->Knots(), b->IsPeriodic(), f, l);
+  }
 }
 
 CurvePoint OccCurve::eval(double t) const {
@@ -183,6 +243,14 @@ double OccCurve::invert(const Vec3& x, const std::optional<double>& guess) const
 Vec2 OccPCurve::eval(double t) const {
   const gp_Pnt2d p = curve_->Value(t);
   return {p.X(), p.Y()};
+}
+
+std::vector<double> OccPCurve::breaks() const {
+  Geom2dAdaptor_Curve adaptor(curve_);
+  if (adaptor.GetType() != GeomAbs_BSplineCurve) return {};
+  const Handle(Geom2d_BSplineCurve) b = adaptor.BSpline();
+  const TColStd_Array1OfReal& k = b->Knots();
+  return knots_inside(k, false, k(k.Lower()), k(k.Upper()));  // one period
 }
 
 Vec2 OccPCurve::deriv(double t) const {

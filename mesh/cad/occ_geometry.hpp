@@ -28,9 +28,12 @@ class OccFace final : public FaceGeometry {
   bool is_planar() const override { return kind_ == SurfaceKind::Plane; }
   bool contains(const Vec2& uv) const override;
   SurfaceProjection project(const Vec3& x, const std::optional<Vec2>& guess) const override;
+  std::vector<double> u_breaks() const override { return u_breaks_; }
+  std::vector<double> v_breaks() const override { return v_breaks_; }
 
  private:
   SurfaceProjection newton(const Vec3& x, Vec2 uv) const;
+  std::vector<double> u_breaks_, v_breaks_;
   TopoDS_Face face_;
   Handle(Geom_Surface) surface_;
   ParamBox box_;
@@ -49,9 +52,11 @@ class OccCurve final : public CurveGeometry {
   double length() const override { return length_; }
   bool is_straight() const override { return straight_; }
   double invert(const Vec3& x, const std::optional<double>& guess) const override;
+  std::vector<double> breaks() const override { return breaks_; }
 
  private:
   Handle(Geom_Curve) curve_;
+  std::vector<double> breaks_;
   Interval range_;
   CurveKind kind_ = CurveKind::Other;
   double length_ = 0;
@@ -63,6 +68,7 @@ class OccPCurve final : public PCurve {
   explicit OccPCurve(Handle(Geom2d_Curve) c) : curve_(std::move(c)) {}
   Vec2 eval(double t) const override;
   Vec2 deriv(double t) const override;
+  std::vector<double> breaks() const override;
 
  private:
   Handle(Geom2d_Curve) curve_;
