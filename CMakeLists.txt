@@ -43,7 +43,7 @@ find_package(MPI REQUIRED COMPONENTS C)
 # it needs an X server (Xvfb when headless; vtk_render.hpp). Only the modules used are requested.
 find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel CommonExecutionModel
   FiltersExtraction FiltersGeometry RenderingCore RenderingOpenGL2 RenderingFreeType
-  RenderingContext2D RenderingContextOpenGL2 ChartsCore ViewsContext2D IOImage)
+  RenderingContext2D RenderingContextOpenGL2 ChartsCore ViewsContext2D InteractionStyle IOImage)
 find_package(X11 REQUIRED)
 
 # ---------------------------------------------------------------------------------------------

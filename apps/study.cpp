@@ -55,11 +55,14 @@ void print_rows(const char* title, const std::vector<verification::StudyRow>& ro
 // The convergence plot: L2 error against h_eff on log-log axes, one colour per degree p, NEFEM
 // solid and each baseline geometry in its own dashed style.
 template <class Row>
-void add_series(std::vector<io::PlotSeries>& out, const std::vector<Row>& rows, const std::string& name, int style) {
+void add_series(std::vector<io::PlotSeries>& out, const std::vector<Row>& rows, const std::string& name, int style,
+                bool by_geometry) {
   std::vector<std::pair<int, std::string>> keys;  // (degree, geometry), in order of first row
   auto geometry = [&](const Row& r) {
-    if constexpr (requires { r.geometry; }) return name + " " + r.geometry;  // rows that carry their geometry
-    else return name;
+    if constexpr (requires { r.geometry; })  // rows that carry their geometry
+      return by_geometry ? name + " " + r.geometry : name;
+    else
+      return name;
   };
   for (const Row& r : rows)
     if (std::find(keys.begin(), keys.end(), std::pair{r.degree, geometry(r)}) == keys.end())
@@ -82,8 +85,8 @@ void write_plot(const StudyArgs& a, const verification::StudyReport& r) {
   plot.title = "Poisson on " + a.model + ": L2 error";
   plot.x_label = "h_eff = (volume / tets)^(1/3)";
   plot.y_label = "L2 error";
-  add_series(plot.series, r.rows, "NEFEM", 0);
-  add_series(plot.series, r.baseline_rows, "baseline", 1);
+  add_series(plot.series, r.rows, "NEFEM", 0, false);
+  add_series(plot.series, r.baseline_rows, "baseline", 1, true);
   io::write_plot_png(plot, a.plot);
 }
 
