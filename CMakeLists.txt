@@ -29,6 +29,8 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCASCADE REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
+# CGAL: exact predicates for the remesher's combinatorial decisions (header-only, with GMP).
+find_package(CGAL REQUIRED)
 find_library(GMSH_LIBRARY gmsh REQUIRED)
 # HDF5 (mesh/io only): the OpenMPI flavour, as deal.II links it (DESIGN.md §9). FindHDF5 and
 # FindMPI try-compile C, and the parallel HDF5 headers include mpi.h.
@@ -73,7 +75,7 @@ target_link_libraries(nefem PUBLIC Eigen3::Eigen PRIVATE
   TKShHealing TKOffset TKFillet TKXSBase TKSTEP TKSTEPBase TKSTEPAttr TKSTEP209 TKIGES
   ${GMSH_LIBRARY} nlohmann_json::nlohmann_json)
 target_include_directories(nefem SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS})
-target_link_libraries(nefem PRIVATE ${HDF5_C_LIBRARIES} MPI::MPI_C)
+target_link_libraries(nefem PRIVATE ${HDF5_C_LIBRARIES} MPI::MPI_C CGAL::CGAL)
 target_link_libraries(nefem PRIVATE ${VTK_LIBRARIES} X11::X11)
 vtk_module_autoinit(TARGETS nefem MODULES ${VTK_LIBRARIES})
 target_compile_options(nefem PRIVATE -Wall -Wextra)

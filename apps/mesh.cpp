@@ -13,6 +13,7 @@
 #include "mesh/io/msh.hpp"
 #include "mesh/io/nefem_file.hpp"
 #include "mesh/io/xdmf.hpp"
+#include "mesh/surface/remesh.hpp"
 #include "mesh/surface/standard_mesh.hpp"
 #include "mesh/volume/conformity.hpp"
 #include "mesh/volume/metrics.hpp"
@@ -59,6 +60,56 @@ io::PrecomputedRules precompute(const quad::ElementRules& rules, int order) {
   return p;
 }
 
+// Fills the file's model, spacing and provenance, writes it atomically with its exports.
+void write_outputs(const MeshOptions& o, const cad::Model& model, const surface::Spacing& spacing, io::NefemFile& file,
+                   nlohmann::json& j, Progress& progress) {
+  const surface::Spacing* h = &spacing;
+  file.brep_text = cad::brep_text(model);
+  file.brep_counts = io::counts_of(model);
+  file.ref_volume = model.reference().volume;
+  file.ref_area = model.reference().area;
+  file.closed_form = model.reference().closed_form;
+  file.size_h = o.size > 0 ? o.size : h->background();
+  nlohmann::json sp = {{"size", o.size}, {"spacing_file", o.spacing_file}, {"farfield", o.farfield},
+                       {"growth", o.growth}, {"stage", o.stage}};
+  file.spacing_json = sp.dump();
+  file.provenance.tool_version = NEFEM_VERSION;
+  file.provenance.input_name = o.model;
+  file.provenance.input_hash = o.model.rfind("builtin:", 0) == 0 ? io::fnv1a64_hex(o.model) : io::hash_file(o.model);
+  file.provenance.options = o.command_line;
+  io::write(file, o.output);
+  // Exports of the straight mesh: the XDMF sidecar (always) and, with --msh, Gmsh 4.1.
+  j["xdmf"] = io::write_xdmf(file, o.output);
+  progress.say("done", "wrote " + j["xdmf"].get<std::string>());
+  j["msh"] = nullptr;
+  if (!o.msh_file.empty()) {
+    io::write_msh(file, o.msh_file);
+    j["msh"] = o.msh_file;
+    progress.say("done", "wrote " + o.msh_file);
+  }
+}
+
+// The exact area of every cell of a surface mesh by the quadrature (order 12: round-off on the
+// models' smooth cells), per CAD face; and the count of inverted cells.
+struct SurfaceFigures {
+  std::vector<double> face_area;
+  int inverted = 0;
+  double min_ratio = 1e300;
+};
+SurfaceFigures surface_figures(const cad::Model& model, const surface::BoundaryMesh& b) {
+  SurfaceFigures f;
+  f.face_area.assign(model.num_faces(), 0.0);
+  for (const auto& face : b.faces)
+    for (const auto& spec : face.cells) {
+      const quad::SurfaceCell cell = quad::make_cell(model, spec);
+      f.face_area[spec.face] += quad::area(cell, 12);
+      const auto o = quad::orientation(cell, 8);
+      f.inverted += o.negative_points > 0;
+      f.min_ratio = std::min(f.min_ratio, o.min_ratio);
+    }
+  return f;
+}
+
 int run_mesh(const MeshOptions& o) {
   Progress progress(o.quiet);
   nlohmann::json j;
@@ -91,8 +142,67 @@ int run_mesh(const MeshOptions& o) {
     h->set_growth(g);
   }
 
+  // Writes the file and its exports, and closes the timings.
+  auto write_and_time = [&](io::NefemFile& file) {
+    write_outputs(o, model, *h, file, j, progress);
+    timings["write"] = progress.lap();
+    timings["total"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    j["timings"] = timings;
+    j["output"] = o.output;
+  };
   surface::GmshOptions gopt;
   gopt.dim = o.stage == "surface" ? 2 : 3;
+  if (o.stage == "surface") {
+    // The NEFEM surface: the standard mesh remeshed to the spacing across CAD curves.
+    progress.say("surface", "standard mesh by Gmsh");
+    const surface::RawSurface raw = surface::gmsh_mesh_raw(model, *h, gopt);
+    std::vector<std::array<int, 3>> fem_tris;
+    for (const auto& t : raw.triangles) fem_tris.push_back(t.v);
+    const auto fem = volume::normalized_edge_lengths(raw.nodes, fem_tris, *h);
+    timings["surface"] = progress.lap();
+    progress.say("surface", std::to_string(fem_tris.size()) + " triangles, min normalised edge " + std::to_string(fem.min));
+    j["fem_surface"] = {{"triangles", fem_tris.size()}, {"min_normalized_edge", fem.min}, {"max_normalized_edge", fem.max}};
+    progress.say("remesh", "collapsing edges shorter than the spacing across CAD curves");
+    surface::RemeshReport rep;
+    volume::VolumeMesh vm;
+    vm.boundary = surface::remesh(model, raw, *h, {}, &rep);
+    timings["remesh"] = progress.lap();
+    progress.say("remesh", std::to_string(rep.collapses) + " collapses, " + std::to_string(rep.flips) + " flips; " +
+                               std::to_string(rep.traversing) + " traversing triangles, " + std::to_string(rep.gs_points) +
+                               " GS-points, min normalised edge " + std::to_string(rep.min_normalized_edge));
+    for (const auto& b : rep.blocked) progress.say("remesh", b);
+    const SurfaceFigures fig = surface_figures(model, vm.boundary);
+    double area = 0;
+    for (int f = 0; f < model.num_faces(); ++f) area += fig.face_area[f];
+    timings["quadrature"] = progress.lap();
+    j["nefem_surface"] = {{"triangles", rep.triangles}, {"traversing", rep.traversing}, {"gs_points", rep.gs_points},
+                          {"min_normalized_edge", rep.min_normalized_edge}, {"max_normalized_edge", rep.max_normalized_edge},
+                          {"area_rel_error", std::abs(area - model.reference().area) / model.reference().area},
+                          {"inverted_cells", fig.inverted}, {"min_cell_jacobian_ratio", fig.min_ratio},
+                          {"collapses", rep.collapses}, {"flips", rep.flips}, {"blocked", rep.blocked}};
+    j["method"] = "nefem";
+    j["validity"] = {{"negative_jacobian_cells", fig.inverted}, {"invalid_tets", 0}, {"min_jacobian_ratio", fig.min_ratio},
+                     {"conforming", true}};
+    if (fig.inverted > 0)
+      throw Error(ErrorKind::MeshingFailure, model.name() + ": the NEFEM surface has " + std::to_string(fig.inverted) +
+                                                 " inverted cells; nothing written");
+    io::NefemFile file;
+    file.mesh = vm;
+    write_and_time(file);
+    if (o.json) {
+      print_json(j);
+    } else {
+      std::printf("%s -> %s (NEFEM surface)\n", model.name().c_str(), o.output.c_str());
+      std::printf("  %-34s %zu -> %d\n", "triangles (FEM -> NEFEM)", fem_tris.size(), rep.triangles);
+      std::printf("  %-34s %.4f -> %.4f (x%.2f)\n", "min normalised edge", fem.min, rep.min_normalized_edge,
+                  rep.min_normalized_edge / fem.min);
+      std::printf("  %-34s %.4f\n", "max normalised edge", rep.max_normalized_edge);
+      std::printf("  %-34s %d / %d\n", "traversing triangles / GS-points", rep.traversing, rep.gs_points);
+      std::printf("  %-34s %.3g\n", "surface area rel. error", j["nefem_surface"]["area_rel_error"].get<double>());
+      std::printf("  %-34s %.2f s\n", "total time", timings["total"].get<double>());
+    }
+    return 0;
+  }
   // The standard mesh, refined where a tet is too coarse for the curvature (curved_mesh.hpp).
   progress.say("surface", "standard mesh by Gmsh");
   quad::CurvedStandardMesh cm = quad::curved_standard_mesh(model, *h, gopt, o.stage == "surface" ? 0 : 3);
@@ -152,33 +262,7 @@ int run_mesh(const MeshOptions& o) {
   }
   for (int t = 0; t < rules.num_tets(); ++t) file.tet_kinds.push_back(static_cast<std::int8_t>(rules.kind(t)));
   file.mesh = vm;
-  file.brep_text = cad::brep_text(model);
-  file.brep_counts = io::counts_of(model);
-  file.ref_volume = model.reference().volume;
-  file.ref_area = model.reference().area;
-  file.closed_form = model.reference().closed_form;
-  file.size_h = o.size > 0 ? o.size : h->background();
-  nlohmann::json sp = {{"size", o.size}, {"spacing_file", o.spacing_file}, {"farfield", o.farfield},
-                       {"growth", o.growth}, {"stage", o.stage}};
-  file.spacing_json = sp.dump();
-  file.provenance.tool_version = NEFEM_VERSION;
-  file.provenance.input_name = o.model;
-  file.provenance.input_hash = o.model.rfind("builtin:", 0) == 0 ? io::fnv1a64_hex(o.model) : io::hash_file(o.model);
-  file.provenance.options = o.command_line;
-  io::write(file, o.output);
-  // Exports of the straight mesh: the XDMF sidecar (always) and, with --msh, Gmsh 4.1.
-  j["xdmf"] = io::write_xdmf(file, o.output);
-  progress.say("done", "wrote " + j["xdmf"].get<std::string>());
-  j["msh"] = nullptr;
-  if (!o.msh_file.empty()) {
-    io::write_msh(file, o.msh_file);
-    j["msh"] = o.msh_file;
-    progress.say("done", "wrote " + o.msh_file);
-  }
-  timings["write"] = progress.lap();
-  timings["total"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  j["timings"] = timings;
-  j["output"] = o.output;
+  write_and_time(file);
   progress.say("done", "wrote " + o.output);
   if (o.json) {
     print_json(j);

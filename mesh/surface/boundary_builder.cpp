@@ -6,16 +6,12 @@
 
 #include "core/error.hpp"
 #include "mesh/surface/standard_mesh.hpp"
+#include "mesh/surface/uv_candidates.hpp"
 
 namespace nefem::surface {
 namespace {
 
-struct Candidate {
-  Vec2 uv;
-  int edge = -1, use = -1;  // the pcurve it came from (-1 for a face node)
-  double t = 0;
-  bool pole = false;        // from a degenerate edge: the node is a singular point of the face
-};
+using Candidate = UvCandidate;
 
 double cross2(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
 
@@ -37,48 +33,8 @@ class Builder {
     throw Error(ErrorKind::MeshingFailure, m_.name() + ": boundary mesh: " + what);
   }
 
-  // The (u,v) a node can have on face f: one for a face node, one per pcurve for an edge or
-  // vertex node (two on a seam; a segment's ends at a pole).
-  std::vector<Candidate> candidates(int n, int f) const {
-    const NodeClass& c = raw_.classes[n];
-    std::vector<Candidate> out;
-    auto add_uses = [&](int e, double t, bool pole) {
-      const cad::Edge& edge = m_.edge(e);
-      for (int u = 0; u < static_cast<int>(edge.uses.size()); ++u)
-        if (edge.uses[u].face == f && edge.uses[u].pcurve)
-          out.push_back({edge.uses[u].pcurve->eval(t), e, u, t, pole});
-    };
-    switch (c.on) {
-      case NodeOn::Face:
-        if (c.entity == f) out.push_back({c.uv});
-        break;
-      case NodeOn::Edge: add_uses(c.entity, c.t, false); break;
-      case NodeOn::Vertex:
-        for (int e : m_.vertex(c.entity).edges) {
-          const cad::Edge& edge = m_.edge(e);
-          for (const auto& use : edge.uses) {
-            if (use.face != f) continue;
-            if (edge.v0 == c.entity) add_uses(e, use.range.lo, edge.degenerate);
-            if (edge.v1 == c.entity) add_uses(e, use.range.hi, edge.degenerate);
-            break;  // add_uses covers every use of the edge on f
-          }
-        }
-        break;
-      case NodeOn::Volume: break;
-    }
-    return out;
-  }
-
-  // The parameter of node n along CAD edge e, nearest to `near` on closed edges.
-  double edge_t(int n, int e, double near) const {
-    const NodeClass& c = raw_.classes[n];
-    if (c.on == NodeOn::Edge && c.entity == e) return c.t;
-    const cad::Edge& edge = m_.edge(e);
-    const cad::Interval r = edge.geometry->bounds();
-    if (edge.v0 == c.entity && edge.v1 == c.entity)
-      return std::abs(near - r.lo) <= std::abs(near - r.hi) ? r.lo : r.hi;
-    return edge.v0 == c.entity ? r.lo : r.hi;
-  }
+  std::vector<Candidate> candidates(int n, int f) const { return uv_candidates(m_, raw_.classes[n], f); }
+  double edge_t(int n, int e, double near) const { return edge_parameter(m_, raw_.classes[n], e, near); }
 
   void add_triangle(const RawSurface::Triangle& tri) {
     const int f = tri.face;
@@ -91,18 +47,7 @@ class Builder {
              " has no (u,v) on that face; its classification is broken");
     }
     // Pick the most compact combination in (u,v): seams then resolve to the triangle's side.
-    std::array<int, 3> pick{0, 0, 0}, best{0, 0, 0};
-    double best_cost = std::numeric_limits<double>::infinity();
-    for (pick[0] = 0; pick[0] < (int)cand[0].size(); ++pick[0])
-      for (pick[1] = 0; pick[1] < (int)cand[1].size(); ++pick[1])
-        for (pick[2] = 0; pick[2] < (int)cand[2].size(); ++pick[2]) {
-          double cost = 0;
-          for (int a = 0; a < 3; ++a)
-            for (int b = a + 1; b < 3; ++b)
-              if (!cand[a][pick[a]].pole && !cand[b][pick[b]].pole)
-                cost += (cand[a][pick[a]].uv - cand[b][pick[b]].uv).squaredNorm();
-          if (cost < best_cost) best_cost = cost, best = pick;
-        }
+    const std::array<int, 3> best = pick_compact(cand);
     std::array<int, 3> v = tri.v;
     std::array<Candidate, 3> c{cand[0][best[0]], cand[1][best[1]], cand[2][best[2]]};
     const int poles = c[0].pole + c[1].pole + c[2].pole;

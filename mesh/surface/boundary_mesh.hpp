@@ -5,7 +5,11 @@
 // C(1) = x_b, shared by every element that touches the edge:
 //   - StraightUV: C(s) = S_f((1-s) uv_a + s uv_b), straight in the (u,v) of face f;
 //   - CadEdge:    C(s) = C_e(t_a + s (t_b - t_a)), a piece of CAD edge e.
-// (Sub-edges with GS-points and cubic sub-edges arrive with the NEFEM remesher.)
+// A traversing edge (one that crosses CAD edges) is an EdgeChain instead: sub-nodes
+// (a, g_1, ..., g_k, b), where each g_i is a GS-point on a CAD edge, and one sub-edge per CAD face
+// crossed, straight in that face's (u,v) (or a piece of a CAD edge). Its parameter s in [0,1] is
+// split at s_i = (chord length from a to g_i) / (total chord length), stored with the edge, so
+// every element that shares the edge sees the same curve.
 // A boundary face is a triangle of three nodes; its integration cells tile exactly the part of
 // the B-rep it covers. Each cell lies on one CAD face, with its corners' (u,v) on that face and
 // a kind per side. Cells are positively oriented: sigma * det d(u,v)/d(xi,eta) > 0 where
@@ -65,6 +69,30 @@ struct EdgeCurveSpec {
   double t0 = 0, t1 = 0;
 };
 
+/// A GS-point (geometric supporting point): where a mesh edge crosses CAD edge `edge`, at its
+/// parameter t. It carries no degree of freedom.
+struct GsPoint {
+  int edge = -1;
+  double t = 0;
+  Vec3 x{0, 0, 0};
+};
+
+/// One sub-edge of a traversing mesh edge, on CAD face `face`, from sub-node i to i+1.
+struct SubEdgeSpec {
+  SideKind kind = SideKind::StraightUV;
+  int face = -1;
+  Vec2 uv0{0, 0}, uv1{0, 0};  ///< its ends in the face's (u,v)
+  int edge = -1, use = -1;    ///< CadEdge: the CAD edge and its use on `face`
+  double t0 = 0, t1 = 0;      ///< CadEdge: parameter range
+};
+
+/// A traversing mesh edge, oriented from the smaller node id to the larger.
+struct EdgeChain {
+  std::vector<int> gs;               ///< GS-point ids (BoundaryMesh::gs_points), in order along the edge
+  std::vector<double> s;             ///< s_i of each GS-point, increasing in (0,1)
+  std::vector<SubEdgeSpec> pieces;   ///< gs.size() + 1 sub-edges
+};
+
 /// A mesh edge key with the smaller node first; `reversed` says whether (a, b) was flipped.
 inline std::pair<int, int> edge_key(int a, int b) { return a < b ? std::pair{a, b} : std::pair{b, a}; }
 
@@ -75,6 +103,9 @@ struct BoundaryMesh {
   /// Curve of every boundary mesh edge, keyed by edge_key(a, b) and oriented from the smaller
   /// node id to the larger.
   std::map<std::pair<int, int>, EdgeCurveSpec> edges;
+  /// The traversing mesh edges (not in `edges`), and the GS-points on them.
+  std::map<std::pair<int, int>, EdgeChain> chains;
+  std::vector<GsPoint> gs_points;
 };
 
 }  // namespace nefem::surface

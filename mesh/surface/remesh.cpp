@@ -1,0 +1,465 @@
+// The NEFEM surface remesher: collapses across CAD curves, flips (remesh.hpp).
+#include "mesh/surface/remesh.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <optional>
+#include <set>
+
+#include "mesh/surface/traverse.hpp"
+
+namespace nefem::surface {
+namespace {
+
+using Tri = std::array<int, 3>;
+
+double quality(const Vec3& a, const Vec3& b, const Vec3& c) {
+  const double l = (b - a).squaredNorm() + (c - b).squaredNorm() + (a - c).squaredNorm();
+  return l > 0 ? 2 * std::sqrt(3.0) * (b - a).cross(c - a).norm() / l : 0;
+}
+
+std::string describe(const cad::Model& m, const NodeClass& c) {
+  switch (c.on) {
+    case NodeOn::Face:
+      return "face " + std::to_string(c.entity);
+    case NodeOn::Edge:
+      return "CAD edge " + std::to_string(c.entity);
+    case NodeOn::Vertex:
+      return "CAD vertex " + std::to_string(c.entity);
+    case NodeOn::Volume:
+      break;
+  }
+  (void)m;
+  return "the volume";
+}
+
+// An edge curve or sub-edge spec of a path piece (both have the same fields).
+template <class Spec>
+Spec spec_of(const PathPiece& q) {
+  Spec s;
+  s.kind = q.kind;
+  s.face = q.face;
+  s.uv0 = q.uv0;
+  s.uv1 = q.uv1;
+  s.edge = q.edge;
+  s.t0 = q.t0;
+  s.t1 = q.t1;
+  return s;
+}
+
+class Remesher {
+ public:
+  Remesher(const cad::Model& m, const RawSurface& raw, const Spacing& h, const RemeshOptions& o)
+      : m_(m), atlas_(m, raw), h_(h), o_(o), base_(build_boundary(m, raw)) {
+    node_tris_.resize(atlas_.num_nodes());
+    for (const auto& f : base_.faces) {
+      const int i = static_cast<int>(tris_.size());
+      tris_.push_back(f.nodes);
+      alive_.push_back(true);
+      SubMesh s;
+      s.cells = f.cells;
+      for (const auto& c : f.cells)
+        for (const Vec2& uv : c.uv) {
+          const Vec3 n = atlas_.normal(c.face, uv);
+          if (std::isfinite(n.x())) s.corner_normals.push_back(n);
+        }
+      sub_.push_back(std::move(s));
+      for (int v : f.nodes) node_tris_[v].push_back(i);
+    }
+  }
+
+  BoundaryMesh run(RemeshReport& rep) {
+    for (int pass = 0; pass < o_.passes; ++pass) {
+      const int before = rep.collapses + rep.flips;
+      collapse_pass(rep);
+      flip_pass(rep);
+      if (rep.collapses + rep.flips == before) break;
+    }
+    return output(rep);
+  }
+
+ private:
+  double length(int a, int b) const {
+    const Vec3 &xa = atlas_.x(a), &xb = atlas_.x(b);
+    return (xa - xb).norm() / h_(0.5 * (xa + xb));
+  }
+
+  std::set<int> link(int v) const {
+    std::set<int> s;
+    for (int t : node_tris_[v])
+      for (int w : tris_[t])
+        if (w != v) s.insert(w);
+    return s;
+  }
+
+  // The path from a to b (cached by the ordered key).
+  const std::optional<Path>& path(int a, int b, std::string* why) {
+    const auto key = edge_key(a, b);
+    auto it = paths_.find(key);
+    if (it == paths_.end()) {
+      std::string reason;
+      it = paths_.emplace(key, atlas_.trace(key.first, key.second, &reason)).first;
+      reasons_[key] = reason;
+    }
+    if (why && !it->second) *why = "no path for edge: " + reasons_[key];
+    return it->second;
+  }
+
+  std::optional<SubMesh> submesh(const Tri& t, std::string* why) {
+    std::array<Path, 3> p;
+    for (int k = 0; k < 3; ++k) {
+      const int a = t[k], b = t[(k + 1) % 3];
+      const auto& q = path(a, b, why);
+      if (!q) return std::nullopt;
+      p[k] = a < b ? *q : q->reversed();
+    }
+    return build_submesh(atlas_, p, why);
+  }
+
+  struct Change {
+    std::vector<int> removed;   // triangles that go
+    std::vector<int> changed;   // triangles that get new nodes (same index)
+    std::vector<Tri> new_tris;  // for `changed`, in order, then the added ones
+    std::vector<SubMesh> new_subs;
+    double score = 0;
+  };
+
+  // Checks the new triangles of an operation; `targets` are the nodes whose normals Algorithm 1
+  // compares against every cell corner.
+  bool check(Change& c, const std::vector<int>& targets, std::string* why, bool shape = true) {
+    std::vector<double> before, after;
+    for (int t : c.removed) add_uv_areas(m_, sub_[t].cells, before);
+    for (int t : c.changed) add_uv_areas(m_, sub_[t].cells, before);
+    c.score = 1;
+    for (const Tri& t : c.new_tris) {
+      const Vec3 &x0 = atlas_.x(t[0]), &x1 = atlas_.x(t[1]), &x2 = atlas_.x(t[2]);
+      const double q = quality(x0, x1, x2);
+      if (shape && q < o_.min_quality) return *why = "a new triangle would be too flat", false;
+      c.score = std::min(c.score, q);
+      for (int k = 0; k < 3; ++k)
+        if (length(t[k], t[(k + 1) % 3]) > o_.max_length)
+          return *why = "a new edge would be too long", false;
+      auto s = submesh(t, why);
+      if (!s) return false;
+      const Vec3 ns = (x1 - x0).cross(x2 - x0).normalized();
+      for (const Vec3& n : s->corner_normals)
+        if (ns.dot(n) < o_.visibility)
+          return *why = "a new triangle would not see its cells (visibility)", false;
+      for (int v : targets)
+        if (!normals_compatible(atlas_.normals(v), s->corner_normals, o_.normal_limit))
+          return *why = "Algorithm 1: normals at the target and at the sub-nodes differ too much",
+                 false;
+      add_uv_areas(m_, s->cells, after);
+      c.new_subs.push_back(std::move(*s));
+    }
+    after.resize(m_.num_faces(), 0.0);
+    before.resize(m_.num_faces(), 0.0);
+    for (int f = 0; f < m_.num_faces(); ++f) {
+      const auto b = m_.face(f).geometry->bounds();
+      const double scale = std::abs(before[f]) + 1e-9 * b.u.length() * b.v.length();
+      if (std::abs(after[f] - before[f]) > 1e-6 * scale)
+        return *why =
+                   "the new triangles would not cover the same part of face " + std::to_string(f),
+               false;
+    }
+    return true;
+  }
+
+  void apply(const Change& c) {
+    for (int t : c.removed) {
+      for (int v : tris_[t]) std::erase(node_tris_[v], t);
+      alive_[t] = false;
+      sub_[t] = {};
+    }
+    for (std::size_t i = 0; i < c.changed.size(); ++i) {
+      const int t = c.changed[i];
+      for (int v : tris_[t]) std::erase(node_tris_[v], t);
+      tris_[t] = c.new_tris[i];
+      for (int v : tris_[t]) node_tris_[v].push_back(t);
+      sub_[t] = c.new_subs[i];
+    }
+    for (std::size_t i = c.changed.size(); i < c.new_tris.size(); ++i) {
+      const int t = static_cast<int>(tris_.size());
+      tris_.push_back(c.new_tris[i]);
+      alive_.push_back(true);
+      sub_.push_back(c.new_subs[i]);
+      for (int v : tris_[t]) node_tris_[v].push_back(t);
+    }
+  }
+
+  // Splits edge (a, b) at the (u,v) midpoint of its longest straight sub-edge: a new node v
+  // inside that CAD face, and four triangles for two. Returns v.
+  std::optional<int> split(int a, int b, std::string* why, bool shape) {
+    const auto& p = path(a, b, why);
+    if (!p) return std::nullopt;
+    int best = -1;
+    double longest = 0;
+    for (int i = 0; i < (int)p->pieces.size(); ++i) {
+      const double l = (p->nodes[i + 1].x - p->nodes[i].x).norm();
+      if (p->pieces[i].kind == SideKind::StraightUV && l > longest) longest = l, best = i;
+    }
+    if (best < 0) return *why = "the edge has no straight sub-edge to split", std::nullopt;
+    const PathPiece& q = p->pieces[best];
+    std::vector<int> shared;
+    for (int t : node_tris_[a])
+      if (std::find(tris_[t].begin(), tris_[t].end(), b) != tris_[t].end()) shared.push_back(t);
+    if (shared.size() != 2) return *why = "not a manifold edge", std::nullopt;
+    const int v = atlas_.insert(q.face, 0.5 * (q.uv0 + q.uv1));
+    if (v < 0) return *why = "its midpoint is in no atlas triangle", std::nullopt;
+    node_tris_.resize(atlas_.num_nodes());
+    Change c;
+    for (int t : shared) {
+      Tri x = tris_[t];
+      while (!(x[0] == a && x[1] == b) && !(x[0] == b && x[1] == a))
+        std::rotate(x.begin(), x.begin() + 1, x.end());
+      c.changed.push_back(t);
+      c.new_tris.push_back(Tri{x[0], v, x[2]});
+    }
+    for (int t : shared) {
+      Tri x = tris_[t];
+      while (!(x[0] == a && x[1] == b) && !(x[0] == b && x[1] == a))
+        std::rotate(x.begin(), x.begin() + 1, x.end());
+      c.new_tris.push_back(Tri{v, x[1], x[2]});
+    }
+    if (!check(c, {v}, why, shape)) return std::nullopt;
+    apply(c);
+    return v;
+  }
+
+  struct State {
+    std::vector<Tri> tris;
+    std::vector<bool> alive;
+    std::vector<SubMesh> sub;
+    std::vector<std::vector<int>> node_tris;
+  };
+  State save() const { return {tris_, alive_, sub_, node_tris_}; }
+  void restore(State s) {
+    tris_ = std::move(s.tris);
+    alive_ = std::move(s.alive);
+    sub_ = std::move(s.sub);
+    s.node_tris.resize(atlas_.num_nodes());
+    node_tris_ = std::move(s.node_tris);
+  }
+
+  // A short edge whose ends cannot go onto each other (two sides of a narrow face, say): both go
+  // onto a new node at its middle.
+  bool collapse_to_middle(int a, int b, std::string* why) {
+    State s = save();
+    const auto v = split(a, b, why, false);
+    if (v) {
+      auto c1 = collapse(a, *v, why);
+      if (c1) {
+        apply(*c1);
+        if (auto c2 = collapse(b, *v, why)) {
+          apply(*c2);
+          return true;
+        }
+      }
+    }
+    restore(std::move(s));
+    return false;
+  }
+
+  // Collapse b onto t.
+  std::optional<Change> collapse(int b, int t, std::string* why) {
+    if (atlas_.pole(b) || atlas_.pole(t)) return *why = "a singular point of a face", std::nullopt;
+    Change c;
+    std::vector<int> opposite;
+    for (int tri : node_tris_[b]) {
+      const Tri& x = tris_[tri];
+      if (std::find(x.begin(), x.end(), t) != x.end()) {
+        c.removed.push_back(tri);
+        for (int w : x)
+          if (w != b && w != t) opposite.push_back(w);
+      } else {
+        Tri y = x;
+        std::replace(y.begin(), y.end(), b, t);
+        c.changed.push_back(tri);
+        c.new_tris.push_back(y);
+      }
+    }
+    const auto lb = link(b), lt = link(t);
+    std::vector<int> common;
+    std::set_intersection(lb.begin(), lb.end(), lt.begin(), lt.end(), std::back_inserter(common));
+    std::sort(opposite.begin(), opposite.end());
+    if (c.removed.size() != 2 || common != opposite)
+      return *why = "the link condition fails", std::nullopt;
+    if (!check(c, {t}, why)) return std::nullopt;
+    return c;
+  }
+
+  std::optional<Change> flip(int a, int b, std::string* why) {
+    std::vector<int> shared;
+    for (int t : node_tris_[a])
+      if (std::find(tris_[t].begin(), tris_[t].end(), b) != tris_[t].end()) shared.push_back(t);
+    if (shared.size() != 2) return *why = "not a manifold edge", std::nullopt;
+    // T1 = (a, b, c), T2 = (b, a, d), both counter-clockwise; they become (a, d, c), (b, c, d).
+    auto rotate_to = [&](Tri t, int first) {
+      while (t[0] != first) std::rotate(t.begin(), t.begin() + 1, t.end());
+      return t;
+    };
+    int i1 = -1, i2 = -1;
+    for (int t : shared) (rotate_to(tris_[t], a)[1] == b ? i1 : i2) = t;
+    if (i1 < 0 || i2 < 0 || rotate_to(tris_[i2], b)[1] != a)
+      return *why = "inconsistent orientation", std::nullopt;
+    const int cc = rotate_to(tris_[i1], a)[2], d = rotate_to(tris_[i2], b)[2];
+    if (cc == d || link(cc).count(d)) return *why = "the flipped edge exists", std::nullopt;
+    const double old_q = std::min(quality(atlas_.x(a), atlas_.x(b), atlas_.x(cc)),
+                                  quality(atlas_.x(b), atlas_.x(a), atlas_.x(d)));
+    Change c;
+    c.changed = {i1, i2};
+    c.new_tris = {Tri{a, d, cc}, Tri{b, cc, d}};
+    if (!check(c, {cc, d}, why)) return std::nullopt;
+    if (c.score < 1.1 * old_q) return *why = "no gain", std::nullopt;
+    return c;
+  }
+
+  std::vector<std::pair<int, int>> edges() const {
+    std::set<std::pair<int, int>> e;
+    for (std::size_t t = 0; t < tris_.size(); ++t)
+      if (alive_[t])
+        for (int k = 0; k < 3; ++k) e.insert(edge_key(tris_[t][k], tris_[t][(k + 1) % 3]));
+    return {e.begin(), e.end()};
+  }
+
+  bool has_edge(int a, int b) const {
+    for (int t : node_tris_[a])
+      if (std::find(tris_[t].begin(), tris_[t].end(), b) != tris_[t].end()) return true;
+    return false;
+  }
+
+  void collapse_pass(RemeshReport& rep) {
+    std::vector<std::pair<double, std::pair<int, int>>> queue;
+    for (const auto& e : edges())
+      if (const double l = length(e.first, e.second); l < o_.collapse_below)
+        queue.push_back({l, e});
+    std::sort(queue.begin(), queue.end());
+    for (const auto& [l, e] : queue) {
+      const auto [a, b] = e;
+      if (!has_edge(a, b)) continue;
+      std::string why_ab, why_ba;
+      auto c1 = collapse(a, b, &why_ab);
+      auto c2 = collapse(b, a, &why_ba);
+      if (!c1 && !c2) {
+        std::string why_mid;
+        if (collapse_to_middle(a, b, &why_mid)) {
+          rep.collapses += 2;
+          blocked_.erase(e);
+          continue;
+        }
+        blocked_[e] = (why_ab == why_ba ? why_ab : why_ab + "; the other way: " + why_ba) +
+                      "; onto its middle: " + why_mid;
+        continue;
+      }
+      const int gone = (c1 && (!c2 || c1->score >= c2->score)) ? a : b;
+      apply(gone == a ? *c1 : *c2);
+      blocked_.erase(e);
+      ++rep.collapses;
+    }
+  }
+
+  void flip_pass(RemeshReport& rep) {
+    for (const auto& [a, b] : edges()) {
+      if (!has_edge(a, b)) continue;
+      std::string why;
+      if (auto c = flip(a, b, &why)) {
+        apply(*c);
+        ++rep.flips;
+      }
+    }
+  }
+
+  BoundaryMesh output(RemeshReport& rep) {
+    BoundaryMesh out;
+    std::vector<int> id(atlas_.num_nodes(), -1);
+    for (std::size_t t = 0; t < tris_.size(); ++t)
+      if (alive_[t])
+        for (int v : tris_[t]) id[v] = 0;
+    for (int v = 0; v < atlas_.num_nodes(); ++v)
+      if (id[v] == 0) {
+        id[v] = static_cast<int>(out.nodes.size());
+        out.nodes.push_back(atlas_.x(v));
+        out.classes.push_back(atlas_.cls(v));
+      }
+    rep.min_normalized_edge = 1e300;
+    rep.max_normalized_edge = 0;
+    for (const auto& [a, b] : edges()) {
+      const double l = length(a, b);
+      rep.min_normalized_edge = std::min(rep.min_normalized_edge, l);
+      rep.max_normalized_edge = std::max(rep.max_normalized_edge, l);
+      const auto key = edge_key(id[a], id[b]);  // renumbering keeps the order
+      auto p = paths_.find({a, b});
+      const bool traced = p != paths_.end() && p->second;
+      if (auto base = base_.edges.find({a, b});
+          base != base_.edges.end() && (!traced || p->second->crossings() == 0)) {
+        out.edges[key] = base->second;  // an edge of the standard mesh keeps its curve
+        continue;
+      }
+      const Path& path = *p->second;
+      if (path.crossings() == 0) {
+        out.edges[key] = spec_of<EdgeCurveSpec>(path.pieces[0]);
+        continue;
+      }
+      EdgeChain chain;
+      double total = 0;
+      std::vector<double> cum{0};
+      for (std::size_t i = 1; i < path.nodes.size(); ++i)
+        cum.push_back(total += (path.nodes[i].x - path.nodes[i - 1].x).norm());
+      for (std::size_t i = 1; i + 1 < path.nodes.size(); ++i) {
+        chain.gs.push_back(static_cast<int>(out.gs_points.size()));
+        out.gs_points.push_back({path.nodes[i].edge, path.nodes[i].t, path.nodes[i].x});
+        chain.s.push_back(cum[i] / total);
+      }
+      for (const PathPiece& q : path.pieces) chain.pieces.push_back(spec_of<SubEdgeSpec>(q));
+      out.chains[key] = std::move(chain);
+    }
+    for (std::size_t t = 0; t < tris_.size(); ++t) {
+      if (!alive_[t]) continue;
+      BoundaryFace f;
+      for (int k = 0; k < 3; ++k) f.nodes[k] = id[tris_[t][k]];
+      f.cells = sub_[t].cells;
+      std::set<int> faces;
+      for (const auto& c : f.cells) faces.insert(c.face);
+      rep.traversing += faces.size() > 1;
+      out.faces.push_back(std::move(f));
+    }
+    rep.triangles = static_cast<int>(out.faces.size());
+    rep.gs_points = static_cast<int>(out.gs_points.size());
+    for (const auto& [e, why] : blocked_)
+      if (has_edge(e.first, e.second) && length(e.first, e.second) < 0.5)
+        rep.blocked.push_back("edge between " + describe(m_, atlas_.cls(e.first)) + " and " +
+                              describe(m_, atlas_.cls(e.second)) + " (normalised length " +
+                              std::to_string(length(e.first, e.second)) + "): " + why);
+    return out;
+  }
+
+  const cad::Model& m_;
+  Atlas atlas_;
+  const Spacing& h_;
+  RemeshOptions o_;
+  BoundaryMesh base_;
+  std::vector<Tri> tris_;
+  std::vector<bool> alive_;
+  std::vector<SubMesh> sub_;
+  std::vector<std::vector<int>> node_tris_;
+  std::map<std::pair<int, int>, std::optional<Path>> paths_;
+  std::map<std::pair<int, int>, std::string> reasons_;
+  std::map<std::pair<int, int>, std::string> blocked_;
+};
+
+}  // namespace
+
+BoundaryMesh remesh(const cad::Model& model, const RawSurface& raw, const Spacing& h,
+                    const RemeshOptions& options, RemeshReport* report) {
+  const auto start = std::chrono::steady_clock::now();
+  RemeshReport local;
+  RemeshReport& rep = report ? *report : local;
+  rep = {};
+  BoundaryMesh out = Remesher(model, raw, h, options).run(rep);
+  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
+}  // namespace nefem::surface

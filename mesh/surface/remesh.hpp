@@ -1,0 +1,55 @@
+// nefem — the NEFEM surface remesher (DESIGN.md §3, the paper's §3).
+//
+// It starts from the standard surface mesh (the atlas, traverse.hpp) and brings it to the
+// spacing h(x): mesh edges far shorter than h are collapsed even across CAD curves and narrow
+// faces, and flips restore quality. Every triangle keeps its sub-mesh of integration cells, so
+// it still lies exactly on the B-rep. An operation is accepted only if all of these hold:
+//   - the link condition (the surface stays a closed 2-manifold);
+//   - every new edge has a path over the atlas (its GS-points found) and every new triangle a
+//     sub-mesh with positively oriented cells;
+//   - Algorithm 1: n_i . n_j >= normal_limit between the normals at the target node and those
+//     at every cell corner of the new triangles;
+//   - visibility: the straight triangle's unit normal . the exact normal >= visibility at every
+//     cell corner (the triangle can carry a tetrahedron, §4.3);
+//   - each CAD face's (u,v) area covered by the changed triangles is unchanged (no overlap, no
+//     hole);
+//   - new edges stay below max_length and new straight triangles above min_quality.
+// Triangles at a singular point of a face (a pole) are left as they are.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "mesh/cad/model.hpp"
+#include "mesh/surface/boundary_mesh.hpp"
+#include "mesh/surface/spacing.hpp"
+#include "mesh/surface/standard_mesh.hpp"
+
+namespace nefem::surface {
+
+/// Parameters of the remesher; lengths are normalised by h at the edge's midpoint.
+struct RemeshOptions {
+  double collapse_below = 0.6;  ///< collapse edges shorter than this
+  double max_length = 1.5;      ///< no operation makes an edge longer than this
+  double min_quality =
+      0.08;  ///< no new straight triangle below this (4 sqrt3 A / sum l^2, 1 = equilateral)
+  double normal_limit = -0.5;  ///< Algorithm 1's bound on n_i . n_j
+  double visibility = 0.0;     ///< bound on n_straight . n_exact at cell corners (0: no fold)
+  int passes = 6;              ///< rounds of collapse then flip
+};
+
+struct RemeshReport {
+  int collapses = 0, flips = 0;
+  int triangles = 0, traversing = 0, gs_points = 0;
+  double min_normalized_edge = 0, max_normalized_edge = 0;
+  /// Edges left below 0.5 h, each with its nodes' CAD entities and why it could not go.
+  std::vector<std::string> blocked;
+  double seconds = 0;
+};
+
+/// Remeshes the standard surface `raw` of `model` to the spacing h. The result's faces carry
+/// their cells; traversing edges are in `chains` with their GS-points.
+BoundaryMesh remesh(const cad::Model& model, const RawSurface& raw, const Spacing& h,
+                    const RemeshOptions& options = {}, RemeshReport* report = nullptr);
+
+}  // namespace nefem::surface

@@ -1,0 +1,393 @@
+// Paths of mesh edges over the atlas, and their GS-points (traverse.hpp).
+#include "mesh/surface/traverse.hpp"
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+
+#include "core/error.hpp"
+#include "mesh/surface/uv_candidates.hpp"
+
+namespace nefem::surface {
+namespace {
+
+using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+
+Kernel::Point_3 P(const Vec3& x) {
+  return {x.x(), x.y(), x.z()};
+}
+
+bool fail(std::string* why, const std::string& what) {
+  if (why) *why = what;
+  return false;
+}
+
+// The use of CAD edge e on face f whose pcurve at t is nearest uv.
+int nearest_use(const cad::Model& m, int e, int f, double t, const Vec2& uv) {
+  const cad::Edge& edge = m.edge(e);
+  int best = -1;
+  double d = std::numeric_limits<double>::infinity();
+  for (int u = 0; u < (int)edge.uses.size(); ++u)
+    if (edge.uses[u].face == f && edge.uses[u].pcurve) {
+      const double du = (edge.uses[u].pcurve->eval(t) - uv).norm();
+      if (du < d) d = du, best = u;
+    }
+  return best;
+}
+
+}  // namespace
+
+Path Path::reversed() const {
+  Path r;
+  r.nodes.assign(nodes.rbegin(), nodes.rend());
+  r.pieces.assign(pieces.rbegin(), pieces.rend());
+  for (auto& p : r.pieces) std::swap(p.uv0, p.uv1), std::swap(p.t0, p.t1);
+  return r;
+}
+
+Atlas::Atlas(const cad::Model& model, const RawSurface& raw)
+    : m_(model), raw_(raw), nodes_(raw.nodes), classes_(raw.classes) {
+  const int n = num_nodes();
+  fan_.resize(n);
+  normals_.resize(n);
+  pole_.assign(n, false);
+  for (const auto& s : raw.segments) segment_edge_[edge_key(s.v[0], s.v[1])] = s.edge;
+  for (const auto& rt : raw.triangles) {
+    Tri t;
+    t.v = rt.v;
+    t.face = rt.face;
+    std::array<std::vector<UvCandidate>, 3> cand;
+    for (int k = 0; k < 3; ++k) {
+      cand[k] = uv_candidates(m_, raw.classes[t.v[k]], t.face);
+      if (cand[k].empty())
+        throw Error(ErrorKind::MeshingFailure,
+                    m_.name() + ": atlas: node " + std::to_string(t.v[k]) +
+                        " has no (u,v) on face " + std::to_string(t.face));
+    }
+    const auto pick = pick_compact(cand);
+    for (int k = 0; k < 3; ++k) {
+      t.uv[k] = cand[k][pick[k]].uv;
+      if (cand[k][pick[k]].pole) t.pole = true, pole_[t.v[k]] = true;
+    }
+    // Counter-clockwise seen from outside: the straight normal agrees with the exact one.
+    const Vec3 ns = (x(t.v[1]) - x(t.v[0])).cross(x(t.v[2]) - x(t.v[0]));
+    int ref = 0;
+    while (ref < 2 && cand[ref][pick[ref]].pole) ++ref;
+    const Vec2 c = (t.uv[0] + t.uv[1] + t.uv[2]) / 3.0;
+    if (ns.dot(normal(t.face, t.pole ? c : t.uv[ref])) < 0) {
+      std::swap(t.v[1], t.v[2]);
+      std::swap(t.uv[1], t.uv[2]);
+    }
+    tris_.push_back(t);
+  }
+  for (int i = 0; i < (int)tris_.size(); ++i)
+    for (int k = 0; k < 3; ++k) fan_[tris_[i].v[k]].push_back(i);
+  link_sides(0);
+  for (int v = 0; v < n; ++v) node_normals(v);
+}
+
+// Neighbours and CAD edges of the sides of triangles first.. (matched among themselves and
+// with the older triangles in the fans of their nodes).
+void Atlas::link_sides(int first) {
+  std::map<std::pair<int, int>, std::pair<int, int>> open;  // atlas edge -> (tri, side)
+  for (int i = first; i < (int)tris_.size(); ++i) {
+    Tri& t = tris_[i];
+    for (int k = 0; k < 3; ++k) {
+      const auto key = edge_key(t.v[k], t.v[(k + 1) % 3]);
+      t.cad_edge[k] = -1;
+      t.next[k] = -1;
+      if (auto s = segment_edge_.find(key); s != segment_edge_.end()) t.cad_edge[k] = s->second;
+      if (auto o = open.find(key); o != open.end()) {
+        t.next[k] = o->second.first;
+        tris_[o->second.first].next[o->second.second] = i;
+        open.erase(o);
+        continue;
+      }
+      // After an insertion the neighbour may be an older triangle in the side's first fan.
+      for (int j : fan_[t.v[k]]) {
+        if (j >= first) continue;
+        Tri& o2 = tris_[j];
+        for (int q = 0; q < 3; ++q)
+          if (edge_key(o2.v[q], o2.v[(q + 1) % 3]) == key) t.next[k] = j, o2.next[q] = i;
+      }
+      if (t.next[k] < 0) open[key] = {i, k};
+    }
+  }
+}
+
+void Atlas::node_normals(int v) {
+  normals_[v].clear();
+  std::vector<int> faces;
+  for (int ti : fan_[v]) {
+    const Tri& t = tris_[ti];
+    if (std::find(faces.begin(), faces.end(), t.face) != faces.end() || pole_[v]) continue;
+    faces.push_back(t.face);
+    const int k = static_cast<int>(std::find(t.v.begin(), t.v.end(), v) - t.v.begin());
+    normals_[v].push_back(normal(t.face, t.uv[k]));
+  }
+}
+
+int Atlas::insert(int f, const Vec2& uv) {
+  const double sigma = m_.face(f).geometry->reversed() ? -1 : 1;
+  auto cross = [](const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); };
+  for (int ti = 0; ti < (int)tris_.size(); ++ti) {
+    const Tri t = tris_[ti];
+    if (t.face != f || t.pole) continue;
+    std::array<double, 3> l;
+    const double area = sigma * cross(t.uv[1] - t.uv[0], t.uv[2] - t.uv[0]);
+    if (area <= 0) continue;
+    for (int k = 0; k < 3; ++k)
+      l[k] = sigma * cross(t.uv[(k + 2) % 3] - t.uv[(k + 1) % 3], uv - t.uv[(k + 1) % 3]) / area;
+    if (*std::min_element(l.begin(), l.end()) < -1e-12) continue;
+    const int v = num_nodes();
+    nodes_.push_back(m_.face(f).geometry->eval(uv).x);
+    classes_.push_back(NodeClass{NodeOn::Face, f, 0, uv});
+    fan_.emplace_back();
+    normals_.emplace_back();
+    pole_.push_back(false);
+    // On a side (barycentric ~0 opposite corner k): split both triangles across it.
+    int side = -1;
+    for (int k = 0; k < 3; ++k)
+      if (l[k] < 1e-9) side = (k + 1) % 3;  // side (v[k+1], v[k+2]) is opposite corner k
+    std::vector<int> old{ti};
+    if (side >= 0 && t.next[side] >= 0 && tris_[t.next[side]].face == f && t.cad_edge[side] < 0)
+      old.push_back(t.next[side]);
+    else
+      side = -1;
+    const int first = static_cast<int>(tris_.size());
+    for (int o : old) {
+      const Tri ot = tris_[o];
+      for (int w : ot.v) std::erase(fan_[w], o);
+      tris_[o].v = {-1, -1, -1};  // retired: no fan holds it
+      tris_[o].face = -1;
+      const int skip = side < 0 ? -1 : [&] {
+        for (int q = 0; q < 3; ++q)
+          if (edge_key(ot.v[q], ot.v[(q + 1) % 3]) == edge_key(t.v[side], t.v[(side + 1) % 3]))
+            return q;
+        return -1;
+      }();
+      for (int q = 0; q < 3; ++q) {
+        if (q == skip) continue;
+        Tri nt;
+        nt.face = f;
+        nt.v = {ot.v[q], ot.v[(q + 1) % 3], v};
+        nt.uv = {ot.uv[q], ot.uv[(q + 1) % 3], uv};
+        tris_.push_back(nt);
+      }
+    }
+    for (int i = first; i < (int)tris_.size(); ++i)
+      for (int w : tris_[i].v) fan_[w].push_back(i);
+    link_sides(first);
+    node_normals(v);
+    return v;
+  }
+  return -1;
+}
+
+Vec3 Atlas::normal(int f, const Vec2& uv) const {
+  return m_.face(f).geometry->normal(uv);
+}
+
+std::optional<Vec2> Atlas::uv_near(int n, int f, const Vec2& near) const {
+  const auto c = uv_candidates(m_, cls(n), f);
+  if (c.empty()) return std::nullopt;
+  const auto best =
+      std::min_element(c.begin(), c.end(), [&](const UvCandidate& a, const UvCandidate& b) {
+        return (a.uv - near).squaredNorm() < (b.uv - near).squaredNorm();
+      });
+  return best->uv;
+}
+
+std::optional<Path> Atlas::along_edge(int a, int b) const {
+  const NodeClass& ca = cls(a);
+  const NodeClass& cb = cls(b);
+  std::vector<int> edges;
+  if (ca.on == NodeOn::Edge) edges.push_back(ca.entity);
+  if (ca.on == NodeOn::Vertex) edges = m_.vertex(ca.entity).edges;
+  std::optional<Path> best;
+  double best_len = std::numeric_limits<double>::infinity();
+  const double chord = (x(a) - x(b)).norm();
+  for (int e : edges) {
+    const cad::Edge& edge = m_.edge(e);
+    if (edge.degenerate || !lies_on_edge(m_, cb, e)) continue;
+    const cad::Interval r = edge.geometry->bounds();
+    const bool closed = edge.v0 == edge.v1;
+    // On a closed edge, a vertex end may be either end of the parameter range.
+    std::vector<double> ta{edge_parameter(m_, ca, e, r.lo)}, tb{edge_parameter(m_, cb, e, r.lo)};
+    if (closed && ca.on == NodeOn::Vertex) ta = {r.lo, r.hi};
+    if (closed && cb.on == NodeOn::Vertex) tb = {r.lo, r.hi};
+    for (double t0 : ta)
+      for (double t1 : tb) {
+        if (t0 == t1) continue;
+        double len = 0;
+        Vec3 prev = x(a);
+        for (int k = 1; k <= 16; ++k) {
+          const Vec3 p = edge.geometry->eval(t0 + (t1 - t0) * k / 16.0).x;
+          len += (p - prev).norm();
+          prev = p;
+        }
+        if (len < best_len && len <= 1.6 * chord) {
+          best_len = len;
+          Path path;
+          path.nodes = {SubNode{SubNode::Kind::Node, a, -1, 0, x(a)},
+                        SubNode{SubNode::Kind::Node, b, -1, 0, x(b)}};
+          PathPiece piece;
+          piece.kind = SideKind::CadEdge;
+          piece.edge = e;
+          piece.t0 = t0;
+          piece.t1 = t1;
+          path.pieces = {piece};
+          best = std::move(path);
+        }
+      }
+  }
+  return best;
+}
+
+std::optional<Path> Atlas::trace(int a, int b, std::string* why) const {
+  if (a == b) return fail(why, "an edge from a node to itself"), std::nullopt;
+  if (pole_[a] || pole_[b])
+    return fail(why, "an end is a singular point of its face"), std::nullopt;
+  if (auto p = along_edge(a, b)) return p;
+  const Vec3 xa = x(a), xb = x(b), ab = xb - xa;
+  Vec3 n = Vec3::Zero();
+  for (int v : {a, b}) {
+    Vec3 s = Vec3::Zero();
+    for (const Vec3& k : normals_[v]) s += k;
+    if (s.norm() > 0) n += s.normalized();
+  }
+  if (n.norm() < 0.2) return fail(why, "the normals at its ends are opposite"), std::nullopt;
+  n.normalize();
+  const Vec3 xc = xa + ab.norm() * n;
+  const Vec3 m = ab.cross(xc - xa).normalized();
+  auto sign = [&](int v) {
+    return CGAL::orientation(P(xa), P(xb), P(xc), P(x(v))) == CGAL::NEGATIVE ? -1 : 1;
+  };
+  auto f = [&](const Vec3& p) { return (p - xa).dot(m); };
+  const double L2 = ab.squaredNorm();
+  auto far_off = [&](const Vec3& p) {
+    const double g = (p - xa).dot(ab) / L2;
+    return g < -0.3 || g > 1.3 ||
+           (p - xa - std::clamp(g, 0.0, 1.0) * ab).norm() > 0.8 * std::sqrt(L2);
+  };
+  auto corner = [](const Tri& t, int v) {
+    return static_cast<int>(std::find(t.v.begin(), t.v.end(), v) - t.v.begin());
+  };
+
+  Path path;
+  path.nodes.push_back(SubNode{SubNode::Kind::Node, a, -1, 0, xa});
+  // Start: a triangle at a that holds b, or the one the plane leaves toward b.
+  int cur = -1, exit_side = -1;
+  double best = 0.2;
+  for (int ti : fan_[a]) {
+    const Tri& t = tris_[ti];
+    const int k = corner(t, a);
+    if (t.v[(k + 1) % 3] == b || t.v[(k + 2) % 3] == b) {
+      PathPiece piece;
+      piece.face = t.face;
+      piece.uv0 = t.uv[k];
+      piece.uv1 = t.uv[corner(t, b)];
+      path.pieces.push_back(piece);
+      path.nodes.push_back(SubNode{SubNode::Kind::Node, b, -1, 0, xb});
+      return path;
+    }
+    const int p = t.v[(k + 1) % 3], q = t.v[(k + 2) % 3];
+    if (sign(p) == sign(q)) continue;
+    const double fp = f(x(p)), fq = f(x(q));
+    const double lam = fp == fq ? 0.5 : std::clamp(fp / (fp - fq), 0.0, 1.0);
+    const Vec3 c = x(p) + lam * (x(q) - x(p));
+    const double score = (c - xa).dot(ab) / std::max((c - xa).norm() * std::sqrt(L2), 1e-300);
+    if (score > best) best = score, cur = ti, exit_side = (k + 1) % 3;
+  }
+  if (cur < 0) return fail(why, "no triangle at its first node faces the second"), std::nullopt;
+  Vec2 uv_cur = tris_[cur].uv[corner(tris_[cur], a)];
+  for (int step = 0; step < 4000; ++step) {
+    const Tri& t = tris_[cur];
+    if (t.pole) return fail(why, "it passes a singular point of a face"), std::nullopt;
+    const int p = t.v[exit_side], q = t.v[(exit_side + 1) % 3];
+    const int nxt = t.next[exit_side];
+    if (nxt < 0) return fail(why, "it reaches an open boundary of the surface"), std::nullopt;
+    const Tri& tn = tris_[nxt];
+    {
+      const double fp = f(x(p)), fq = f(x(q));
+      const double lam = fp == fq ? 0.5 : std::clamp(fp / (fp - fq), 0.0, 1.0);
+      if (far_off(x(p) + lam * (x(q) - x(p))))
+        return fail(why, "its plane leaves the neighbourhood of the edge"), std::nullopt;
+    }
+    if (const int e = t.cad_edge[exit_side]; e >= 0) {
+      // A GS-point: the root of f(C(t)) in the atlas edge's bracket.
+      const auto& curve = *m_.edge(e).geometry;
+      double t0 =
+          edge_parameter(m_, cls(p), e, cls(q).on == NodeOn::Edge ? cls(q).t : curve.bounds().lo);
+      double t1 = edge_parameter(m_, cls(q), e, t0);
+      double f0 = f(curve.eval(t0).x), f1 = f(curve.eval(t1).x);
+      double tr = 0.5 * (t0 + t1);
+      if (f0 == 0 || f1 == 0 || (f0 < 0) == (f1 < 0)) {
+        tr = std::abs(f0) <= std::abs(f1) ? t0 : t1;  // the plane meets the edge at an end
+      } else {
+        for (int it = 0; it < 200 && std::abs(t1 - t0) > 1e-15 * (1 + std::abs(t0)); ++it) {
+          // False position, with a bisection every fourth step as a guard.
+          double tm = t1 - f1 * (t1 - t0) / (f1 - f0);
+          if (!(std::min(t0, t1) < tm && tm < std::max(t0, t1)) || it % 4 == 3)
+            tm = 0.5 * (t0 + t1);
+          const double fm = f(curve.eval(tm).x);
+          tr = tm;
+          if (fm == 0) break;
+          if ((fm < 0) == (f0 < 0))
+            t0 = tm, f0 = fm;
+          else
+            t1 = tm, f1 = fm;
+        }
+      }
+      const Vec3 xg = curve.eval(tr).x;
+      if ((xg - path.nodes.back().x).norm() < 1e-9 * m_.tolerances().size)
+        return fail(why, "a GS-point coincides with the previous sub-node"), std::nullopt;
+      const int u_here =
+          nearest_use(m_, e, t.face, edge_parameter(m_, cls(p), e, tr), t.uv[exit_side]);
+      const int k_next = corner(tn, p);
+      const int u_there =
+          nearest_use(m_, e, tn.face, edge_parameter(m_, cls(p), e, tr), tn.uv[k_next]);
+      if (u_here < 0 || u_there < 0)
+        return fail(why, "a CAD edge without a pcurve on its face"), std::nullopt;
+      PathPiece piece;
+      piece.face = t.face;
+      piece.uv0 = uv_cur;
+      piece.uv1 = m_.edge(e).uses[u_here].pcurve->eval(tr);
+      path.pieces.push_back(piece);
+      path.nodes.push_back(SubNode{SubNode::Kind::Gs, -1, e, tr, xg});
+      uv_cur = m_.edge(e).uses[u_there].pcurve->eval(tr);
+    }
+    cur = nxt;
+    const int kb = corner(tn, b);
+    if (kb < 3) {
+      PathPiece piece;
+      piece.face = tn.face;
+      piece.uv0 = uv_cur;
+      piece.uv1 = tn.uv[kb];
+      path.pieces.push_back(piece);
+      path.nodes.push_back(SubNode{SubNode::Kind::Node, b, -1, 0, xb});
+      return path;
+    }
+    // Leave through the other side whose ends lie on both sides of the plane.
+    int entry = -1;
+    for (int k = 0; k < 3; ++k)
+      if (edge_key(tn.v[k], tn.v[(k + 1) % 3]) == edge_key(p, q)) entry = k;
+    if (entry < 0) return fail(why, "the atlas is not conforming"), std::nullopt;
+    const int w = tn.v[(entry + 2) % 3];
+    exit_side = sign(w) != sign(tn.v[(entry + 1) % 3]) ? (entry + 1) % 3 : (entry + 2) % 3;
+  }
+  return fail(why, "its path does not reach the second node"), std::nullopt;
+}
+
+bool normals_compatible(const std::vector<Vec3>& target, const std::vector<Vec3>& others,
+                        double limit) {
+  for (const Vec3& a : target)
+    for (const Vec3& b : others)
+      if (a.dot(b) < limit) return false;
+  return true;
+}
+
+}  // namespace nefem::surface

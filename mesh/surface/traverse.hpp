@@ -1,0 +1,151 @@
+// nefem — the geometry of traversing surface elements (DESIGN.md §3): mesh edges as paths
+// across CAD faces with GS-points, and triangles as sub-meshes of integration cells.
+//
+// The atlas is the standard (Gmsh) surface mesh: it follows every CAD curve, each of its
+// triangles lies in one CAD face, and every node is classified on the B-rep. The NEFEM mesh
+// keeps a subset of its nodes, so every NEFEM node is an atlas node.
+//
+// Path of a mesh edge (a, b). If a and b lie on one CAD edge E, the path is the piece of E
+// between them (a CadEdge side). Otherwise, with n = the normalised sum of the outward normals at
+// a and b, the path lies on the plane P through x_a and x_b that contains n:
+//   P = { x : orient(x_a, x_b, x_a + n, x) = 0 }.
+// It is traced over the atlas from a to b (the sign of every atlas node against P is an exact
+// orientation predicate; a node on P counts as positive, a symbolic perturbation). Where it
+// crosses an atlas edge that lies on CAD edge E, a GS-point sits at the root of
+// (C_E(t) - x_a) . m = 0, m the normal of P, within that atlas edge's t-bracket. Between
+// consecutive sub-nodes the sub-edge is straight in the (u,v) of the CAD face crossed.
+//
+// Sub-mesh of a triangle (t0, t1, t2), counter-clockwise seen from outside: its boundary is the
+// cycle of its three paths. Each region of it on one CAD face is traced by walking the cycle
+// and, at every sub-node where the face changes, turning onto the CAD edge there in the
+// direction that keeps the face on the left (the edge's loop direction), following it inside
+// the triangle to the next boundary sub-node on it, or to its end vertex (a CAD corner the
+// triangle swallows) and on along the face's loop. Each region is a polygon in its face's (u,v)
+// with straight and CAD-edge sides; it is cut into cells by straight diagonals (ear clipping with
+// exact orientation predicates). Cells are positively oriented: sigma * det > 0.
+#pragma once
+
+#include <array>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/vec.hpp"
+#include "mesh/cad/model.hpp"
+#include "mesh/surface/boundary_mesh.hpp"
+#include "mesh/surface/standard_mesh.hpp"
+
+namespace nefem::surface {
+
+/// A sub-node of a path or a region: a mesh node, a GS-point, or a swallowed CAD vertex.
+struct SubNode {
+  enum class Kind { Node, Gs, Vertex };
+  Kind kind = Kind::Node;
+  int id = -1;    ///< node id (Node) or CAD vertex id (Vertex)
+  int edge = -1;  ///< Gs: the CAD edge crossed
+  double t = 0;   ///< Gs: its parameter on that edge
+  Vec3 x{0, 0, 0};
+};
+
+/// One sub-edge of a path, on CAD face `face` (-1 for a CadEdge path, whose face depends on the
+/// side it is seen from).
+struct PathPiece {
+  int face = -1;
+  Vec2 uv0{0, 0}, uv1{0, 0};
+  SideKind kind = SideKind::StraightUV;
+  int edge = -1;
+  double t0 = 0, t1 = 0;
+};
+
+/// The path of a mesh edge from node a to node b: nodes[0] = a, nodes.back() = b.
+struct Path {
+  std::vector<SubNode> nodes;
+  std::vector<PathPiece> pieces;  ///< nodes.size() - 1
+  /// The same path from b to a.
+  Path reversed() const;
+  /// Number of GS-points.
+  int crossings() const { return static_cast<int>(nodes.size()) - 2; }
+};
+
+/// The standard surface mesh as a map of the B-rep: triangle adjacency, each triangle's corners
+/// resolved to (u,v) on its face, and which atlas edges lie on CAD edges.
+class Atlas {
+ public:
+  Atlas(const cad::Model& model, const RawSurface& raw);
+
+  const cad::Model& model() const { return m_; }
+  const RawSurface& raw() const { return raw_; }
+  int num_nodes() const { return static_cast<int>(nodes_.size()); }
+  const Vec3& x(int n) const { return nodes_[n]; }
+  const NodeClass& cls(int n) const { return classes_[n]; }
+  /// Triangles around node n.
+  const std::vector<int>& fan(int n) const { return fan_[n]; }
+  /// Outward unit normals of the faces at node n (one per face it touches).
+  const std::vector<Vec3>& normals(int n) const { return normals_[n]; }
+  /// Whether node n is a singular point of a face (a pole, a cone's apex).
+  bool pole(int n) const { return pole_[n]; }
+  /// (u,v) of node n on face f, the candidate nearest `near`.
+  std::optional<Vec2> uv_near(int n, int f, const Vec2& near) const;
+  /// Exact outward normal of face f at (u,v).
+  Vec3 normal(int f, const Vec2& uv) const;
+
+  /// Adds a node inside face f at (u,v), splitting the atlas triangle (or the two across the
+  /// atlas edge) it falls in; returns its id, or -1 when (u,v) is in no triangle of f.
+  int insert(int f, const Vec2& uv);
+
+  /// The path of mesh edge (a, b), or nothing (with the reason) when it cannot be traced.
+  std::optional<Path> trace(int a, int b, std::string* why = nullptr) const;
+
+  struct Tri {
+    std::array<int, 3> v;
+    int face = -1;
+    std::array<Vec2, 3> uv;
+    std::array<int, 3> next{-1, -1, -1};      ///< neighbour across side (v[k], v[k+1])
+    std::array<int, 3> cad_edge{-1, -1, -1};  ///< CAD edge under side k, or -1
+    bool pole = false;
+  };
+  const std::vector<Tri>& triangles() const { return tris_; }
+
+ private:
+  std::optional<Path> along_edge(int a, int b) const;
+  void link_sides(int first);
+  void node_normals(int v);
+  const cad::Model& m_;
+  const RawSurface& raw_;
+  std::vector<Vec3> nodes_;
+  std::vector<NodeClass> classes_;
+  std::map<std::pair<int, int>, int> segment_edge_;
+  std::vector<Tri> tris_;
+  std::vector<std::vector<int>> fan_;
+  std::vector<std::vector<Vec3>> normals_;
+  std::vector<bool> pole_;
+};
+
+/// The sub-mesh of one triangle.
+struct SubMesh {
+  std::vector<CellSpec> cells;
+  /// Exact outward normals at every cell corner (for Algorithm 1 and the visibility check).
+  std::vector<Vec3> corner_normals;
+  std::vector<int> swallowed_vertices;  ///< CAD vertices inside the triangle
+  /// Whether the cells lie on more than one CAD face.
+  bool traversing = false;
+};
+
+/// Builds the sub-mesh of triangle (n0, n1, n2) from its three paths p[k] from n_k to n_{k+1}.
+/// Returns nothing (with the reason) when its regions cannot be traced or a cell would be
+/// inverted.
+std::optional<SubMesh> build_submesh(const Atlas& atlas, const std::array<Path, 3>& p,
+                                     std::string* why = nullptr);
+
+/// Algorithm 1 of the paper: every normal at the target node against every normal of the
+/// sub-nodes involved; n_i . n_j < limit (the paper: -1/2) fails.
+bool normals_compatible(const std::vector<Vec3>& target, const std::vector<Vec3>& others,
+                        double limit = -0.5);
+
+/// Sum over cells of the signed (u,v) area sigma * A_uv, per CAD face (Green's theorem on the
+/// cell sides, Gauss-Legendre on curved ones). A remeshing operation keeps it for each face.
+void add_uv_areas(const cad::Model& m, const std::vector<CellSpec>& cells,
+                  std::vector<double>& per_face);
+
+}  // namespace nefem::surface

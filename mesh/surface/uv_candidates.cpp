@@ -1,0 +1,71 @@
+#include "mesh/surface/uv_candidates.hpp"
+
+#include <cmath>
+#include <limits>
+
+namespace nefem::surface {
+
+std::vector<UvCandidate> uv_candidates(const cad::Model& m, const NodeClass& c, int f) {
+  std::vector<UvCandidate> out;
+  auto add_uses = [&](int e, double t, bool pole) {
+    const cad::Edge& edge = m.edge(e);
+    for (int u = 0; u < static_cast<int>(edge.uses.size()); ++u)
+      if (edge.uses[u].face == f && edge.uses[u].pcurve)
+        out.push_back({edge.uses[u].pcurve->eval(t), e, u, t, pole});
+  };
+  switch (c.on) {
+    case NodeOn::Face:
+      if (c.entity == f) out.push_back({c.uv});
+      break;
+    case NodeOn::Edge:
+      add_uses(c.entity, c.t, false);
+      break;
+    case NodeOn::Vertex:
+      for (int e : m.vertex(c.entity).edges) {
+        const cad::Edge& edge = m.edge(e);
+        for (const auto& use : edge.uses) {
+          if (use.face != f) continue;
+          if (edge.v0 == c.entity) add_uses(e, use.range.lo, edge.degenerate);
+          if (edge.v1 == c.entity) add_uses(e, use.range.hi, edge.degenerate);
+          break;  // add_uses covers every use of the edge on f
+        }
+      }
+      break;
+    case NodeOn::Volume:
+      break;
+  }
+  return out;
+}
+
+std::array<int, 3> pick_compact(const std::array<std::vector<UvCandidate>, 3>& c) {
+  std::array<int, 3> pick{0, 0, 0}, best{0, 0, 0};
+  double best_cost = std::numeric_limits<double>::infinity();
+  for (pick[0] = 0; pick[0] < (int)c[0].size(); ++pick[0])
+    for (pick[1] = 0; pick[1] < (int)c[1].size(); ++pick[1])
+      for (pick[2] = 0; pick[2] < (int)c[2].size(); ++pick[2]) {
+        double cost = 0;
+        for (int a = 0; a < 3; ++a)
+          for (int b = a + 1; b < 3; ++b)
+            if (!c[a][pick[a]].pole && !c[b][pick[b]].pole)
+              cost += (c[a][pick[a]].uv - c[b][pick[b]].uv).squaredNorm();
+        if (cost < best_cost) best_cost = cost, best = pick;
+      }
+  return best;
+}
+
+double edge_parameter(const cad::Model& m, const NodeClass& c, int e, double near) {
+  if (c.on == NodeOn::Edge && c.entity == e) return c.t;
+  const cad::Edge& edge = m.edge(e);
+  const cad::Interval r = edge.geometry->bounds();
+  if (edge.v0 == c.entity && edge.v1 == c.entity)
+    return std::abs(near - r.lo) <= std::abs(near - r.hi) ? r.lo : r.hi;
+  return edge.v0 == c.entity ? r.lo : r.hi;
+}
+
+bool lies_on_edge(const cad::Model& m, const NodeClass& c, int e) {
+  if (c.on == NodeOn::Edge) return c.entity == e;
+  if (c.on == NodeOn::Vertex) return m.edge(e).v0 == c.entity || m.edge(e).v1 == c.entity;
+  return false;
+}
+
+}  // namespace nefem::surface
