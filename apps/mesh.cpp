@@ -17,6 +17,7 @@
 #include "mesh/surface/standard_mesh.hpp"
 #include "mesh/volume/conformity.hpp"
 #include "mesh/volume/metrics.hpp"
+#include "quadrature/breaks.hpp"
 #include "quadrature/curved_mesh.hpp"
 #include "quadrature/element_rules.hpp"
 
@@ -61,8 +62,8 @@ io::PrecomputedRules precompute(const quad::ElementRules& rules, int order) {
 }
 
 // Fills the file's model, spacing and provenance, writes it atomically with its exports.
-void write_outputs(const MeshOptions& o, const cad::Model& model, const surface::Spacing& spacing, io::NefemFile& file,
-                   nlohmann::json& j, Progress& progress) {
+void write_outputs(const MeshOptions& o, const cad::Model& model, const surface::Spacing& spacing,
+                   io::NefemFile& file, nlohmann::json& j, Progress& progress) {
   const surface::Spacing* h = &spacing;
   file.brep_text = cad::brep_text(model);
   file.brep_counts = io::counts_of(model);
@@ -70,12 +71,16 @@ void write_outputs(const MeshOptions& o, const cad::Model& model, const surface:
   file.ref_area = model.reference().area;
   file.closed_form = model.reference().closed_form;
   file.size_h = o.size > 0 ? o.size : h->background();
-  nlohmann::json sp = {{"size", o.size}, {"spacing_file", o.spacing_file}, {"farfield", o.farfield},
-                       {"growth", o.growth}, {"stage", o.stage}};
+  nlohmann::json sp = {{"size", o.size},
+                       {"spacing_file", o.spacing_file},
+                       {"farfield", o.farfield},
+                       {"growth", o.growth},
+                       {"stage", o.stage}};
   file.spacing_json = sp.dump();
   file.provenance.tool_version = NEFEM_VERSION;
   file.provenance.input_name = o.model;
-  file.provenance.input_hash = o.model.rfind("builtin:", 0) == 0 ? io::fnv1a64_hex(o.model) : io::hash_file(o.model);
+  file.provenance.input_hash =
+      o.model.rfind("builtin:", 0) == 0 ? io::fnv1a64_hex(o.model) : io::hash_file(o.model);
   file.provenance.options = o.command_line;
   io::write(file, o.output);
   // Exports of the straight mesh: the XDMF sidecar (always) and, with --msh, Gmsh 4.1.
@@ -99,13 +104,18 @@ struct SurfaceFigures {
 SurfaceFigures surface_figures(const cad::Model& model, const surface::BoundaryMesh& b) {
   SurfaceFigures f;
   f.face_area.assign(model.num_faces(), 0.0);
+  const quad::CellRules check(8);
+  quad::CellSplitter splitter(check);  // pieces smooth between the faces' knot lines
+  std::vector<quad::SurfaceCell> pieces;
   for (const auto& face : b.faces)
     for (const auto& spec : face.cells) {
       const quad::SurfaceCell cell = quad::make_cell(model, spec);
-      f.face_area[spec.face] += quad::area(cell, 12);
       const auto o = quad::orientation(cell, 8);
       f.inverted += o.negative_points > 0;
       f.min_ratio = std::min(f.min_ratio, o.min_ratio);
+      pieces.clear();
+      splitter.split(cell, pieces);
+      for (const auto& piece : pieces) f.face_area[spec.face] += quad::area(piece, 12);
     }
   return f;
 }
@@ -117,13 +127,15 @@ int run_mesh(const MeshOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   if (o.stage != "surface" && o.stage != "volume")
     throw_bad_usage("--stage '" + o.stage + "': expected surface or volume");
-  if (o.size <= 0 && o.spacing_file.empty()) throw_bad_usage("mesh: give --size H or --spacing FILE");
+  if (o.size <= 0 && o.spacing_file.empty())
+    throw_bad_usage("mesh: give --size H or --spacing FILE");
   if (o.order < 0) throw_bad_usage("--order must be >= 0");
 
   // Spacing first: a bad spacing file costs no meshing.
-  std::unique_ptr<surface::Spacing> h = o.spacing_file.empty()
-                                            ? std::make_unique<surface::Spacing>(o.size)
-                                            : std::make_unique<surface::Spacing>(surface::Spacing::from_json_file(o.spacing_file));
+  std::unique_ptr<surface::Spacing> h =
+      o.spacing_file.empty()
+          ? std::make_unique<surface::Spacing>(o.size)
+          : std::make_unique<surface::Spacing>(surface::Spacing::from_json_file(o.spacing_file));
   const LoadedModel lm = load(o.model, o.farfield);
   const cad::Model& model = lm.model();
   timings["cad"] = progress.lap();
@@ -146,7 +158,8 @@ int run_mesh(const MeshOptions& o) {
   auto write_and_time = [&](io::NefemFile& file) {
     write_outputs(o, model, *h, file, j, progress);
     timings["write"] = progress.lap();
-    timings["total"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    timings["total"] =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     j["timings"] = timings;
     j["output"] = o.output;
   };
@@ -160,31 +173,47 @@ int run_mesh(const MeshOptions& o) {
     for (const auto& t : raw.triangles) fem_tris.push_back(t.v);
     const auto fem = volume::normalized_edge_lengths(raw.nodes, fem_tris, *h);
     timings["surface"] = progress.lap();
-    progress.say("surface", std::to_string(fem_tris.size()) + " triangles, min normalised edge " + std::to_string(fem.min));
-    j["fem_surface"] = {{"triangles", fem_tris.size()}, {"min_normalized_edge", fem.min}, {"max_normalized_edge", fem.max}};
+    progress.say("surface", std::to_string(fem_tris.size()) + " triangles, min normalised edge " +
+                                std::to_string(fem.min));
+    j["fem_surface"] = {{"triangles", fem_tris.size()},
+                        {"min_normalized_edge", fem.min},
+                        {"max_normalized_edge", fem.max}};
     progress.say("remesh", "collapsing edges shorter than the spacing across CAD curves");
     surface::RemeshReport rep;
     volume::VolumeMesh vm;
-    vm.boundary = surface::remesh(model, raw, *h, {}, &rep);
+    surface::RemeshOptions ropt;
+    vm.boundary = surface::remesh(model, raw, *h, ropt, &rep);
     timings["remesh"] = progress.lap();
-    progress.say("remesh", std::to_string(rep.collapses) + " collapses, " + std::to_string(rep.flips) + " flips; " +
-                               std::to_string(rep.traversing) + " traversing triangles, " + std::to_string(rep.gs_points) +
-                               " GS-points, min normalised edge " + std::to_string(rep.min_normalized_edge));
+    progress.say("remesh", std::to_string(rep.collapses) + " collapses, " +
+                               std::to_string(rep.flips) + " flips; " +
+                               std::to_string(rep.traversing) + " traversing triangles, " +
+                               std::to_string(rep.gs_points) + " GS-points, min normalised edge " +
+                               std::to_string(rep.min_normalized_edge));
     for (const auto& b : rep.blocked) progress.say("remesh", b);
     const SurfaceFigures fig = surface_figures(model, vm.boundary);
     double area = 0;
     for (int f = 0; f < model.num_faces(); ++f) area += fig.face_area[f];
     timings["quadrature"] = progress.lap();
-    j["nefem_surface"] = {{"triangles", rep.triangles}, {"traversing", rep.traversing}, {"gs_points", rep.gs_points},
-                          {"min_normalized_edge", rep.min_normalized_edge}, {"max_normalized_edge", rep.max_normalized_edge},
-                          {"area_rel_error", std::abs(area - model.reference().area) / model.reference().area},
-                          {"inverted_cells", fig.inverted}, {"min_cell_jacobian_ratio", fig.min_ratio},
-                          {"collapses", rep.collapses}, {"flips", rep.flips}, {"blocked", rep.blocked}};
+    j["nefem_surface"] = {
+        {"triangles", rep.triangles},
+        {"traversing", rep.traversing},
+        {"gs_points", rep.gs_points},
+        {"min_normalized_edge", rep.min_normalized_edge},
+        {"max_normalized_edge", rep.max_normalized_edge},
+        {"area_rel_error", std::abs(area - model.reference().area) / model.reference().area},
+        {"inverted_cells", fig.inverted},
+        {"min_cell_jacobian_ratio", fig.min_ratio},
+        {"collapses", rep.collapses},
+        {"flips", rep.flips},
+        {"blocked", rep.blocked}};
     j["method"] = "nefem";
-    j["validity"] = {{"negative_jacobian_cells", fig.inverted}, {"invalid_tets", 0}, {"min_jacobian_ratio", fig.min_ratio},
+    j["validity"] = {{"negative_jacobian_cells", fig.inverted},
+                     {"invalid_tets", 0},
+                     {"min_jacobian_ratio", fig.min_ratio},
                      {"conforming", true}};
     if (fig.inverted > 0)
-      throw Error(ErrorKind::MeshingFailure, model.name() + ": the NEFEM surface has " + std::to_string(fig.inverted) +
+      throw Error(ErrorKind::MeshingFailure, model.name() + ": the NEFEM surface has " +
+                                                 std::to_string(fig.inverted) +
                                                  " inverted cells; nothing written");
     io::NefemFile file;
     file.mesh = vm;
@@ -193,19 +222,23 @@ int run_mesh(const MeshOptions& o) {
       print_json(j);
     } else {
       std::printf("%s -> %s (NEFEM surface)\n", model.name().c_str(), o.output.c_str());
-      std::printf("  %-34s %zu -> %d\n", "triangles (FEM -> NEFEM)", fem_tris.size(), rep.triangles);
-      std::printf("  %-34s %.4f -> %.4f (x%.2f)\n", "min normalised edge", fem.min, rep.min_normalized_edge,
-                  rep.min_normalized_edge / fem.min);
+      std::printf("  %-34s %zu -> %d\n", "triangles (FEM -> NEFEM)", fem_tris.size(),
+                  rep.triangles);
+      std::printf("  %-34s %.4f -> %.4f (x%.2f)\n", "min normalised edge", fem.min,
+                  rep.min_normalized_edge, rep.min_normalized_edge / fem.min);
       std::printf("  %-34s %.4f\n", "max normalised edge", rep.max_normalized_edge);
-      std::printf("  %-34s %d / %d\n", "traversing triangles / GS-points", rep.traversing, rep.gs_points);
-      std::printf("  %-34s %.3g\n", "surface area rel. error", j["nefem_surface"]["area_rel_error"].get<double>());
+      std::printf("  %-34s %d / %d\n", "traversing triangles / GS-points", rep.traversing,
+                  rep.gs_points);
+      std::printf("  %-34s %.3g\n", "surface area rel. error",
+                  j["nefem_surface"]["area_rel_error"].get<double>());
       std::printf("  %-34s %.2f s\n", "total time", timings["total"].get<double>());
     }
     return 0;
   }
   // The standard mesh, refined where a tet is too coarse for the curvature (curved_mesh.hpp).
   progress.say("surface", "standard mesh by Gmsh");
-  quad::CurvedStandardMesh cm = quad::curved_standard_mesh(model, *h, gopt, o.stage == "surface" ? 0 : 3);
+  quad::CurvedStandardMesh cm =
+      quad::curved_standard_mesh(model, *h, gopt, o.stage == "surface" ? 0 : 3);
   if (cm.passes > 0)
     progress.say("surface", "meshed " + std::to_string(cm.passes) + " more times, refined around " +
                                 std::to_string(cm.refined_tets) + " tets with no valid cone split");
@@ -215,18 +248,26 @@ int run_mesh(const MeshOptions& o) {
   timings["surface"] = progress.lap();
   const auto tris = triangles(vm.boundary);
   const auto fem = volume::normalized_edge_lengths(vm.boundary.nodes, tris, *h);
-  progress.say("surface", std::to_string(tris.size()) + " triangles, min normalised edge " + std::to_string(fem.min));
-  j["fem_surface"] = {{"triangles", tris.size()}, {"min_normalized_edge", fem.min}, {"max_normalized_edge", fem.max}};
+  progress.say("surface", std::to_string(tris.size()) + " triangles, min normalised edge " +
+                              std::to_string(fem.min));
+  j["fem_surface"] = {{"triangles", tris.size()},
+                      {"min_normalized_edge", fem.min},
+                      {"max_normalized_edge", fem.max}};
   // The NEFEM remesher is not in yet: the NEFEM surface is the standard one, every boundary
   // element curved with a one-face sub-mesh (no traversing elements).
   timings["remesh"] = 0.0;
   timings["layer"] = 0.0;
 
   const quad::ElementRules& rules = *cm.rules;
-  const double area = quad::total_area(rules, 16);  // round-off on smooth cells (docs/QUADRATURE.md)
-  j["nefem_surface"] = {{"triangles", tris.size()}, {"traversing", 0}, {"gs_points", 0},
-                        {"min_normalized_edge", fem.min}, {"max_normalized_edge", fem.max},
-                        {"area_rel_error", std::abs(area - model.reference().area) / model.reference().area}};
+  const double area =
+      quad::total_area(rules, 16);  // round-off on smooth cells (docs/QUADRATURE.md)
+  j["nefem_surface"] = {
+      {"triangles", tris.size()},
+      {"traversing", 0},
+      {"gs_points", 0},
+      {"min_normalized_edge", fem.min},
+      {"max_normalized_edge", fem.max},
+      {"area_rel_error", std::abs(area - model.reference().area) / model.reference().area}};
   j["method"] = "standard";
   timings["interior"] = o.stage == "volume" ? cm.gmsh_seconds : 0.0;
 
@@ -234,12 +275,18 @@ int run_mesh(const MeshOptions& o) {
     const auto vol = volume::normalized_edge_lengths(vm.boundary.nodes, vm.tets, *h);
     const auto q = volume::tet_quality(vm.boundary.nodes, vm.tets);
     const auto counts = rules.counts();
-    j["volume"] = {{"nodes", vm.boundary.nodes.size()}, {"tets", vm.tets.size()}, {"layer_tets", 0},
-                   {"curved_tets", counts.face_cone + counts.split}, {"min_normalized_edge", vol.min},
-                   {"max_normalized_edge", vol.max}, {"min_dihedral_deg", q.min_dihedral_deg},
-                   {"max_dihedral_deg", q.max_dihedral_deg}, {"max_radius_edge", q.max_radius_edge}};
+    j["volume"] = {{"nodes", vm.boundary.nodes.size()},
+                   {"tets", vm.tets.size()},
+                   {"layer_tets", 0},
+                   {"curved_tets", counts.face_cone + counts.split},
+                   {"min_normalized_edge", vol.min},
+                   {"max_normalized_edge", vol.max},
+                   {"min_dihedral_deg", q.min_dihedral_deg},
+                   {"max_dihedral_deg", q.max_dihedral_deg},
+                   {"max_radius_edge", q.max_radius_edge}};
     if (o.baseline) {
-      j["baseline"] = {{"tets", vm.tets.size()}, {"min_normalized_edge", vol.min}, {"seconds", cm.gmsh_seconds}};
+      j["baseline"] = {
+          {"tets", vm.tets.size()}, {"min_normalized_edge", vol.min}, {"seconds", cm.gmsh_seconds}};
       j["increase_factor"] = 1.0;
     }
   }
@@ -255,12 +302,14 @@ int run_mesh(const MeshOptions& o) {
   timings["quadrature"] = progress.lap();
   if (!v.valid() || !conforming) {
     throw Error(ErrorKind::MeshingFailure,
-                model.name() + ": the mesh is not valid (" + std::to_string(v.negative_cells) + " negative 3D cells, " +
-                    std::to_string(v.negative_surface_cells) + " inverted surface cells, " +
-                    std::to_string(v.invalid_tets) + " invalid tets" +
-                    (conforming ? std::string() : ", " + conf.first_problem) + "); nothing written");
+                model.name() + ": the mesh is not valid (" + std::to_string(v.negative_cells) +
+                    " negative 3D cells, " + std::to_string(v.negative_surface_cells) +
+                    " inverted surface cells, " + std::to_string(v.invalid_tets) + " invalid tets" +
+                    (conforming ? std::string() : ", " + conf.first_problem) +
+                    "); nothing written");
   }
-  for (int t = 0; t < rules.num_tets(); ++t) file.tet_kinds.push_back(static_cast<std::int8_t>(rules.kind(t)));
+  for (int t = 0; t < rules.num_tets(); ++t)
+    file.tet_kinds.push_back(static_cast<std::int8_t>(rules.kind(t)));
   file.mesh = vm;
   write_and_time(file);
   progress.say("done", "wrote " + o.output);
@@ -271,13 +320,17 @@ int run_mesh(const MeshOptions& o) {
     std::printf("  %-34s %zu\n", "boundary triangles", tris.size());
     std::printf("  %-34s %.4f / %.4f\n", "FEM surface min / max norm. edge", fem.min, fem.max);
     if (j.contains("volume")) {
-      std::printf("  %-34s %zu / %zu\n", "nodes / tets", j["volume"]["nodes"].get<std::size_t>(), j["volume"]["tets"].get<std::size_t>());
+      std::printf("  %-34s %zu / %zu\n", "nodes / tets", j["volume"]["nodes"].get<std::size_t>(),
+                  j["volume"]["tets"].get<std::size_t>());
       std::printf("  %-34s %d\n", "curved tets", j["volume"]["curved_tets"].get<int>());
-      std::printf("  %-34s %.4f / %.4f\n", "volume min / max norm. edge", j["volume"]["min_normalized_edge"].get<double>(),
+      std::printf("  %-34s %.4f / %.4f\n", "volume min / max norm. edge",
+                  j["volume"]["min_normalized_edge"].get<double>(),
                   j["volume"]["max_normalized_edge"].get<double>());
-      std::printf("  %-34s %.2f\n", "min dihedral (deg)", j["volume"]["min_dihedral_deg"].get<double>());
+      std::printf("  %-34s %.2f\n", "min dihedral (deg)",
+                  j["volume"]["min_dihedral_deg"].get<double>());
     }
-    std::printf("  %-34s %.3g\n", "surface area rel. error", j["nefem_surface"]["area_rel_error"].get<double>());
+    std::printf("  %-34s %.3g\n", "surface area rel. error",
+                j["nefem_surface"]["area_rel_error"].get<double>());
     std::printf("  %-34s %.3g\n", "min Jacobian ratio", v.min_ratio);
     std::printf("  %-34s %.2f s\n", "total time", timings["total"].get<double>());
   }
@@ -291,7 +344,8 @@ void register_mesh(CLI::App& app, Commands& cmds) {
   CLI::App* sub = app.add_subcommand("mesh", "mesh a model and write OUT.nefem.h5");
   sub->add_option("model", o->model, "CAD file or builtin:NAME")->required();
   sub->add_option("--size", o->size, "uniform spacing H (model units)");
-  sub->add_option("--spacing", o->spacing_file, "spacing file (JSON: background, point and line sources)");
+  sub->add_option("--spacing", o->spacing_file,
+                  "spacing file (JSON: background, point and line sources)");
   sub->add_option("--farfield", o->farfield, "mesh the flow domain inside box:K or sphere:K");
   sub->add_option("--growth", o->growth, "farfield growth rate g of h = H + g d (default 0.2)");
   sub->add_option("--order", o->order, "also store element and face rules of order Q in the file");
@@ -306,9 +360,10 @@ void register_mesh(CLI::App& app, Commands& cmds) {
     for (const auto* opt : sub->get_options())
       // The output path and display flags are not inputs: the same mesh gives the same bytes.
       if (opt->count() > 0 && !opt->get_name().empty() && opt->get_name() != "--help" &&
-          opt->get_name() != "--output" && opt->get_name() != "--json" && opt->get_name() != "--quiet" &&
-          opt->get_name() != "--msh")
-        o->command_line += (o->command_line.empty() ? "" : " ") + opt->get_name() + "=" + opt->as<std::string>();
+          opt->get_name() != "--output" && opt->get_name() != "--json" &&
+          opt->get_name() != "--quiet" && opt->get_name() != "--msh")
+        o->command_line +=
+            (o->command_line.empty() ? "" : " ") + opt->get_name() + "=" + opt->as<std::string>();
     cmds.run = [o] { return run_mesh(*o); };
   });
 }
