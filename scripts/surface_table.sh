@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# The NEFEM surface remesher against Gmsh's standard surface mesh, one row per model:
+#   scripts/surface_table.sh [build/bin/nefem] > table.md
+# Each row is `nefem mesh MODEL --size H --stage surface --json`.
+set -uo pipefail
+cd "$(dirname "$0")/.."
+nefem=${1:-build/bin/nefem}
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+rows=(
+  "builtin:plate-cylinders 0.4"
+  "builtin:plate-cylinders 0.2"
+  "builtin:plate-cylinders 0.4 --farfield box:10"
+  "builtin:torus 0.3"
+  "tests/data/cad/screw.step 3"
+  "tests/data/cad/t20_part.step 5"
+  "tests/data/cad/plate_six_holes.stp 20"
+  "tests/data/cad/onera_m6_blunt_te.igs 60"
+  "builtin:blunt-wing 100"
+)
+echo "| model | H | Gmsh min | nefem min | nefem max | triangles FEM -> NEFEM | traversing | GS-points | area rel. error | short edges left |"
+echo "|---|---|---|---|---|---|---|---|---|---|"
+for r in "${rows[@]}"; do
+  read -r model size rest <<<"$r"
+  # shellcheck disable=SC2086
+  if "$nefem" mesh "$model" --size "$size" $rest --stage surface --json --quiet -o "$out/m.nefem.h5" >"$out/j.json" 2>"$out/err.txt"; then
+    python3 - "$out/j.json" "$model $rest" "$size" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1])); n = d["nefem_surface"]; f = d["fem_surface"]
+print(f"| {sys.argv[2].strip()} | {sys.argv[3]} | {f['min_normalized_edge']:.4f} | {n['min_normalized_edge']:.4f} | "
+      f"{n['max_normalized_edge']:.3f} | {f['triangles']} -> {n['triangles']} | {n['traversing']} | {n['gs_points']} | "
+      f"{n['area_rel_error']:.1e} | {len(n['blocked'])} |")
+PY
+  else
+    echo "| $model $rest | $size | failed (exit $?): $(tail -1 "$out/err.txt" | cut -c1-120) | | | | | | | |"
+  fi
+done
