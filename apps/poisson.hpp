@@ -19,8 +19,16 @@ inline bridge::Preconditioner parse_preconditioner(const std::string& s) {
   throw_bad_usage("--preconditioner '" + s + "': expected amg or ssor");
 }
 
+inline bridge::Geometry parse_geometry(const std::string& s) {
+  if (s == "nefem") return bridge::Geometry::Nefem;
+  if (s == "straight") return bridge::Geometry::Straight;
+  if (s == "p2") return bridge::Geometry::P2;
+  throw_bad_usage("--geometry '" + s + "': expected nefem, straight or p2");
+}
+
 inline void check_problem(const std::string& problem) {
-  if (problem != "poisson") throw_bad_usage("--problem '" + problem + "': only poisson is available");
+  if (problem != "poisson")
+    throw_bad_usage("--problem '" + problem + "': only poisson is available");
 }
 
 /// Runs f, turning the bridge's errors into nefem's (exit codes 2, 3, 4, 1).
@@ -30,10 +38,14 @@ auto call_bridge(F&& f) -> decltype(f()) {
     return f();
   } catch (const bridge::Error& e) {
     switch (e.kind()) {
-      case bridge::Error::Kind::BadUsage: throw Error(ErrorKind::BadUsage, e.what());
-      case bridge::Error::Kind::BadInput: throw Error(ErrorKind::BadInput, e.what());
-      case bridge::Error::Kind::SolverFailure: throw Error(ErrorKind::MeshingFailure, e.what());
-      case bridge::Error::Kind::Internal: break;
+      case bridge::Error::Kind::BadUsage:
+        throw Error(ErrorKind::BadUsage, e.what());
+      case bridge::Error::Kind::BadInput:
+        throw Error(ErrorKind::BadInput, e.what());
+      case bridge::Error::Kind::SolverFailure:
+        throw Error(ErrorKind::MeshingFailure, e.what());
+      case bridge::Error::Kind::Internal:
+        break;
     }
     throw Error(ErrorKind::Internal, e.what());
   }
@@ -56,10 +68,18 @@ inline nlohmann::json to_json(const bridge::SolveResult& r) {
   j["area"] = r.area;
   j["max_point_error"] = r.max_point_error;
   j["iterations"] = r.iterations;
+  j["processes"] = r.processes;
+  j["partition"] = {{"min_cells", r.min_owned_cells},
+                    {"max_cells", r.max_owned_cells},
+                    {"weight_imbalance", r.weight_imbalance},
+                    {"weights", "quadrature points per cell"}};
   j["residual"] = r.residual;
   j["preconditioner"] = r.preconditioner;
-  j["solver_timings"] = {{"setup", r.setup_seconds}, {"assemble", r.assemble_seconds}, {"solve", r.solve_seconds},
-                         {"errors", r.error_seconds}, {"total", r.seconds}};
+  j["solver_timings"] = {{"setup", r.setup_seconds},
+                         {"assemble", r.assemble_seconds},
+                         {"solve", r.solve_seconds},
+                         {"errors", r.error_seconds},
+                         {"total", r.seconds}};
   return j;
 }
 

@@ -1,7 +1,10 @@
 // nefem study MODEL --problem poisson --degrees 1,2,3 --sizes H1,H2,H3 [--order Q] [--penalty G]
-//             [--preconditioner amg|ssor] [--no-baseline] [--neumann F1,F2] [--json]
+//             [--preconditioner amg|ssor] [--baselines straight,p2 | --no-baseline]
+//             [--neumann F1,F2] [--json]
 // Convergence study of the manufactured Poisson problem: NEFEM (exact geometry) and the
-// straight-sided baseline on the same Gmsh meshes (verification/poisson_study.hpp).
+// isoparametric baselines, straight-sided and P2, on the same Gmsh meshes
+// (verification/poisson_study.hpp). Under mpirun every process meshes, each solve is
+// distributed (bridge.hpp), and process 0 alone prints.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -20,6 +23,7 @@ struct StudyArgs {
   std::string model, problem = "poisson", preconditioner = "amg";
   std::vector<int> degrees{1, 2, 3};
   std::vector<double> sizes;
+  std::vector<std::string> baselines{"straight", "p2"};
   int order = 0;
   double penalty = 10;
   std::vector<int> neumann;
@@ -30,7 +34,7 @@ struct StudyArgs {
 nlohmann::json rows_json(const std::vector<verification::StudyRow>& rows) {
   nlohmann::json a = nlohmann::json::array();
   for (const auto& r : rows) {
-    nlohmann::json j = {{"h", r.h}, {"h_eff", r.h_eff}, {"degree", r.degree}, {"tets", r.tets}, {"dofs", r.dofs},
+    nlohmann::json j = {{"h", r.h}, {"h_eff", r.h_eff}, {"degree", r.degree}, {"baseline", r.geometry}, {"tets", r.tets}, {"dofs", r.dofs},
                         {"l2_error", r.l2_error}, {"h1_error", r.h1_error}, {"iterations", r.iterations},
                         {"seconds", r.seconds}};
     j["rate_l2"] = r.rate_l2 ? nlohmann::json(*r.rate_l2) : nlohmann::json(nullptr);
@@ -41,14 +45,14 @@ nlohmann::json rows_json(const std::vector<verification::StudyRow>& rows) {
 }
 
 void print_rows(const char* title, const std::vector<verification::StudyRow>& rows) {
-  std::printf("%s\n  %-3s %-6s %-8s %-8s %-12s %-7s %-12s %-7s %s\n", title, "p", "h", "h_eff", "dofs", "L2 error", "rate",
-              "H1 error", "rate", "CG");
+  std::printf("%s\n  %-9s %-3s %-6s %-8s %-8s %-12s %-7s %-12s %-7s %s\n", title, "geometry", "p",
+              "h", "h_eff", "dofs", "L2 error", "rate", "H1 error", "rate", "CG");
   for (const auto& r : rows) {
     char r2[16] = "-", r1[16] = "-";
     if (r.rate_l2) std::snprintf(r2, sizeof r2, "%.2f", *r.rate_l2);
     if (r.rate_h1) std::snprintf(r1, sizeof r1, "%.2f", *r.rate_h1);
-    std::printf("  %-3d %-6g %-8.4f %-8zu %-12.4e %-7s %-12.4e %-7s %d\n", r.degree, r.h, r.h_eff, r.dofs, r.l2_error, r2,
-                r.h1_error, r1, r.iterations);
+    std::printf("  %-9s %-3d %-6g %-8.4f %-8zu %-12.4e %-7s %-12.4e %-7s %d\n", r.geometry.c_str(),
+                r.degree, r.h, r.h_eff, r.dofs, r.l2_error, r2, r.h1_error, r1, r.iterations);
   }
 }
 
@@ -91,13 +95,21 @@ void write_plot(const StudyArgs& a, const verification::StudyReport& r) {
 }
 
 int run_study(const StudyArgs& a) {
-  Progress progress(a.quiet);
+  const bool root = call_bridge([] { return bridge::mpi_processes(); }).rank == 0;
+  Progress progress(a.quiet || !root);
   check_problem(a.problem);
   verification::StudyOptions so;
   so.sizes = a.sizes;
   so.degrees = a.degrees;
   so.order = a.order;
-  so.baseline = !a.no_baseline;
+  so.baselines.clear();
+  if (!a.no_baseline)
+    for (const std::string& b : a.baselines) {
+      const bridge::Geometry g = parse_geometry(b);
+      if (g == bridge::Geometry::Nefem)
+        throw_bad_usage("--baselines: expected straight and/or p2, got nefem");
+      so.baselines.push_back(g);
+    }
   so.penalty = a.penalty;
   so.preconditioner = parse_preconditioner(a.preconditioner);
   so.neumann_faces = a.neumann;
@@ -121,7 +133,14 @@ int run_study(const StudyArgs& a) {
   j["rate_against"] = "h_eff = (volume / tets)^(1/3)";
   j["rows"] = rows_json(r.rows);
   j["baseline_rows"] = rows_json(r.baseline_rows);
-  j["baseline"] = "straight tets: QGaussSimplex, straight faces and normals, Nitsche data u(closest boundary point)";
+  j["baselines"] = nlohmann::json::object();
+  for (bridge::Geometry g : so.baselines)
+    j["baselines"][bridge::to_string(g)] =
+        g == bridge::Geometry::Straight
+            ? "straight tets: QGaussSimplex, straight faces and normals, "
+              "Nitsche data u(closest boundary point)"
+            : "P2 isoparametric: MappingFEField of FE_SimplexP<3>(2), boundary edge nodes on the "
+              "B-rep, QGaussSimplex, P2 face normals, Nitsche data u(closest boundary point)";
   nlohmann::json meshes = nlohmann::json::array();
   for (const auto& m : r.meshes)
     meshes.push_back({{"h", m.h}, {"h_eff", m.h_eff}, {"nodes", m.nodes}, {"tets", m.tets}, {"curved_tets", m.curved_tets},
@@ -129,6 +148,7 @@ int run_study(const StudyArgs& a) {
   j["meshes"] = meshes;
   j["dealii"] = bridge::dealii_version();
   j["seconds"] = r.seconds;
+  if (!root) return 0;  // under mpirun process 0 alone writes and prints
   if (!a.plot.empty()) {
     write_plot(a, r);
     j["plot"] = a.plot;
@@ -139,7 +159,7 @@ int run_study(const StudyArgs& a) {
   } else {
     std::printf("%s: Poisson, %s\n", a.model.c_str(), r.solution.c_str());
     print_rows("NEFEM (exact geometry)", r.rows);
-    if (!r.baseline_rows.empty()) print_rows("straight-sided baseline", r.baseline_rows);
+    if (!r.baseline_rows.empty()) print_rows("isoparametric baselines", r.baseline_rows);
     std::printf("  total %.1f s\n", r.seconds);
   }
   return 0;
@@ -149,7 +169,8 @@ int run_study(const StudyArgs& a) {
 
 void register_study(CLI::App& app, Commands& cmds) {
   auto a = std::make_shared<StudyArgs>();
-  CLI::App* sub = app.add_subcommand("study", "convergence study: NEFEM and the straight-sided baseline (deal.II)");
+  CLI::App* sub = app.add_subcommand(
+      "study", "convergence study: NEFEM and the straight and P2 baselines (deal.II)");
   sub->add_option("model", a->model, "CAD file or builtin:NAME")->required();
   sub->add_option("--problem", a->problem, "poisson (default)");
   sub->add_option("--degrees", a->degrees, "FE degrees, e.g. 1,2,3 (default)")->delimiter(',');
@@ -158,7 +179,9 @@ void register_study(CLI::App& app, Commands& cmds) {
   sub->add_option("--penalty", a->penalty, "Nitsche penalty gamma (default 10)");
   sub->add_option("--preconditioner", a->preconditioner, "amg (default) or ssor");
   sub->add_option("--neumann", a->neumann, "CAD faces with Neumann data")->delimiter(',');
-  sub->add_flag("--no-baseline", a->no_baseline, "skip the straight-sided baseline");
+  sub->add_option("--baselines", a->baselines, "baselines: straight and/or p2 (default both)")
+      ->delimiter(',');
+  sub->add_flag("--no-baseline", a->no_baseline, "skip the baselines");
   sub->add_option("--plot", a->plot, "write the convergence plot (L2 error against h, log-log) as PNG");
   sub->add_flag("--json", a->json, "print one JSON object on stdout");
   sub->add_flag("--quiet", a->quiet, "no progress on stderr");

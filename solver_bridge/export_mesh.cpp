@@ -11,8 +11,12 @@
 namespace nefem::bridge {
 namespace {
 
-Point point(const Vec3& x) { return {x.x(), x.y(), x.z()}; }
-Vec3 vec(const Point& p) { return {p[0], p[1], p[2]}; }
+Point point(const Vec3& x) {
+  return {x.x(), x.y(), x.z()};
+}
+Vec3 vec(const Point& p) {
+  return {p[0], p[1], p[2]};
+}
 
 // What the projector needs of a boundary face: each cell's CAD face and (u,v) centroid.
 struct CellSeed {
@@ -22,11 +26,14 @@ struct CellSeed {
 
 }  // namespace
 
-Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh, const quad::ElementRules& rules, int order) {
-  if (order < 1) throw_bad_usage("bridge: quadrature order must be >= 1, got " + std::to_string(order));
+Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh,
+                 const quad::ElementRules& rules, int order) {
+  if (order < 1)
+    throw_bad_usage("bridge: quadrature order must be >= 1, got " + std::to_string(order));
   if (rules.num_tets() != static_cast<int>(mesh.tets.size()))
-    throw_bad_input("bridge: the element rules do not belong to this mesh (" + std::to_string(rules.num_tets()) +
-                    " tets vs " + std::to_string(mesh.tets.size()) + ")");
+    throw_bad_input("bridge: the element rules do not belong to this mesh (" +
+                    std::to_string(rules.num_tets()) + " tets vs " +
+                    std::to_string(mesh.tets.size()) + ")");
   Mesh out;
   out.order = order;
   out.nodes.reserve(mesh.boundary.nodes.size());
@@ -71,11 +78,13 @@ Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh, const 
     }
   }
   for (std::size_t f = 0; f < seen.size(); ++f)
-    if (!seen[f]) throw_bad_input("bridge: boundary face " + std::to_string(f) + " bounds no tet of the mesh");
+    if (!seen[f])
+      throw_bad_input("bridge: boundary face " + std::to_string(f) + " bounds no tet of the mesh");
 
   // Interior faces with a curved edge: the edge blend of their curved edges (as ElementRules
   // builds them), with the rule ElementRules would use on that base.
-  constexpr int kFaces[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};  // outward, as in element_rules.cpp
+  constexpr int kFaces[4][3] = {
+      {1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};         // outward, as in element_rules.cpp
   std::map<std::array<int, 3>, std::pair<int, int>> open;  // sorted nodes -> (tet, local face)
   std::map<std::pair<int, int>, std::shared_ptr<const quad::EdgeCurve>> curves;
   auto curve = [&](int a, int b) -> std::shared_ptr<const quad::EdgeCurve> {
@@ -84,7 +93,8 @@ Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh, const 
     if (it == curves.end()) {
       const auto spec = mesh.boundary.edges.find(key);
       if (spec == mesh.boundary.edges.end())
-        throw_bad_input("bridge: curved edge (" + std::to_string(a) + ", " + std::to_string(b) + ") has no curve");
+        throw_bad_input("bridge: curved edge (" + std::to_string(a) + ", " + std::to_string(b) +
+                        ") has no curve");
       it = curves.emplace(key, std::make_shared<const quad::EdgeCurve>(model, spec->second)).first;
     }
     return it->second;
@@ -115,7 +125,8 @@ Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh, const 
         curved = true;
       }
       if (!curved) continue;
-      const std::array<Vec3, 3> corners = {mesh.boundary.nodes[g[0]], mesh.boundary.nodes[g[1]], mesh.boundary.nodes[g[2]]};
+      const std::array<Vec3, 3> corners = {mesh.boundary.nodes[g[0]], mesh.boundary.nodes[g[1]],
+                                           mesh.boundary.nodes[g[2]]};
       const quad::BlendedTriangle face(corners, sides);
       const Vec3 straight_normal = (corners[1] - corners[0]).cross(corners[2] - corners[0]);
       const quad::TriangleRule& tr = ref.for_sides(face.curved());
@@ -127,14 +138,25 @@ Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh, const 
         Vec3 n = p.dxi.cross(p.deta);
         const double len = n.norm();
         if (!(len > 0) || n.dot(straight_normal) <= 0)
-          throw nefem::Error(ErrorKind::MeshingFailure, "bridge: interior face (" + std::to_string(g[0]) + ", " + std::to_string(g[1]) +
-                                                     ", " + std::to_string(g[2]) + ") folds over its straight triangle");
+          throw nefem::Error(ErrorKind::MeshingFailure,
+                             "bridge: interior face (" + std::to_string(g[0]) + ", " +
+                                 std::to_string(g[1]) + ", " + std::to_string(g[2]) +
+                                 ") folds over its straight triangle");
         out_face.points.push_back(point(p.x));
         out_face.weights.push_back(tr.weights[q] * len);
         out_face.normals.push_back(point(n / len));
       }
       out.interior_faces.push_back(std::move(out_face));
     }
+  }
+
+  // Every boundary mesh edge with the exact point at its middle (the P2 baseline's edge nodes).
+  out.boundary_edges.reserve(mesh.boundary.edges.size());
+  for (const auto& [key, spec] : mesh.boundary.edges) {
+    const auto it = curves.find(key);
+    const Vec3 mid =
+        it != curves.end() ? it->second->eval(0.5).x : quad::EdgeCurve(model, spec).eval(0.5).x;
+    out.boundary_edges.push_back(BoundaryEdge{{key.first, key.second}, point(mid)});
   }
 
   out.exact_volume = model.reference().volume;
@@ -146,7 +168,8 @@ Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh, const 
   for (const auto& face : out.faces) {
     const int f = rules.boundary_face(face.tet, face.local_face);
     std::vector<CellSeed> s;
-    for (const auto& c : mesh.boundary.faces[f].cells) s.push_back({c.face, (c.uv[0] + c.uv[1] + c.uv[2]) / 3.0});
+    for (const auto& c : mesh.boundary.faces[f].cells)
+      s.push_back({c.face, (c.uv[0] + c.uv[1] + c.uv[2]) / 3.0});
     seeds->push_back(std::move(s));
   }
   const cad::Model* m = &model;
@@ -174,7 +197,19 @@ Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh, const 
 }
 
 // Defined here (libnefem), not in the deal.II half: verification uses them without deal.II.
-const char* to_string(Geometry g) { return g == Geometry::Nefem ? "nefem" : "straight"; }
-const char* to_string(Preconditioner p) { return p == Preconditioner::AMG ? "amg" : "ssor"; }
+const char* to_string(Geometry g) {
+  switch (g) {
+    case Geometry::Nefem:
+      return "nefem";
+    case Geometry::Straight:
+      return "straight";
+    case Geometry::P2:
+      return "p2";
+  }
+  return "?";
+}
+const char* to_string(Preconditioner p) {
+  return p == Preconditioner::AMG ? "amg" : "ssor";
+}
 
 }  // namespace nefem::bridge

@@ -14,6 +14,8 @@
 //                     of its curved edges (quad::BlendedTriangle, the geometry ElementRules gives
 //                     the cells on both sides), with the reference rule ElementRules would use
 //                     on it (CellRules::for_sides) and unit normals out of the first tet;
+//   boundary_edges    every boundary mesh edge (mesh.boundary.edges) with the point of its
+//                     canonical curve at s = 1/2, on the B-rep (the P2 baseline's edge nodes);
 //   exact figures     the model's reference volume and area;
 //   to_boundary       closest point on the face's CAD surfaces (FaceGeometry::project, seeded
 //                     at each cell's (u,v) centroid; the nearest over the face's cells) and the
@@ -30,9 +32,12 @@
 
 namespace nefem::bridge {
 
-Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh, const quad::ElementRules& rules, int order);
+Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh,
+                 const quad::ElementRules& rules, int order);
 
 /// The quadrature order the bridge uses for FE degree p unless told otherwise: 2p + 2.
-inline int default_order(int degree) { return 2 * degree + 2; }
+inline int default_order(int degree) {
+  return 2 * degree + 2;
+}
 
 }  // namespace nefem::bridge

@@ -16,8 +16,12 @@
 namespace nefem::verification {
 namespace {
 
-Vec3 vec(const bridge::Point& p) { return {p[0], p[1], p[2]}; }
-bridge::Point point(const Vec3& x) { return {x.x(), x.y(), x.z()}; }
+Vec3 vec(const bridge::Point& p) {
+  return {p[0], p[1], p[2]};
+}
+bridge::Point point(const Vec3& x) {
+  return {x.x(), x.y(), x.z()};
+}
 double since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -42,7 +46,9 @@ Vec3 Manufactured::grad(const Vec3& x) const {
                   0.5 * std::sin(p.x()) * std::cos(p.y()) * e);
 }
 
-double Manufactured::f(const Vec3& x) const { return 1.75 * k * k * u(x); }
+double Manufactured::f(const Vec3& x) const {
+  return 1.75 * k * k * u(x);
+}
 
 Manufactured Manufactured::for_model(const cad::Model& model) {
   Manufactured m;
@@ -65,7 +71,9 @@ bridge::PoissonProblem Manufactured::problem(const std::vector<int>& neumann_fac
 
 std::string Manufactured::describe() const {
   char b[256];
-  std::snprintf(b, sizeof b, "u = sin(X) cos(Y) exp(Z/2), (X,Y,Z) = %.6g (x - (%.6g, %.6g, %.6g)); f = -lap u = 1.75 * %.6g^2 u",
+  std::snprintf(b, sizeof b,
+                "u = sin(X) cos(Y) exp(Z/2), (X,Y,Z) = %.6g (x - (%.6g, %.6g, %.6g)); f = -lap u = "
+                "1.75 * %.6g^2 u",
                 k, centre.x(), centre.y(), centre.z(), k);
   return b;
 }
@@ -74,7 +82,8 @@ void fill_rates(std::vector<StudyRow>& rows) {
   for (std::size_t i = 0; i < rows.size(); ++i) {
     rows[i].rate_l2.reset();
     rows[i].rate_h1.reset();
-    if (i == 0 || rows[i - 1].degree != rows[i].degree) continue;
+    if (i == 0 || rows[i - 1].degree != rows[i].degree || rows[i - 1].geometry != rows[i].geometry)
+      continue;
     const StudyRow& a = rows[i - 1];
     StudyRow& b = rows[i];
     const double dh = std::log(a.h_eff / b.h_eff);
@@ -84,7 +93,8 @@ void fill_rates(std::vector<StudyRow>& rows) {
   }
 }
 
-StudyReport poisson_study(const cad::Model& model, const StudyOptions& o, const PoissonSolver& solve,
+StudyReport poisson_study(const cad::Model& model, const StudyOptions& o,
+                          const PoissonSolver& solve,
                           const std::function<void(const std::string&)>& progress) {
   const auto t0 = std::chrono::steady_clock::now();
   if (o.sizes.empty()) throw_bad_usage("study: give --sizes H1,H2,...");
@@ -92,7 +102,8 @@ StudyReport poisson_study(const cad::Model& model, const StudyOptions& o, const 
   for (double h : o.sizes)
     if (!(h > 0)) throw_bad_usage("study: sizes must be > 0");
   for (int p : o.degrees)
-    if (p < 1 || p > 3) throw_bad_usage("study: degrees must be 1, 2 or 3, got " + std::to_string(p));
+    if (p < 1 || p > 3)
+      throw_bad_usage("study: degrees must be 1, 2 or 3, got " + std::to_string(p));
   if (!solve) throw Error(ErrorKind::Internal, "study: no solver");
   auto say = [&](const std::string& s) {
     if (progress) progress(s);
@@ -102,24 +113,32 @@ StudyReport poisson_study(const cad::Model& model, const StudyOptions& o, const 
   StudyReport r;
   r.model = model.name();
   r.solution = mf.describe();
-  // rows[degree index][size index]
-  std::vector<std::vector<StudyRow>> rows(o.degrees.size()), base(o.degrees.size());
+  // rows[degree index][size index], base[baseline index][degree index][size index]
+  std::vector<std::vector<StudyRow>> rows(o.degrees.size());
+  std::vector<std::vector<std::vector<StudyRow>>> base(
+      o.baselines.size(), std::vector<std::vector<StudyRow>>(o.degrees.size()));
+  for (bridge::Geometry g : o.baselines)
+    if (g == bridge::Geometry::Nefem)
+      throw_bad_usage("study: the baselines are straight and p2, not nefem");
 
   for (double H : o.sizes) {
     const auto tm = std::chrono::steady_clock::now();
     surface::Spacing spacing(H);
-    const quad::CurvedStandardMesh cm = quad::curved_standard_mesh(model, spacing);  // as `nefem mesh`
+    const quad::CurvedStandardMesh cm =
+        quad::curved_standard_mesh(model, spacing);  // as `nefem mesh`
     if (cm.rules->validity().invalid_tets > 0)
-      throw Error(ErrorKind::MeshingFailure, model.name() + ": no valid NEFEM mesh at size " + fmt("%g", H) + " (" +
-                                                 std::to_string(cm.rules->validity().invalid_tets) +
-                                                 " invalid tets after 3 refinements); try another size");
+      throw Error(ErrorKind::MeshingFailure,
+                  model.name() + ": no valid NEFEM mesh at size " + fmt("%g", H) + " (" +
+                      std::to_string(cm.rules->validity().invalid_tets) +
+                      " invalid tets after 3 refinements); try another size");
     const volume::VolumeMesh& vm = *cm.mesh;
     const std::unique_ptr<quad::ElementRules>& rules = cm.rules;
     const int refined = cm.refined_tets;
     StudyMesh sm;
     sm.h = H;
-    const double volume = model.reference().volume > 0 ? model.reference().volume
-                                                       : volume::straight_volume(vm.boundary.nodes, vm.tets);
+    const double volume = model.reference().volume > 0
+                              ? model.reference().volume
+                              : volume::straight_volume(vm.boundary.nodes, vm.tets);
     sm.h_eff = std::cbrt(volume / static_cast<double>(vm.tets.size()));
     sm.nodes = vm.boundary.nodes.size();
     sm.tets = vm.tets.size();
@@ -128,12 +147,14 @@ StudyReport poisson_study(const cad::Model& model, const StudyOptions& o, const 
     sm.refined_tets = refined;
     sm.seconds = since(tm);
     r.meshes.push_back(sm);
-    say("H = " + fmt("%g", H) + ": " + std::to_string(sm.tets) + " tets (" + std::to_string(sm.curved_tets) + " curved)" +
+    say("H = " + fmt("%g", H) + ": " + std::to_string(sm.tets) + " tets (" +
+        std::to_string(sm.curved_tets) + " curved)" +
         (refined ? ", refined around " + std::to_string(refined) + " tets" : std::string()));
 
     for (std::size_t di = 0; di < o.degrees.size(); ++di) {
       const int p = o.degrees[di];
-      const bridge::Mesh bm = bridge::export_mesh(model, vm, *rules, o.order > 0 ? o.order : bridge::default_order(p));
+      const bridge::Mesh bm =
+          bridge::export_mesh(model, vm, *rules, o.order > 0 ? o.order : bridge::default_order(p));
       bridge::SolveOptions so;
       so.degree = p;
       so.penalty = o.penalty;
@@ -145,6 +166,7 @@ StudyReport poisson_study(const cad::Model& model, const StudyOptions& o, const 
         row.h = H;
         row.h_eff = sm.h_eff;
         row.degree = p;
+        row.geometry = bridge::to_string(g);
         row.tets = sm.tets;
         row.dofs = s.dofs;
         row.l2_error = s.l2_error;
@@ -152,18 +174,19 @@ StudyReport poisson_study(const cad::Model& model, const StudyOptions& o, const 
         row.iterations = s.iterations;
         row.seconds = s.seconds;
         out.push_back(row);
-        say("  p = " + std::to_string(p) + " " + bridge::to_string(g) + ": " + std::to_string(s.dofs) + " dofs, L2 " +
-            fmt("%.3e", s.l2_error) + ", H1 " + fmt("%.3e", s.h1_error) + ", " + std::to_string(s.iterations) + " CG its, " +
+        say("  p = " + std::to_string(p) + " " + bridge::to_string(g) + ": " +
+            std::to_string(s.dofs) + " dofs, L2 " + fmt("%.3e", s.l2_error) + ", H1 " +
+            fmt("%.3e", s.h1_error) + ", " + std::to_string(s.iterations) + " CG its, " +
             fmt("%.2f s", s.seconds));
       };
       run(bridge::Geometry::Nefem, rows[di]);
-      if (o.baseline) run(bridge::Geometry::Straight, base[di]);
+      for (std::size_t bi = 0; bi < o.baselines.size(); ++bi) run(o.baselines[bi], base[bi][di]);
     }
   }
-  for (std::size_t di = 0; di < o.degrees.size(); ++di) {
+  for (std::size_t di = 0; di < o.degrees.size(); ++di)
     r.rows.insert(r.rows.end(), rows[di].begin(), rows[di].end());
-    r.baseline_rows.insert(r.baseline_rows.end(), base[di].begin(), base[di].end());
-  }
+  for (const auto& b : base)
+    for (const auto& d : b) r.baseline_rows.insert(r.baseline_rows.end(), d.begin(), d.end());
   fill_rates(r.rows);
   fill_rates(r.baseline_rows);
   r.seconds = since(t0);

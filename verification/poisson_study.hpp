@@ -9,11 +9,16 @@
 // Study: for every size H the model is meshed by Gmsh (surface::gmsh_mesh, uniform spacing H;
 // where a tet has no valid NEFEM decomposition the spacing is halved around it and the model is
 // meshed again, as `nefem mesh` does), its ElementRules are built and, for every degree p, the
-// problem is solved twice through the deal.II bridge:
+// problem is solved through the deal.II bridge:
 //   rows           NEFEM: exact geometry, the element and face rules of order 2p + 2;
-//   baseline_rows  the same mesh as straight tets: QGaussSimplex, straight faces and normals,
-//                  Nitsche data from the true boundary (bridge.hpp), errors on the straight
-//                  domain.
+//   baseline_rows  the isoparametric baselines on the same mesh (StudyOptions::baselines), each
+//                  row naming its geometry:
+//                  "straight": straight tets, QGaussSimplex, straight faces and normals;
+//                  "p2": MappingFEField of FE_SimplexP<3>(2) with boundary edge nodes on the
+//                        B-rep, QGaussSimplex through it, the P2 faces' normals;
+//                  both with Nitsche data from the true boundary (bridge.hpp) and errors on
+//                  their own domain. baseline_rows are ordered by baseline, then degree, then
+//                  size.
 // Rates. Gmsh's meshes at a nominal H differ in density from it, so a rate is measured against
 // the mesh's own size h_eff = (|Omega| / tets)^(1/3):
 //   rate = log(e_prev / e) / log(h_eff_prev / h_eff), between consecutive sizes of a degree.
@@ -44,23 +49,24 @@ struct Manufactured {
   std::string describe() const;
 };
 
-using PoissonSolver =
-    std::function<bridge::SolveResult(const bridge::Mesh&, const bridge::PoissonProblem&, const bridge::SolveOptions&)>;
+using PoissonSolver = std::function<bridge::SolveResult(
+    const bridge::Mesh&, const bridge::PoissonProblem&, const bridge::SolveOptions&)>;
 
 struct StudyOptions {
   std::vector<double> sizes;
   std::vector<int> degrees{1, 2, 3};
-  int order = 0;                 ///< quadrature order; 0: bridge::default_order(p) = 2p + 2
-  bool baseline = true;
+  int order = 0;  ///< quadrature order; 0: bridge::default_order(p) = 2p + 2
+  std::vector<bridge::Geometry> baselines{bridge::Geometry::Straight, bridge::Geometry::P2};
   double penalty = 10;
   bridge::Preconditioner preconditioner = bridge::Preconditioner::AMG;
   std::vector<int> neumann_faces;
 };
 
 struct StudyRow {
-  double h = 0;                  ///< nominal size H
-  double h_eff = 0;              ///< (|Omega| / tets)^(1/3)
+  double h = 0;      ///< nominal size H
+  double h_eff = 0;  ///< (|Omega| / tets)^(1/3)
   int degree = 0;
+  std::string geometry;  ///< "nefem", "straight" or "p2"
   std::size_t tets = 0, dofs = 0;
   double l2_error = 0, h1_error = 0;
   std::optional<double> rate_l2, rate_h1;  ///< against the previous size of the degree
@@ -82,13 +88,15 @@ struct StudyReport {
   double seconds = 0;
 };
 
-/// Fills rate_l2 and rate_h1 of rows grouped by degree (each group in the order of the sizes):
-/// a row's rates are against the previous row of its degree; the first row of a degree has none.
+/// Fills rate_l2 and rate_h1 of rows grouped by geometry and degree (each group in the order of
+/// the sizes): a row's rates are against the previous row of its group; a group's first row has
+/// none.
 void fill_rates(std::vector<StudyRow>& rows);
 
 /// Runs the study. `progress` (may be empty) gets one line per solve. Throws Error(BadUsage) on
 /// empty or non-positive sizes or degrees, Error(MeshingFailure) if a size gives no valid mesh.
-StudyReport poisson_study(const cad::Model& model, const StudyOptions& options, const PoissonSolver& solve,
+StudyReport poisson_study(const cad::Model& model, const StudyOptions& options,
+                          const PoissonSolver& solve,
                           const std::function<void(const std::string&)>& progress = {});
 
 }  // namespace nefem::verification
