@@ -60,6 +60,7 @@ inline nlohmann::json to_json(const bridge::SolveResult& r) {
   j["curved_cells"] = r.curved_cells;
   j["boundary_faces"] = r.boundary_faces;
   j["quadrature_points"] = r.quadrature_points;
+  j["folded_cells"] = r.folded_cells;
   j["l2_error"] = r.l2_error;
   j["h1_error"] = r.h1_error;
   j["l2_rel_error"] = r.l2_norm > 0 ? r.l2_error / r.l2_norm : 0.0;

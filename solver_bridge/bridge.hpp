@@ -58,11 +58,12 @@
 //
 // P2 isoparametric baseline (Geometry::P2): the same mesh with a quadratic geometry, deal.II's
 // MappingFEField on FESystem(FE_SimplexP<3>(2), 3): vertices at the nodes, the midpoint of every
-// boundary mesh edge snapped to the B-rep (Mesh::boundary_edges: the exact point of the edge's
-// curve at its middle parameter), every other midpoint straight. Cells and boundary faces use
-// QGaussSimplex through that mapping (so normals are the P2 surface's), boundary data come from
-// the true boundary as for the straight baseline, and errors are integrated over the P2 domain.
-// Its geometric error (distance to the B-rep O(h^3)) caps the L2 rate near 3.
+// boundary mesh edge snapped to the B-rep (Mesh::boundary_edges: the closest point of the CAD
+// face to the chord's midpoint, or the middle of the CAD edge), every other midpoint straight.
+// Cells and boundary faces use QGaussSimplex through that mapping (so normals are the P2
+// surface's), boundary data come from the true boundary as for the straight baseline, and errors
+// are integrated over the P2 domain. Its geometric error (distance to the B-rep O(h^3)) caps the L2
+// rate near 3.
 //
 // MPI. The Trilinos linear algebra needs MPI; the bridge initialises it (deal.II's
 // MPI_InitFinalize, one thread) on first use if the caller has not. With more than one process in
@@ -134,8 +135,8 @@ struct InteriorFace {
   std::vector<Point> normals;  ///< unit normals out of tets[0]
 };
 
-/// A boundary mesh edge and the exact point of the B-rep at its middle (the curve's mid
-/// parameter): the P2 baseline's snapped edge node.
+/// A boundary mesh edge and a point of the B-rep at its middle (see export_mesh.hpp): the P2
+/// baseline's snapped edge node.
 struct BoundaryEdge {
   std::array<int, 2> nodes{};
   Point midpoint{};
@@ -195,7 +196,10 @@ struct SolveResult {
   std::size_t max_owned_cells = 0, min_owned_cells = 0;  ///< cells per process
   double weight_imbalance = 1;  ///< max over processes of quadrature cost / mean
   std::size_t dofs = 0, cells = 0, curved_cells = 0, boundary_faces = 0;
-  std::size_t interior_faces = 0;     ///< curved interior faces with interior-penalty terms
+  std::size_t interior_faces = 0;  ///< curved interior faces with interior-penalty terms
+  /// Cells whose mapping has JxW <= 0 at a quadrature point: a P2 baseline tet that the snapped
+  /// edge nodes fold (a thin boundary tet); 0 for Nefem and Straight on a valid mesh.
+  std::size_t folded_cells = 0;
   std::size_t quadrature_points = 0;  ///< volume points over all cells
   double l2_error = 0, h1_error = 0;
   double l2_norm = 0, h1_seminorm = 0;  ///< of the exact u, same rules (for relative errors)

@@ -72,7 +72,7 @@ class CellValues {
 // Assembly, on the cells this process owns.
 
 struct Assembly {
-  std::size_t quadrature_points = 0, curved_cells = 0, interior_faces = 0;
+  std::size_t quadrature_points = 0, curved_cells = 0, interior_faces = 0, folded_cells = 0;
   double volume = 0, area = 0, max_point_error = 0;
 };
 
@@ -120,6 +120,7 @@ Assembly assemble(const Discretisation& d, const PoissonProblem& pb, const Solve
     double cell_measure = 0;
     const bool curved_rule = nefem && m.curved[t];
     if (curved_rule) ++out.curved_cells;
+    bool folded = false;  // a mapping whose Jacobian is not positive at every point
     for (unsigned int q = 0; q < fv.n_quadrature_points; ++q) {
       const double w = fv.JxW(q);
       const dealii::Point<3>& x = fv.quadrature_point(q);
@@ -127,6 +128,7 @@ Assembly assemble(const Discretisation& d, const PoissonProblem& pb, const Solve
         out.max_point_error =
             std::max(out.max_point_error, x.distance(to_dealii(m.cell_rules[t].points[q])));
       const double fx = pb.f(to_plain(x));
+      folded = folded || !(w > 0);
       cell_measure += w;
       for (unsigned int i = 0; i < n; ++i) {
         const Tensor<1, 3> gi = fv.shape_grad(i, q);
@@ -135,6 +137,7 @@ Assembly assemble(const Discretisation& d, const PoissonProblem& pb, const Solve
       }
     }
     out.volume += cell_measure;
+    out.folded_cells += folded;
     measure[t] = cell_measure;
     out.quadrature_points += fv.n_quadrature_points;
 
@@ -415,6 +418,7 @@ SolveResult solve_poisson(const Mesh& mesh, const PoissonProblem& pb, const Solv
   r.solve_seconds = since(t1);
   r.curved_cells = Utilities::MPI::sum(a.curved_cells, comm);
   r.interior_faces = Utilities::MPI::sum(a.interior_faces, comm);
+  r.folded_cells = Utilities::MPI::sum(a.folded_cells, comm);
   r.quadrature_points = Utilities::MPI::sum(a.quadrature_points, comm);
   r.volume = Utilities::MPI::sum(a.volume, comm);
   r.area = Utilities::MPI::sum(a.area, comm);

@@ -150,12 +150,21 @@ Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh,
     }
   }
 
-  // Every boundary mesh edge with the exact point at its middle (the P2 baseline's edge nodes).
+  // Every boundary mesh edge with its P2 node on the B-rep: the closest point of the edge's CAD
+  // face to the chord's midpoint (seeded at the (u,v) midpoint), or, along a CAD edge, the
+  // curve's middle. The (u,v) midpoint itself is no good near a pole of the parametrisation,
+  // where a line straight in (u,v) bulges far from the chord.
   out.boundary_edges.reserve(mesh.boundary.edges.size());
   for (const auto& [key, spec] : mesh.boundary.edges) {
     const auto it = curves.find(key);
-    const Vec3 mid =
+    Vec3 mid =
         it != curves.end() ? it->second->eval(0.5).x : quad::EdgeCurve(model, spec).eval(0.5).x;
+    if (spec.kind == surface::SideKind::StraightUV) {
+      const Vec3 chord = 0.5 * (mesh.boundary.nodes[key.first] + mesh.boundary.nodes[key.second]);
+      const cad::SurfaceProjection pr =
+          model.face(spec.face).geometry->project(chord, 0.5 * (spec.uv0 + spec.uv1));
+      if (pr.distance <= (mid - chord).norm()) mid = pr.x;
+    }
     out.boundary_edges.push_back(BoundaryEdge{{key.first, key.second}, point(mid)});
   }
 

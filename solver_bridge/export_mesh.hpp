@@ -14,8 +14,9 @@
 //                     of its curved edges (quad::BlendedTriangle, the geometry ElementRules gives
 //                     the cells on both sides), with the reference rule ElementRules would use
 //                     on it (CellRules::for_sides) and unit normals out of the first tet;
-//   boundary_edges    every boundary mesh edge (mesh.boundary.edges) with the point of its
-//                     canonical curve at s = 1/2, on the B-rep (the P2 baseline's edge nodes);
+//   boundary_edges    every boundary mesh edge (mesh.boundary.edges) with a point of the B-rep
+//                     at its middle (the P2 baseline's edge nodes): the closest point of its
+//                     CAD face to the chord's midpoint, or the CAD edge's point at s = 1/2;
 //   exact figures     the model's reference volume and area;
 //   to_boundary       closest point on the face's CAD surfaces (FaceGeometry::project, seeded
 //                     at each cell's (u,v) centroid; the nearest over the face's cells) and the
