@@ -182,6 +182,10 @@ int run_mesh(const MeshOptions& o) {
     surface::RemeshReport rep;
     volume::VolumeMesh vm;
     surface::RemeshOptions ropt;
+    // Every new cell must also pass the quadrature's dense orientation test.
+    ropt.cell_check = [&model](const surface::CellSpec& c) {
+      return quad::orientation(quad::make_cell(model, c), 8).negative_points == 0;
+    };
     vm.boundary = surface::remesh(model, raw, *h, ropt, &rep);
     timings["remesh"] = progress.lap();
     progress.say("remesh", std::to_string(rep.collapses) + " collapses, " +

@@ -21,16 +21,22 @@ namespace nefem::io {
 namespace {
 
 static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(Vec2) == 2 * sizeof(double));
-static_assert(static_cast<int>(volume::TetKind::Straight) == 0 && static_cast<int>(volume::TetKind::FaceCone) == 1 &&
+static_assert(static_cast<int>(volume::TetKind::Straight) == 0 &&
+              static_cast<int>(volume::TetKind::FaceCone) == 1 &&
               static_cast<int>(volume::TetKind::Split) == 2);
-static_assert(static_cast<int>(surface::NodeOn::Volume) == 0 && static_cast<int>(surface::NodeOn::Vertex) == 3);
-static_assert(static_cast<int>(surface::SideKind::StraightUV) == 0 && static_cast<int>(surface::SideKind::CubicUV) == 1 &&
+static_assert(static_cast<int>(surface::NodeOn::Volume) == 0 &&
+              static_cast<int>(surface::NodeOn::Vertex) == 3);
+static_assert(static_cast<int>(surface::SideKind::StraightUV) == 0 &&
+              static_cast<int>(surface::SideKind::CubicUV) == 1 &&
               static_cast<int>(surface::SideKind::CadEdge) == 2);
 
 constexpr const char* kHashAlgorithm = "fnv1a-64";
-constexpr const char* kDamaged = "; the file is damaged or was not written by nefem: re-create it with `nefem mesh`";
+constexpr const char* kDamaged =
+    "; the file is damaged or was not written by nefem: re-create it with `nefem mesh`";
 
-std::string S(long long v) { return std::to_string(v); }
+std::string S(long long v) {
+  return std::to_string(v);
+}
 
 // ---------------------------------------------------------------------------------------------
 // Validation of the in-memory content, naming each value by its dataset in the file.
@@ -39,16 +45,20 @@ class Checker {
   Checker(const std::string& where, ErrorKind kind) : where_(where), kind_(kind) {}
   [[noreturn]] void fail(const std::string& what) const {
     throw Error(kind_, where_ + ": " + what +
-                           (kind_ == ErrorKind::BadInput ? kDamaged : "; nothing was written (a bug in its producer)"));
+                           (kind_ == ErrorKind::BadInput
+                                ? kDamaged
+                                : "; nothing was written (a bug in its producer)"));
   }
   void id(const std::string& ds, long long v, long long n, const char* what) const {
-    if (v < 0 || v >= n) fail(ds + " = " + S(v) + " is not a " + what + " id (there are " + S(n) + ")");
+    if (v < 0 || v >= n)
+      fail(ds + " = " + S(v) + " is not a " + what + " id (there are " + S(n) + ")");
   }
   void id_or_none(const std::string& ds, long long v, long long n, const char* what) const {
     if (v != -1) id(ds, v, n, what);
   }
   void code(const std::string& ds, long long v, long long n, const char* what) const {
-    if (v < 0 || v >= n) fail(ds + " = " + S(v) + " is not a valid " + what + " code (0.." + S(n - 1) + ")");
+    if (v < 0 || v >= n)
+      fail(ds + " = " + S(v) + " is not a valid " + what + " code (0.." + S(n - 1) + ")");
   }
   void finite(const std::string& ds, double v) const {
     if (!std::isfinite(v)) fail(ds + " is not finite");
@@ -60,9 +70,11 @@ class Checker {
   void text(const std::string& ds, const std::string& s) const {
     if (s.find('\0') != std::string::npos) fail(ds + " contains a NUL character");
   }
-  void offsets(const std::string& ds, const std::vector<std::int64_t>& o, size_t entities, size_t points) const {
+  void offsets(const std::string& ds, const std::vector<std::int64_t>& o, size_t entities,
+               size_t points) const {
     if (o.size() != entities + 1)
-      fail(ds + " has " + S(o.size()) + " offsets, expected " + S(entities + 1) + " (one per entity plus one)");
+      fail(ds + " has " + S(o.size()) + " offsets, expected " + S(entities + 1) +
+           " (one per entity plus one)");
     if (o.front() != 0) fail(ds + "[0] = " + S(o.front()) + ", expected 0");
     for (size_t i = 0; i + 1 < o.size(); ++i)
       if (o[i + 1] < o[i]) fail(ds + "[" + S(i + 1) + "] = " + S(o[i + 1]) + " decreases");
@@ -75,23 +87,32 @@ class Checker {
   ErrorKind kind_;
 };
 
-std::string at(const std::string& ds, size_t i) { return ds + "[" + S(i) + "]"; }
-std::string at(const std::string& ds, size_t i, size_t k) { return at(ds, i) + "[" + S(k) + "]"; }
+std::string at(const std::string& ds, size_t i) {
+  return ds + "[" + S(i) + "]";
+}
+std::string at(const std::string& ds, size_t i, size_t k) {
+  return at(ds, i) + "[" + S(k) + "]";
+}
 
 void validate_rules(const Checker& c, const NefemFile& f) {
   int prev = 0;
   for (const PrecomputedRules& r : f.rules) {
     if (r.order <= prev)
-      c.fail("/rules/orders: order " + S(r.order) + " must be >= 1 and larger than the previous (" + S(prev) + ")");
+      c.fail("/rules/orders: order " + S(r.order) + " must be >= 1 and larger than the previous (" +
+             S(prev) + ")");
     prev = r.order;
     const std::string g = "/rules/order_" + S(r.order) + "/";
-    c.offsets(g + "element_offsets", r.element_offsets, f.mesh.tets.size(), r.element_points.size());
+    c.offsets(g + "element_offsets", r.element_offsets, f.mesh.tets.size(),
+              r.element_points.size());
     if (r.element_weights.size() != r.element_points.size())
       c.fail(g + "element_weights has " + S(r.element_weights.size()) + " entries, expected " +
              S(r.element_points.size()));
-    c.offsets(g + "face_offsets", r.face_offsets, f.mesh.boundary.faces.size(), r.face_points.size());
-    if (r.face_weights.size() != r.face_points.size() || r.face_normals.size() != r.face_points.size())
-      c.fail(g + "face_weights/face_normals do not have one entry per face point (" + S(r.face_points.size()) + ")");
+    c.offsets(g + "face_offsets", r.face_offsets, f.mesh.boundary.faces.size(),
+              r.face_points.size());
+    if (r.face_weights.size() != r.face_points.size() ||
+        r.face_normals.size() != r.face_points.size())
+      c.fail(g + "face_weights/face_normals do not have one entry per face point (" +
+             S(r.face_points.size()) + ")");
     for (size_t i = 0; i < r.element_points.size(); ++i) {
       c.finite(at(g + "element_points", i), r.element_points[i]);
       c.finite(at(g + "element_weights", i), r.element_weights[i]);
@@ -171,8 +192,9 @@ class Writer {
   }
   void check(bool ok, const std::string& what) const {
     if (!ok)
-      throw Error(ErrorKind::BadUsage, where_ + ": cannot write " + what +
-                                           "; check that the directory exists, is writable and has space");
+      throw Error(ErrorKind::BadUsage,
+                  where_ + ": cannot write " + what +
+                      "; check that the directory exists, is writable and has space");
   }
   Hid group(hid_t parent, const char* name) {
     Hid g(H5Gcreate2(parent, name, H5P_DEFAULT, ocpl_, H5P_DEFAULT), H5Gclose);
@@ -180,16 +202,19 @@ class Writer {
     return g;
   }
   template <class T>
-  void dataset(hid_t parent, const char* name, const std::vector<T>& data, std::initializer_list<size_t> dims) {
+  void dataset(hid_t parent, const char* name, const std::vector<T>& data,
+               std::initializer_list<size_t> dims) {
     std::vector<hsize_t> d(dims.begin(), dims.end());
     size_t n = 1;
     for (hsize_t x : d) n *= x;
     check(n == data.size(), std::string("dataset ") + name + " (size mismatch)");
     Hid space(H5Screate_simple(static_cast<int>(d.size()), d.data(), nullptr), H5Sclose);
     check(space.ok(), std::string("dataspace of ") + name);
-    Hid ds(H5Dcreate2(parent, name, Types<T>::file(), space, H5P_DEFAULT, dcpl_, H5P_DEFAULT), H5Dclose);
+    Hid ds(H5Dcreate2(parent, name, Types<T>::file(), space, H5P_DEFAULT, dcpl_, H5P_DEFAULT),
+           H5Dclose);
     check(ds.ok(), std::string("dataset ") + name);
-    if (n > 0) check(H5Dwrite(ds, Types<T>::mem(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()) >= 0, name);
+    if (n > 0)
+      check(H5Dwrite(ds, Types<T>::mem(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()) >= 0, name);
   }
   void text(hid_t parent, const char* name, const std::string& s) {
     Hid type = string_type(s.size() + 1);
@@ -307,6 +332,47 @@ void write_content(const NefemFile& f, hid_t file, Writer& w) {
     w.dataset(e, "uv", euv, {E, 2, 2});
     w.dataset(e, "cad_edge", ecad, {E});
     w.dataset(e, "t", et, {E, 2});
+
+    // GS-points and the traversing edges' chains of sub-edges (version 2).
+    const size_t G = b.gs_points.size(), K = b.chains.size();
+    std::vector<int> gedge;
+    std::vector<double> gt, gx;
+    for (const auto& p : b.gs_points) {
+      gedge.push_back(p.edge);
+      gt.push_back(p.t);
+      gx.insert(gx.end(), {p.x[0], p.x[1], p.x[2]});
+    }
+    Hid gs = w.group(g, "gs_points");
+    w.dataset(gs, "cad_edge", gedge, {G});
+    w.dataset(gs, "t", gt, {G});
+    w.dataset(gs, "x", gx, {G, 3});
+    std::vector<int> knodes, koff{0}, kgs, pface, pcad;
+    std::vector<std::int8_t> pkind;
+    std::vector<double> ks, puv, pt;
+    for (const auto& [key, ch] : b.chains) {
+      knodes.insert(knodes.end(), {key.first, key.second});
+      kgs.insert(kgs.end(), ch.gs.begin(), ch.gs.end());
+      ks.insert(ks.end(), ch.s.begin(), ch.s.end());
+      for (const auto& q : ch.pieces) {
+        pkind.push_back(static_cast<std::int8_t>(q.kind));
+        pface.push_back(q.face);
+        puv.insert(puv.end(), {q.uv0[0], q.uv0[1], q.uv1[0], q.uv1[1]});
+        pcad.push_back(q.edge);
+        pt.insert(pt.end(), {q.t0, q.t1});
+      }
+      koff.push_back(static_cast<int>(kgs.size()));
+    }
+    const size_t KG = kgs.size(), P = pkind.size();
+    Hid k = w.group(g, "chains");
+    w.dataset(k, "nodes", knodes, {K, 2});
+    w.dataset(k, "gs_offsets", koff, {K + 1});
+    w.dataset(k, "gs", kgs, {KG});
+    w.dataset(k, "s", ks, {KG});
+    w.dataset(k, "piece_kind", pkind, {P});
+    w.dataset(k, "piece_face", pface, {P});
+    w.dataset(k, "piece_uv", puv, {P, 2, 2});
+    w.dataset(k, "piece_cad_edge", pcad, {P});
+    w.dataset(k, "piece_t", pt, {P, 2});
   }
   {
     Hid g = w.group(file, "cad");
@@ -359,7 +425,8 @@ void write_content(const NefemFile& f, hid_t file, Writer& w) {
 /// Reads one object at a time; every failure throws Error(BadInput) naming the file and object.
 class Reader {
  public:
-  Reader(const std::string& where, hid_t file, hsize_t file_size) : where_(where), file_(file), size_(file_size) {}
+  Reader(const std::string& where, hid_t file, hsize_t file_size)
+      : where_(where), file_(file), size_(file_size) {}
   [[noreturn]] void fail(const std::string& what) const {
     throw Error(ErrorKind::BadInput, where_ + ": " + what + kDamaged);
   }
@@ -377,13 +444,17 @@ class Reader {
     Hid ftype(H5Dget_type(ds), H5Tclose);
     const H5T_class_t cls = ftype.ok() ? H5Tget_class(ftype) : H5T_NO_CLASS;
     const bool want_int = std::is_integral_v<T>;
-    if (want_int ? (cls != H5T_INTEGER || H5Tget_sign(ftype) != H5T_SGN_2 || H5Tget_size(ftype) > sizeof(T))
+    if (want_int ? (cls != H5T_INTEGER || H5Tget_sign(ftype) != H5T_SGN_2 ||
+                    H5Tget_size(ftype) > sizeof(T))
                  : (cls != H5T_FLOAT || H5Tget_size(ftype) > sizeof(T)))
       fail("dataset " + name + " has the wrong dtype (expected " +
-           (want_int ? "a signed integer of at most " + S(sizeof(T)) + " bytes" : std::string("float64")) + ")");
+           (want_int ? "a signed integer of at most " + S(sizeof(T)) + " bytes"
+                     : std::string("float64")) +
+           ")");
     std::vector<hsize_t> d = dims(ds, name);
     bool match = d.size() == shape.size();
-    for (size_t k = 0; match && k < d.size(); ++k) match = shape.begin()[k] < 0 || shape.begin()[k] == (long long)d[k];
+    for (size_t k = 0; match && k < d.size(); ++k)
+      match = shape.begin()[k] < 0 || shape.begin()[k] == (long long)d[k];
     if (!match) {
       std::string want, got;
       for (long long s : shape) want.append(want.empty() ? "" : ",").append(s < 0 ? "*" : S(s));
@@ -399,7 +470,8 @@ class Reader {
   }
   /// First dimension of a dataset whose other dimensions are given.
   template <class T>
-  std::vector<T> array_n(const std::string& name, std::initializer_list<long long> shape, size_t& n0) const {
+  std::vector<T> array_n(const std::string& name, std::initializer_list<long long> shape,
+                         size_t& n0) const {
     std::vector<hsize_t> d;
     std::vector<T> v = array<T>(name, shape, &d);
     n0 = static_cast<size_t>(d[0]);
@@ -427,7 +499,8 @@ class Reader {
     if (H5Aexists(obj, name) <= 0) fail("attribute " + full + " is missing");
     Hid a(H5Aopen(obj, name, H5P_DEFAULT), H5Aclose);
     Hid space(a.ok() ? H5Aget_space(a) : -1, H5Sclose);
-    if (!space.ok() || H5Sget_simple_extent_npoints(space) != 1) fail("attribute " + full + " is not a scalar");
+    if (!space.ok() || H5Sget_simple_extent_npoints(space) != 1)
+      fail("attribute " + full + " is not a scalar");
     return a;
   }
   long long attr_int(hid_t obj, const std::string& obj_name, const char* name) const {
@@ -469,7 +542,8 @@ class Reader {
     return d;
   }
   /// Element count, refusing sizes the file cannot hold (a damaged header must not allocate).
-  size_t elements(hid_t ds, const std::string& name, const std::vector<hsize_t>& d, size_t type_size) const {
+  size_t elements(hid_t ds, const std::string& name, const std::vector<hsize_t>& d,
+                  size_t type_size) const {
     const hsize_t limit = hsize_t(1) << 34;
     hsize_t n = 1;
     for (hsize_t x : d) {
@@ -484,7 +558,8 @@ class Reader {
   std::string read_string(hid_t obj, hid_t ftype, const std::string& name, bool is_attr) const {
     if (ftype < 0 || H5Tget_class(ftype) != H5T_STRING) fail(name + " is not a string");
     auto rd = [&](hid_t mem, void* buf) {
-      return is_attr ? H5Aread(obj, mem, buf) : H5Dread(obj, mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf);
+      return is_attr ? H5Aread(obj, mem, buf)
+                     : H5Dread(obj, mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf);
     };
     if (H5Tis_variable_str(ftype) > 0) {
       Hid mem = string_type(H5T_VARIABLE);
@@ -513,10 +588,11 @@ NefemFile read_content(const Reader& r, hid_t file, const std::string& path) {
   const std::string format = r.attr_string(file, "/", "format");
   if (format != "nefem") r.fail("root attribute format is \"" + format + "\", expected \"nefem\"");
   const long long version = r.attr_int(file, "/", "version");
-  if (version != kFormatVersion)
-    throw Error(ErrorKind::BadInput, path + ": format version " + S(version) +
-                                         " is not supported (this nefem reads " + S(kFormatVersion) +
-                                         "); read it with the nefem that wrote it, or re-create it with `nefem mesh`");
+  if (version < kOldestFormatVersion || version > kFormatVersion)
+    throw Error(ErrorKind::BadInput,
+                path + ": format version " + S(version) + " is not supported (this nefem reads " +
+                    S(kOldestFormatVersion) + " to " + S(kFormatVersion) +
+                    "); read it with the nefem that wrote it, or re-create it with `nefem mesh`");
 
   surface::BoundaryMesh& b = f.mesh.boundary;
   size_t N = 0, T = 0, F = 0, C = 0, E = 0;
@@ -533,7 +609,8 @@ NefemFile read_content(const Reader& r, hid_t file, const std::string& path) {
     const auto uv = r.array<double>("/mesh/node_class/uv", {n, 2});
     b.classes.resize(N);
     for (size_t i = 0; i < N; ++i)
-      b.classes[i] = {static_cast<surface::NodeOn>(on[i]), entity[i], t[i], Vec2(uv[2 * i], uv[2 * i + 1])};
+      b.classes[i] = {static_cast<surface::NodeOn>(on[i]), entity[i], t[i],
+                      Vec2(uv[2 * i], uv[2 * i + 1])};
   }
   {
     const auto faces = r.array_n<int>("/boundary/faces", {-1, 3}, F);
@@ -551,7 +628,8 @@ NefemFile read_content(const Reader& r, hid_t file, const std::string& path) {
       r.fail("/boundary/face_cell_offsets must run from 0 to the cell count " + S(c));
     for (size_t i = 0; i < F; ++i)
       if (offsets[i + 1] < offsets[i])
-        r.fail("/boundary/face_cell_offsets[" + S(i + 1) + "] = " + S(offsets[i + 1]) + " decreases");
+        r.fail("/boundary/face_cell_offsets[" + S(i + 1) + "] = " + S(offsets[i + 1]) +
+               " decreases");
     b.faces.resize(F);
     for (size_t i = 0; i < F; ++i) {
       surface::BoundaryFace& bf = b.faces[i];
@@ -568,7 +646,8 @@ NefemFile read_content(const Reader& r, hid_t file, const std::string& path) {
           s.use = suse[q];
           s.t0 = st[2 * q];
           s.t1 = st[2 * q + 1];
-          for (int m = 0; m < 4; ++m) s.cubic[m] = Vec2(scubic[8 * q + 2 * m], scubic[8 * q + 2 * m + 1]);
+          for (int m = 0; m < 4; ++m)
+            s.cubic[m] = Vec2(scubic[8 * q + 2 * m], scubic[8 * q + 2 * m + 1]);
         }
         bf.cells.push_back(cell);
       }
@@ -596,11 +675,53 @@ NefemFile read_content(const Reader& r, hid_t file, const std::string& path) {
       spec.t1 = t[2 * i + 1];
     }
   }
+  if (version >= 2) {
+    size_t G = 0, K = 0, KG = 0, P = 0;
+    const auto gedge = r.array_n<int>("/boundary/gs_points/cad_edge", {-1}, G);
+    const auto gt = r.array<double>("/boundary/gs_points/t", {(long long)G});
+    const auto gx = r.vec3s("/boundary/gs_points/x", (long long)G);
+    for (size_t i = 0; i < G; ++i) b.gs_points.push_back({gedge[i], gt[i], gx[i]});
+    const auto knodes = r.array_n<int>("/boundary/chains/nodes", {-1, 2}, K);
+    const auto koff = r.array<int>("/boundary/chains/gs_offsets", {(long long)K + 1});
+    const auto kgs = r.array_n<int>("/boundary/chains/gs", {-1}, KG);
+    const auto ks = r.array<double>("/boundary/chains/s", {(long long)KG});
+    const auto pkind = r.array_n<std::int8_t>("/boundary/chains/piece_kind", {-1}, P);
+    const auto pface = r.array<int>("/boundary/chains/piece_face", {(long long)P});
+    const auto puv = r.array<double>("/boundary/chains/piece_uv", {(long long)P, 2, 2});
+    const auto pcad = r.array<int>("/boundary/chains/piece_cad_edge", {(long long)P});
+    const auto pt = r.array<double>("/boundary/chains/piece_t", {(long long)P, 2});
+    if (P != KG + K)
+      r.fail("/boundary/chains: " + S(P) + " pieces for " + S(K) + " chains and " + S(KG) +
+             " GS-points (expected one more piece than GS-points per chain)");
+    size_t piece = 0;
+    for (size_t i = 0; i < K; ++i) {
+      const std::pair<int, int> key{knodes[2 * i], knodes[2 * i + 1]};
+      if (i > 0 && !(std::pair<int, int>{knodes[2 * i - 2], knodes[2 * i - 1]} < key))
+        r.fail("/boundary/chains/nodes[" + S(i) + "] is not in strictly increasing order");
+      const int lo = koff[i], hi = koff[i + 1];
+      if (lo < 0 || hi < lo || hi > (int)KG || (i == 0 && lo != 0) || (i + 1 == K && hi != (int)KG))
+        r.fail("/boundary/chains/gs_offsets[" + S(i) + "] is out of range");
+      surface::EdgeChain& ch = b.chains[key];
+      for (int j = lo; j < hi; ++j) ch.gs.push_back(kgs[j]), ch.s.push_back(ks[j]);
+      for (int j = lo; j <= hi; ++j, ++piece) {
+        surface::SubEdgeSpec q;
+        q.kind = static_cast<surface::SideKind>(pkind[piece]);
+        q.face = pface[piece];
+        q.uv0 = Vec2(puv[4 * piece], puv[4 * piece + 1]);
+        q.uv1 = Vec2(puv[4 * piece + 2], puv[4 * piece + 3]);
+        q.edge = pcad[piece];
+        q.t0 = pt[2 * piece];
+        q.t1 = pt[2 * piece + 1];
+        ch.pieces.push_back(q);
+      }
+    }
+  }
   {
     Hid g = r.group("/cad");
     auto count = [&](const char* name) {
       const long long v = r.attr_int(g, "/cad", name);
-      if (v < 0 || v > (1 << 30)) r.fail("attribute /cad@" + std::string(name) + " = " + S(v) + " is out of range");
+      if (v < 0 || v > (1 << 30))
+        r.fail("attribute /cad@" + std::string(name) + " = " + S(v) + " is out of range");
       return static_cast<int>(v);
     };
     f.brep_counts = {count("n_faces"), count("n_edges"), count("n_vertices")};
@@ -613,7 +734,8 @@ NefemFile read_content(const Reader& r, hid_t file, const std::string& path) {
     f.ref_volume = r.attr_double(g, "/reference", "volume");
     f.ref_area = r.attr_double(g, "/reference", "area");
     const long long cf = r.attr_int(g, "/reference", "closed_form");
-    if (cf != 0 && cf != 1) r.fail("attribute /reference@closed_form = " + S(cf) + " is not 0 or 1");
+    if (cf != 0 && cf != 1)
+      r.fail("attribute /reference@closed_form = " + S(cf) + " is not 0 or 1");
     f.closed_form = cf == 1;
   }
   {
@@ -627,7 +749,8 @@ NefemFile read_content(const Reader& r, hid_t file, const std::string& path) {
     f.provenance.input_name = r.attr_string(g, "/provenance", "input_name");
     f.provenance.input_hash = r.attr_string(g, "/provenance", "input_hash");
     const std::string algo = r.attr_string(g, "/provenance", "hash_algorithm");
-    if (algo != kHashAlgorithm) r.fail("attribute /provenance@hash_algorithm is \"" + algo + "\", expected fnv1a-64");
+    if (algo != kHashAlgorithm)
+      r.fail("attribute /provenance@hash_algorithm is \"" + algo + "\", expected fnv1a-64");
     f.provenance.options = r.text("/provenance/options");
   }
   {
@@ -639,7 +762,8 @@ NefemFile read_content(const Reader& r, hid_t file, const std::string& path) {
       Hid grp = r.group(g);
       PrecomputedRules q;
       q.order = orders[i];
-      if (r.attr_int(grp, g, "order") != q.order) r.fail("attribute " + g + "@order does not match its name");
+      if (r.attr_int(grp, g, "order") != q.order)
+        r.fail("attribute " + g + "@order does not match its name");
       size_t np = 0, nf = 0;
       q.element_offsets = r.array<std::int64_t>(g + "/element_offsets", {(long long)T + 1});
       q.element_points = r.vec3s(g + "/element_points", -1, &np);
@@ -671,7 +795,9 @@ void fsync_file(const std::string& path) {
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
-BrepCounts counts_of(const cad::Model& m) { return {m.num_faces(), m.num_edges(), m.num_vertices()}; }
+BrepCounts counts_of(const cad::Model& m) {
+  return {m.num_faces(), m.num_edges(), m.num_vertices()};
+}
 
 void validate(const NefemFile& f, const std::string& where, ErrorKind kind) {
   const Checker c(where, kind);
@@ -694,9 +820,15 @@ void validate(const NefemFile& f, const std::string& where, ErrorKind kind) {
       case surface::NodeOn::Volume:
         if (nc.entity != -1) c.fail(ds + " = " + S(nc.entity) + ", expected -1 for a volume node");
         break;
-      case surface::NodeOn::Face: c.id(ds, nc.entity, k.faces, "CAD face"); break;
-      case surface::NodeOn::Edge: c.id(ds, nc.entity, k.edges, "CAD edge"); break;
-      case surface::NodeOn::Vertex: c.id(ds, nc.entity, k.vertices, "CAD vertex"); break;
+      case surface::NodeOn::Face:
+        c.id(ds, nc.entity, k.faces, "CAD face");
+        break;
+      case surface::NodeOn::Edge:
+        c.id(ds, nc.entity, k.edges, "CAD edge");
+        break;
+      case surface::NodeOn::Vertex:
+        c.id(ds, nc.entity, k.vertices, "CAD vertex");
+        break;
     }
     c.finite(at("/mesh/node_class/t", i), nc.t);
     c.finite(at("/mesh/node_class/uv", i), nc.uv);
@@ -711,8 +843,10 @@ void validate(const NefemFile& f, const std::string& where, ErrorKind kind) {
   };
   for (size_t i = 0; i < f.mesh.tets.size(); ++i) node_ids("/mesh/tets", i, f.mesh.tets[i]);
   if (f.tet_kinds.size() != f.mesh.tets.size())
-    c.fail("/mesh/tet_kinds has " + S(f.tet_kinds.size()) + " entries for " + S(f.mesh.tets.size()) + " tets");
-  for (size_t i = 0; i < f.tet_kinds.size(); ++i) c.code(at("/mesh/tet_kinds", i), f.tet_kinds[i], 3, "TetKind");
+    c.fail("/mesh/tet_kinds has " + S(f.tet_kinds.size()) + " entries for " +
+           S(f.mesh.tets.size()) + " tets");
+  for (size_t i = 0; i < f.tet_kinds.size(); ++i)
+    c.code(at("/mesh/tet_kinds", i), f.tet_kinds[i], 3, "TetKind");
 
   size_t cell_id = 0;
   for (size_t i = 0; i < b.faces.size(); ++i) {
@@ -728,14 +862,19 @@ void validate(const NefemFile& f, const std::string& where, ErrorKind kind) {
         const std::string de = at("/boundary/cells/side_edge", ci, j);
         if (s.kind == surface::SideKind::CadEdge) {
           c.id(de, s.edge, k.edges, "CAD edge");
-          if (s.use < 0) c.fail(at("/boundary/cells/side_use", ci, j) + " = " + S(s.use) + " is not an edge use");
+          if (s.use < 0)
+            c.fail(at("/boundary/cells/side_use", ci, j) + " = " + S(s.use) +
+                   " is not an edge use");
         } else {
           c.id_or_none(de, s.edge, k.edges, "CAD edge");
-          if (s.use < -1) c.fail(at("/boundary/cells/side_use", ci, j) + " = " + S(s.use) + " is not an edge use");
+          if (s.use < -1)
+            c.fail(at("/boundary/cells/side_use", ci, j) + " = " + S(s.use) +
+                   " is not an edge use");
         }
         c.finite(at("/boundary/cells/side_t", ci, j) + "[0]", s.t0);
         c.finite(at("/boundary/cells/side_t", ci, j) + "[1]", s.t1);
-        for (int m = 0; m < 4; ++m) c.finite(at("/boundary/cells/side_cubic", ci, j) + "[" + S(m) + "]", s.cubic[m]);
+        for (int m = 0; m < 4; ++m)
+          c.finite(at("/boundary/cells/side_cubic", ci, j) + "[" + S(m) + "]", s.cubic[m]);
       }
     }
   }
@@ -748,10 +887,14 @@ void validate(const NefemFile& f, const std::string& where, ErrorKind kind) {
     if (key.first >= key.second) c.fail(dn + " is not ordered smaller node first");
     c.code(at("/boundary/edges/kind", ei), static_cast<int>(e.kind), 3, "SideKind");
     const std::string df = at("/boundary/edges/face", ei), dc = at("/boundary/edges/cad_edge", ei);
-    if (e.kind == surface::SideKind::StraightUV) c.id(df, e.face, k.faces, "CAD face");
-    else c.id_or_none(df, e.face, k.faces, "CAD face");
-    if (e.kind == surface::SideKind::CadEdge) c.id(dc, e.edge, k.edges, "CAD edge");
-    else c.id_or_none(dc, e.edge, k.edges, "CAD edge");
+    if (e.kind == surface::SideKind::StraightUV)
+      c.id(df, e.face, k.faces, "CAD face");
+    else
+      c.id_or_none(df, e.face, k.faces, "CAD face");
+    if (e.kind == surface::SideKind::CadEdge)
+      c.id(dc, e.edge, k.edges, "CAD edge");
+    else
+      c.id_or_none(dc, e.edge, k.edges, "CAD edge");
     c.finite(at("/boundary/edges/uv", ei, 0), e.uv0);
     c.finite(at("/boundary/edges/uv", ei, 1), e.uv1);
     c.finite(at("/boundary/edges/t", ei, 0), e.t0);
@@ -759,17 +902,58 @@ void validate(const NefemFile& f, const std::string& where, ErrorKind kind) {
     ++ei;
   }
 
-  if (!std::isfinite(f.ref_volume) || f.ref_volume < 0) c.fail("/reference@volume must be finite and >= 0");
-  if (!std::isfinite(f.ref_area) || f.ref_area < 0) c.fail("/reference@area must be finite and >= 0");
+  for (size_t i = 0; i < b.gs_points.size(); ++i) {
+    const auto& p = b.gs_points[i];
+    c.id(at("/boundary/gs_points/cad_edge", i), p.edge, k.edges, "CAD edge");
+    c.finite(at("/boundary/gs_points/t", i), p.t);
+    c.finite(at("/boundary/gs_points/x", i), p.x);
+  }
+  size_t ki = 0;
+  for (const auto& [key, ch] : b.chains) {
+    const std::string dn = at("/boundary/chains/nodes", ki);
+    c.id(dn + "[0]", key.first, N, "node");
+    c.id(dn + "[1]", key.second, N, "node");
+    if (key.first >= key.second) c.fail(dn + " is not ordered smaller node first");
+    if (b.edges.count(key)) c.fail(dn + " is also a single-curve edge in /boundary/edges");
+    if (ch.gs.empty() || ch.s.size() != ch.gs.size() || ch.pieces.size() != ch.gs.size() + 1)
+      c.fail(dn +
+             ": a chain needs at least one GS-point, one s per GS-point and one more sub-edge");
+    for (size_t j = 0; j < ch.gs.size(); ++j) {
+      c.id(dn + " GS-point " + S(j), ch.gs[j], b.gs_points.size(), "GS-point");
+      if (!(ch.s[j] > (j == 0 ? 0.0 : ch.s[j - 1]) && ch.s[j] < 1))
+        c.fail(dn + ": its s splits must increase strictly inside (0,1)");
+    }
+    for (size_t j = 0; j < ch.pieces.size(); ++j) {
+      const auto& q = ch.pieces[j];
+      const std::string dp = dn + " sub-edge " + S(j);
+      c.code(dp + " kind", static_cast<int>(q.kind), 3, "SideKind");
+      if (q.kind == surface::SideKind::CadEdge)
+        c.id(dp + " CAD edge", q.edge, k.edges, "CAD edge");
+      else
+        c.id(dp + " face", q.face, k.faces, "CAD face");
+      c.finite(dp + " uv0", q.uv0);
+      c.finite(dp + " uv1", q.uv1);
+      c.finite(dp + " t0", q.t0);
+      c.finite(dp + " t1", q.t1);
+    }
+    ++ki;
+  }
+
+  if (!std::isfinite(f.ref_volume) || f.ref_volume < 0)
+    c.fail("/reference@volume must be finite and >= 0");
+  if (!std::isfinite(f.ref_area) || f.ref_area < 0)
+    c.fail("/reference@area must be finite and >= 0");
   if (!std::isfinite(f.size_h) || f.size_h <= 0) c.fail("/spacing@size_h must be finite and > 0");
   c.text("/spacing/json", f.spacing_json);
-  if (!f.spacing_json.empty() && !nlohmann::json::accept(f.spacing_json)) c.fail("/spacing/json is not valid JSON");
+  if (!f.spacing_json.empty() && !nlohmann::json::accept(f.spacing_json))
+    c.fail("/spacing/json is not valid JSON");
   const Provenance& p = f.provenance;
   c.text("/provenance@tool_version", p.tool_version);
   c.text("/provenance@input_name", p.input_name);
   c.text("/provenance/options", p.options);
   if (!p.input_hash.empty() && !is_hex16(p.input_hash))
-    c.fail("/provenance@input_hash \"" + p.input_hash + "\" is not 16 lowercase hex digits (FNV-1a 64)");
+    c.fail("/provenance@input_hash \"" + p.input_hash +
+           "\" is not 16 lowercase hex digits (FNV-1a 64)");
   validate_rules(c, f);
 }
 
@@ -782,8 +966,10 @@ void write(const NefemFile& f, const std::string& path) {
     Writer w(path);
     Hid fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
     Hid fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
-    w.check(fapl.ok() && fcpl.ok() && H5Pset_libver_bounds(fapl, H5F_LIBVER_EARLIEST, H5F_LIBVER_V18) >= 0 &&
-                H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG) >= 0 && H5Pset_obj_track_times(fcpl, false) >= 0,
+    w.check(fapl.ok() && fcpl.ok() &&
+                H5Pset_libver_bounds(fapl, H5F_LIBVER_EARLIEST, H5F_LIBVER_V18) >= 0 &&
+                H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG) >= 0 &&
+                H5Pset_obj_track_times(fcpl, false) >= 0,
             "file property lists");
     Hid file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, fcpl, fapl), H5Fclose);
     w.check(file.ok(), "temporary file " + tmp);
@@ -801,7 +987,8 @@ void write(const NefemFile& f, const std::string& path) {
   if (ec) {
     std::error_code ignore;
     std::filesystem::remove(tmp, ignore);
-    throw Error(ErrorKind::BadUsage, path + ": cannot move the written file into place (" + ec.message() +
+    throw Error(ErrorKind::BadUsage, path + ": cannot move the written file into place (" +
+                                         ec.message() +
                                          "); check that the path is a writable file location");
   }
 }
@@ -810,17 +997,21 @@ NefemFile read(const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   std::error_code ec;
   if (!std::filesystem::exists(path, ec))
-    throw Error(ErrorKind::BadInput, path + ": no such file; check the path (nefem mesh writes .nefem.h5 files)");
+    throw Error(ErrorKind::BadInput,
+                path + ": no such file; check the path (nefem mesh writes .nefem.h5 files)");
   if (!std::filesystem::is_regular_file(path, ec))
     throw Error(ErrorKind::BadInput, path + ": not a regular file; pass a .nefem.h5 file");
   if (!std::ifstream(path, std::ios::binary))
-    throw Error(ErrorKind::BadInput, path + ": cannot be opened for reading; check its permissions");
+    throw Error(ErrorKind::BadInput,
+                path + ": cannot be opened for reading; check its permissions");
   const auto size = std::filesystem::file_size(path, ec);
   if (ec || H5Fis_hdf5(path.c_str()) <= 0)
-    throw Error(ErrorKind::BadInput, path + ": not an HDF5 file; pass a .nefem.h5 file written by `nefem mesh`");
+    throw Error(ErrorKind::BadInput,
+                path + ": not an HDF5 file; pass a .nefem.h5 file written by `nefem mesh`");
   Hid file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   if (!file.ok())
-    throw Error(ErrorKind::BadInput, path + ": the HDF5 file cannot be opened (truncated or damaged)" + kDamaged);
+    throw Error(ErrorKind::BadInput,
+                path + ": the HDF5 file cannot be opened (truncated or damaged)" + kDamaged);
   const Reader r(path, file, size);
   NefemFile f = read_content(r, file, path);
   validate(f, path, ErrorKind::BadInput);
@@ -832,10 +1023,11 @@ cad::Model load_model(const NefemFile& f, const std::string& where) {
   cad::Model m = cad::load_brep_text(f.brep_text, where, {}, ref);
   const BrepCounts got = counts_of(m);
   if (!(got == f.brep_counts))
-    throw Error(ErrorKind::BadInput,
-                where + ": the embedded B-rep has " + S(got.faces) + " faces, " + S(got.edges) + " edges, " +
-                    S(got.vertices) + " vertices but /cad records " + S(f.brep_counts.faces) + ", " +
-                    S(f.brep_counts.edges) + ", " + S(f.brep_counts.vertices) + kDamaged);
+    throw Error(ErrorKind::BadInput, where + ": the embedded B-rep has " + S(got.faces) +
+                                         " faces, " + S(got.edges) + " edges, " + S(got.vertices) +
+                                         " vertices but /cad records " + S(f.brep_counts.faces) +
+                                         ", " + S(f.brep_counts.edges) + ", " +
+                                         S(f.brep_counts.vertices) + kDamaged);
   return m;
 }
 
@@ -853,7 +1045,9 @@ std::string fnv1a64_hex(std::string_view bytes) {
 
 std::string hash_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(ErrorKind::BadInput, path + ": cannot be read to hash it; check the path and permissions");
+  if (!in)
+    throw Error(ErrorKind::BadInput,
+                path + ": cannot be read to hash it; check the path and permissions");
   std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (in.bad()) throw Error(ErrorKind::BadInput, path + ": read error while hashing it");
   return fnv1a64_hex(bytes);

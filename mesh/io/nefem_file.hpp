@@ -21,7 +21,9 @@ namespace nefem::cad { class Model; }
 namespace nefem::io {
 
 /// The file format version this nefem writes and reads (root attribute "version").
-inline constexpr int kFormatVersion = 1;
+inline constexpr int kFormatVersion = 2;
+/// The oldest version read() still reads (version 1 has no GS-points and no edge chains).
+inline constexpr int kOldestFormatVersion = 1;
 
 /// Entity counts of the embedded B-rep; node classes and cells are checked against them.
 struct BrepCounts {

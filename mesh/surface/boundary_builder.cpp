@@ -13,7 +13,9 @@ namespace {
 
 using Candidate = UvCandidate;
 
-double cross2(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+double cross2(const Vec2& a, const Vec2& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
 
 class Builder {
  public:
@@ -33,8 +35,12 @@ class Builder {
     throw Error(ErrorKind::MeshingFailure, m_.name() + ": boundary mesh: " + what);
   }
 
-  std::vector<Candidate> candidates(int n, int f) const { return uv_candidates(m_, raw_.classes[n], f); }
-  double edge_t(int n, int e, double near) const { return edge_parameter(m_, raw_.classes[n], e, near); }
+  std::vector<Candidate> candidates(int n, int f) const {
+    return uv_candidates(m_, raw_.classes[n], f);
+  }
+  double edge_t(int n, int e, double near) const {
+    return edge_parameter(m_, raw_.classes[n], e, near);
+  }
 
   void add_triangle(const RawSurface::Triangle& tri) {
     const int f = tri.face;
@@ -52,7 +58,8 @@ class Builder {
     std::array<Candidate, 3> c{cand[0][best[0]], cand[1][best[1]], cand[2][best[2]]};
     const int poles = c[0].pole + c[1].pole + c[2].pole;
     if (poles > 1)
-      fail("a triangle on face " + std::to_string(f) + " touches two singular points; refine --size");
+      fail("a triangle on face " + std::to_string(f) +
+           " touches two singular points; refine --size");
     // Rotate a pole to corner 0, and place it on the line of its degenerate pcurve.
     if (poles == 1) {
       while (!c[0].pole) {
@@ -67,7 +74,8 @@ class Builder {
       const cad::EdgeUse& use = m_.edge(c[k].edge).uses[c[k].use];
       const Vec2 p0 = use.pcurve->eval(use.range.lo), p1 = use.pcurve->eval(use.range.hi);
       const Vec2 d = p1 - p0;
-      const double s = std::clamp((toward - p0).dot(d) / std::max(d.squaredNorm(), 1e-300), 0.0, 1.0);
+      const double s =
+          std::clamp((toward - p0).dot(d) / std::max(d.squaredNorm(), 1e-300), 0.0, 1.0);
       return Vec2(p0 + s * d);
     };
     const double sigma = g.reversed() ? -1.0 : 1.0;
@@ -123,7 +131,8 @@ class Builder {
       CellSpec cell;
       cell.face = f;
       cell.uv = {c[0].uv, c[1].uv, c[2].uv};
-      for (int k = 0; k < 3; ++k) cell.sides[k] = side(k, (k + 1) % 3, cell.uv[k], cell.uv[(k + 1) % 3]);
+      for (int k = 0; k < 3; ++k)
+        cell.sides[k] = side(k, (k + 1) % 3, cell.uv[k], cell.uv[(k + 1) % 3]);
       face.cells.push_back(cell);
     } else {
       const Vec2 pa = uv_of(0, c[1].uv), pb = uv_of(0, c[2].uv);
@@ -147,9 +156,11 @@ class Builder {
 
   static std::string describe(const EdgeCurveSpec& s) {
     if (s.kind == SideKind::CadEdge)
-      return "CAD edge " + std::to_string(s.edge) + " t " + std::to_string(s.t0) + ".." + std::to_string(s.t1);
-    return "face " + std::to_string(s.face) + " uv (" + std::to_string(s.uv0.x()) + "," + std::to_string(s.uv0.y()) +
-           ")..(" + std::to_string(s.uv1.x()) + "," + std::to_string(s.uv1.y()) + ")";
+      return "CAD edge " + std::to_string(s.edge) + " t " + std::to_string(s.t0) + ".." +
+             std::to_string(s.t1);
+    return "face " + std::to_string(s.face) + " uv (" + std::to_string(s.uv0.x()) + "," +
+           std::to_string(s.uv0.y()) + ")..(" + std::to_string(s.uv1.x()) + "," +
+           std::to_string(s.uv1.y()) + ")";
   }
 
   // The canonical curve of mesh edge (a, b), stored from the smaller node id; two triangles
@@ -163,13 +174,15 @@ class Builder {
     auto [it, fresh] = out_.edges.try_emplace({a, b}, spec);
     if (fresh) return;
     const EdgeCurveSpec& o = it->second;
-    const double tol = 1e-12 * (1 + spec.uv0.norm() + spec.uv1.norm() + std::abs(spec.t0) + std::abs(spec.t1));
+    const double tol =
+        1e-12 * (1 + spec.uv0.norm() + spec.uv1.norm() + std::abs(spec.t0) + std::abs(spec.t1));
     const bool same = o.kind == spec.kind && o.face == spec.face && o.edge == spec.edge &&
                       (o.uv0 - spec.uv0).norm() <= tol && (o.uv1 - spec.uv1).norm() <= tol &&
                       std::abs(o.t0 - spec.t0) <= tol && std::abs(o.t1 - spec.t1) <= tol;
     if (!same)
-      fail("mesh edge (" + std::to_string(a) + ", " + std::to_string(b) + ") gets two different curves from its triangles (" +
-           describe(o) + " and " + describe(spec) + "); the mesh is not conforming");
+      fail("mesh edge (" + std::to_string(a) + ", " + std::to_string(b) +
+           ") gets two different curves from its triangles (" + describe(o) + " and " +
+           describe(spec) + "); the mesh is not conforming");
   }
 
   const cad::Model& m_;

@@ -44,10 +44,11 @@ enum class SideKind { StraightUV, CubicUV, CadEdge };
 /// One side of a cell, from its corner k to corner k+1 (mod 3).
 struct CellSideSpec {
   SideKind kind = SideKind::StraightUV;
-  int edge = -1;            ///< CadEdge: the CAD edge
-  int use = -1;             ///< CadEdge: which use of the edge (its pcurve on the cell's face)
-  double t0 = 0, t1 = 0;    ///< CadEdge: parameter range along the side's direction
-  std::array<Vec2, 4> cubic{Vec2::Zero(), Vec2::Zero(), Vec2::Zero(), Vec2::Zero()};  ///< CubicUV: Bezier control points
+  int edge = -1;          ///< CadEdge: the CAD edge
+  int use = -1;           ///< CadEdge: which use of the edge (its pcurve on the cell's face)
+  double t0 = 0, t1 = 0;  ///< CadEdge: parameter range along the side's direction
+  std::array<Vec2, 4> cubic{Vec2::Zero(), Vec2::Zero(), Vec2::Zero(),
+                            Vec2::Zero()};  ///< CubicUV: Bezier control points
 };
 
 struct CellSpec {
@@ -63,9 +64,9 @@ struct BoundaryFace {
 
 struct EdgeCurveSpec {
   SideKind kind = SideKind::StraightUV;
-  int face = -1;            ///< StraightUV: the face
+  int face = -1;  ///< StraightUV: the face
   Vec2 uv0{0, 0}, uv1{0, 0};
-  int edge = -1;            ///< CadEdge: the CAD edge
+  int edge = -1;  ///< CadEdge: the CAD edge
   double t0 = 0, t1 = 0;
 };
 
@@ -88,13 +89,15 @@ struct SubEdgeSpec {
 
 /// A traversing mesh edge, oriented from the smaller node id to the larger.
 struct EdgeChain {
-  std::vector<int> gs;               ///< GS-point ids (BoundaryMesh::gs_points), in order along the edge
-  std::vector<double> s;             ///< s_i of each GS-point, increasing in (0,1)
-  std::vector<SubEdgeSpec> pieces;   ///< gs.size() + 1 sub-edges
+  std::vector<int> gs;    ///< GS-point ids (BoundaryMesh::gs_points), in order along the edge
+  std::vector<double> s;  ///< s_i of each GS-point, increasing in (0,1)
+  std::vector<SubEdgeSpec> pieces;  ///< gs.size() + 1 sub-edges
 };
 
 /// A mesh edge key with the smaller node first; `reversed` says whether (a, b) was flipped.
-inline std::pair<int, int> edge_key(int a, int b) { return a < b ? std::pair{a, b} : std::pair{b, a}; }
+inline std::pair<int, int> edge_key(int a, int b) {
+  return a < b ? std::pair{a, b} : std::pair{b, a};
+}
 
 struct BoundaryMesh {
   std::vector<Vec3> nodes;

@@ -32,7 +32,9 @@ void ensure_initialized() {
   throw Error(ErrorKind::MeshingFailure, m.name() + ": Gmsh: " + what);
 }
 
-Vec3 at(const std::vector<double>& c, std::size_t i) { return {c[3 * i], c[3 * i + 1], c[3 * i + 2]}; }
+Vec3 at(const std::vector<double>& c, std::size_t i) {
+  return {c[3 * i], c[3 * i + 1], c[3 * i + 2]};
+}
 
 // The Gmsh-to-model entity maps, built by geometry and checked to be one-to-one.
 struct EntityMap {
@@ -224,8 +226,9 @@ RawSurface gmsh_mesh_raw(const cad::Model& m, const Spacing& h, const GmshOption
       enodes.clear();
       gmsh::model::mesh::getElementsByType(2, etags, enodes, tag);
       for (std::size_t k = 0; k < etags.size(); ++k)
-        raw.triangles.push_back({{index.at(enodes[3 * k]), index.at(enodes[3 * k + 1]),
-                                  index.at(enodes[3 * k + 2])}, f});
+        raw.triangles.push_back(
+            {{index.at(enodes[3 * k]), index.at(enodes[3 * k + 1]), index.at(enodes[3 * k + 2])},
+             f});
     }
     for (auto [tag, e] : map.edge) {
       etags.clear();
@@ -260,10 +263,12 @@ RawSurface gmsh_mesh_raw(const cad::Model& m, const Spacing& h, const GmshOption
                 "; try another --size, or check the CAD for gaps");
   }
   // Deterministic order: Gmsh's entity maps are hash maps above, so sort the elements.
-  std::sort(raw.triangles.begin(), raw.triangles.end(),
-            [](const auto& a, const auto& b) { return std::tie(a.face, a.v) < std::tie(b.face, b.v); });
-  std::sort(raw.segments.begin(), raw.segments.end(),
-            [](const auto& a, const auto& b) { return std::tie(a.edge, a.v) < std::tie(b.edge, b.v); });
+  std::sort(raw.triangles.begin(), raw.triangles.end(), [](const auto& a, const auto& b) {
+    return std::tie(a.face, a.v) < std::tie(b.face, b.v);
+  });
+  std::sort(raw.segments.begin(), raw.segments.end(), [](const auto& a, const auto& b) {
+    return std::tie(a.edge, a.v) < std::tie(b.edge, b.v);
+  });
   return raw;
 }
 

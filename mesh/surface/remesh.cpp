@@ -115,7 +115,7 @@ class Remesher {
       if (!q) return std::nullopt;
       p[k] = a < b ? *q : q->reversed();
     }
-    return build_submesh(atlas_, p, why);
+    return build_submesh(atlas_, p, why, o_.cell_check);
   }
 
   struct Change {

@@ -17,6 +17,7 @@
 // Triangles at a singular point of a face (a pole) are left as they are.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,9 @@ struct RemeshOptions {
   double normal_limit = -0.5;  ///< Algorithm 1's bound on n_i . n_j
   double visibility = 0.0;     ///< bound on n_straight . n_exact at cell corners (0: no fold)
   int passes = 6;              ///< rounds of collapse then flip
+  /// A further test every new cell must pass, given by the caller: the quadrature's Jacobian
+  /// check, say (mesh/surface cannot depend on quadrature/). Empty: the remesher's own test only.
+  std::function<bool(const CellSpec&)> cell_check;
 };
 
 struct RemeshReport {

@@ -23,7 +23,8 @@ void check_source(double h, double r, double ratio, const std::string& what) {
 
 Spacing::Spacing(double background) : background_(background) {
   if (!(background > 0) || !std::isfinite(background))
-    throw_bad_usage("spacing: the size H must be a positive number (got " + std::to_string(background) + ")");
+    throw_bad_usage("spacing: the size H must be a positive number (got " +
+                    std::to_string(background) + ")");
 }
 
 void Spacing::add(const PointSource& s) {
@@ -73,7 +74,8 @@ Spacing Spacing::from_json_file(const std::string& path) {
     throw_bad_input(path + ": not valid JSON (" + std::string(e.what()) + ")");
   }
   auto vec = [&](const nlohmann::json& v, const std::string& field) {
-    if (!v.is_array() || v.size() != 3) throw_bad_input(path + ": '" + field + "' must be [x, y, z]");
+    if (!v.is_array() || v.size() != 3)
+      throw_bad_input(path + ": '" + field + "' must be [x, y, z]");
     return Vec3(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
   };
   try {

@@ -29,9 +29,9 @@ struct LineSource {
 };
 
 struct Growth {
-  double size = 1;     ///< H: the spacing at the body
-  double rate = 0.2;   ///< g: growth per unit distance (DESIGN.md default 0.2)
-  double far = 1;      ///< h_far: the cap (farfield size / 10)
+  double size = 1;    ///< H: the spacing at the body
+  double rate = 0.2;  ///< g: growth per unit distance (DESIGN.md default 0.2)
+  double far = 1;     ///< h_far: the cap (farfield size / 10)
   std::function<double(const Vec3&)> distance;  ///< distance to the body
 };
 
@@ -39,9 +39,9 @@ class Spacing {
  public:
   /// Uniform spacing H > 0.
   explicit Spacing(double background);
-  /// Reads a spacing file: {"background": H, "point_sources": [{"centre": [x,y,z], "h": .., "radius": ..,
-  /// "ratio": ..}], "line_sources": [{"a": [..], "b": [..], "h": .., "radius": .., "ratio": ..}]}.
-  /// Throws Error(BadInput) naming the file and the field.
+  /// Reads a spacing file: {"background": H, "point_sources": [{"centre": [x,y,z], "h": ..,
+  /// "radius": .., "ratio": ..}], "line_sources": [{"a": [..], "b": [..], "h": .., "radius": ..,
+  /// "ratio": ..}]}. Throws Error(BadInput) naming the file and the field.
   static Spacing from_json_file(const std::string& path);
 
   void add(const PointSource& s);

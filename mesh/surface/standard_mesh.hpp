@@ -37,16 +37,17 @@ struct StandardMesh {
 };
 
 struct GmshOptions {
-  int dim = 3;            ///< 2: surface mesh only; 3: also tets
-  int algorithm2d = 6;    ///< Gmsh Mesh.Algorithm (6 = Frontal-Delaunay)
-  int algorithm3d = 1;    ///< Gmsh Mesh.Algorithm3D (1 = Delaunay)
-  int optimize = 1;       ///< Gmsh Mesh.Optimize
+  int dim = 3;          ///< 2: surface mesh only; 3: also tets
+  int algorithm2d = 6;  ///< Gmsh Mesh.Algorithm (6 = Frontal-Delaunay)
+  int algorithm3d = 1;  ///< Gmsh Mesh.Algorithm3D (1 = Delaunay)
+  int optimize = 1;     ///< Gmsh Mesh.Optimize
 };
 
 /// Meshes `model` with Gmsh on its own OpenCASCADE shape, with h(x) as the size field, and
 /// classifies every node on the B-rep. The map from Gmsh's entities to the model's faces,
 /// edges and vertices is built by geometry and checked; a break throws MeshingFailure.
-RawSurface gmsh_mesh_raw(const cad::Model& model, const Spacing& h, const GmshOptions& options = {});
+RawSurface gmsh_mesh_raw(const cad::Model& model, const Spacing& h,
+                         const GmshOptions& options = {});
 
 /// Turns classified triangles into boundary faces with their cells (one cell per triangle, two
 /// at a pole), oriented outward, and records the canonical curve of every boundary mesh edge.

@@ -46,7 +46,9 @@ Vec2 side_point(const cad::Model& m, const CellSideSpec& s, const Vec2& a, const
 
 class SubMeshBuilder {
  public:
-  SubMeshBuilder(const Atlas& atlas, std::string* why) : a_(atlas), m_(atlas.model()), why_(why) {}
+  SubMeshBuilder(const Atlas& atlas, std::string* why,
+                 const std::function<bool(const CellSpec&)>& check)
+      : a_(atlas), m_(atlas.model()), why_(why), check_(check) {}
 
   std::optional<SubMesh> run(const std::array<Path, 3>& paths) {
     for (const Path& p : paths)
@@ -335,6 +337,7 @@ class SubMeshBuilder {
   const Atlas& a_;
   const cad::Model& m_;
   std::string* why_;
+  const std::function<bool(const CellSpec&)>& check_;
   std::vector<BPiece> pieces_;
   std::set<int> swallowed_;
   std::set<std::pair<int, int>> traversed_;
@@ -343,8 +346,9 @@ class SubMeshBuilder {
 }  // namespace
 
 std::optional<SubMesh> build_submesh(const Atlas& atlas, const std::array<Path, 3>& p,
-                                     std::string* why) {
-  return SubMeshBuilder(atlas, why).run(p);
+                                     std::string* why,
+                                     const std::function<bool(const CellSpec&)>& cell_check) {
+  return SubMeshBuilder(atlas, why, cell_check).run(p);
 }
 
 void add_uv_areas(const cad::Model& m, const std::vector<CellSpec>& cells,

@@ -26,6 +26,7 @@
 #pragma once
 
 #include <array>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -135,8 +136,10 @@ struct SubMesh {
 /// Builds the sub-mesh of triangle (n0, n1, n2) from its three paths p[k] from n_k to n_{k+1}.
 /// Returns nothing (with the reason) when its regions cannot be traced or a cell would be
 /// inverted.
+/// `cell_check`, when given, must also accept every cell (e.g. the quadrature's Jacobian test).
 std::optional<SubMesh> build_submesh(const Atlas& atlas, const std::array<Path, 3>& p,
-                                     std::string* why = nullptr);
+                                     std::string* why = nullptr,
+                                     const std::function<bool(const CellSpec&)>& cell_check = {});
 
 /// Algorithm 1 of the paper: every normal at the target node against every normal of the
 /// sub-nodes involved; n_i . n_j < limit (the paper: -1/2) fails.

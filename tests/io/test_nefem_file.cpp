@@ -47,7 +47,9 @@ const cad::Model& cylinder() {
   return m;
 }
 
-surface::CellSideSpec straight() { return {}; }
+surface::CellSideSpec straight() {
+  return {};
+}
 surface::CellSideSpec cad_side(int edge, int use, double t0, double t1) {
   surface::CellSideSpec s;
   s.kind = surface::SideKind::CadEdge;
@@ -70,7 +72,8 @@ io::NefemFile sample() {
   const cad::Model& m = cylinder();
   io::NefemFile f;
   surface::BoundaryMesh& b = f.mesh.boundary;
-  b.nodes = {Vec3(0, 0, 1), Vec3(0.5, 0, 1), Vec3(0, 0.5, 0.75), Vec3(0.5, 0.5, 0.5), Vec3(0.1, 0.1, 0.2)};
+  b.nodes = {Vec3(0, 0, 1), Vec3(0.5, 0, 1), Vec3(0, 0.5, 0.75), Vec3(0.5, 0.5, 0.5),
+             Vec3(0.1, 0.1, 0.2)};
   b.classes = {
       {surface::NodeOn::Vertex, 0, 0, Vec2(0, 0)},
       {surface::NodeOn::Edge, 1, 1.25, Vec2(0, 0)},
@@ -79,7 +82,8 @@ io::NefemFile sample() {
       {surface::NodeOn::Volume, -1, 0, Vec2(0, 0)},
   };
   f.mesh.tets = {{0, 1, 2, 4}, {1, 3, 2, 4}};
-  f.tet_kinds = {static_cast<std::int8_t>(volume::TetKind::Split), static_cast<std::int8_t>(volume::TetKind::FaceCone)};
+  f.tet_kinds = {static_cast<std::int8_t>(volume::TetKind::Split),
+                 static_cast<std::int8_t>(volume::TetKind::FaceCone)};
 
   surface::BoundaryFace f0;
   f0.nodes = {0, 1, 2};
@@ -117,6 +121,20 @@ io::NefemFile sample() {
   b.edges[{1, 2}] = straight_edge(2, Vec2(0.5, 0), Vec2(0.25, 0.25));
   b.edges[{1, 3}] = straight_edge(2, Vec2(0.5, 0.5), Vec2(0.75, 0.5));
   b.edges[{2, 3}] = straight_edge(2, Vec2(0.5, 0.75), Vec2(0.75, 0.5));
+  // A traversing edge: one GS-point on CAD edge 1, a sub-edge on each side of it.
+  b.gs_points = {{1, 0.75, Vec3(0.25, 0, 1)}};
+  surface::EdgeChain chain;
+  chain.gs = {0};
+  chain.s = {0.4};
+  surface::SubEdgeSpec p0, p1;
+  p0.face = 1;
+  p0.uv0 = Vec2(0, 0);
+  p0.uv1 = Vec2(0.3, 0);
+  p1.face = 2;
+  p1.uv0 = Vec2(0.3, 0.1);
+  p1.uv1 = Vec2(0.6, 0.4);
+  chain.pieces = {p0, p1};
+  b.chains[{0, 3}] = chain;
 
   f.brep_text = cad::brep_text(m);
   f.brep_counts = io::counts_of(m);
@@ -125,7 +143,8 @@ io::NefemFile sample() {
   f.closed_form = m.reference().closed_form;
   f.size_h = 0.25;
   f.spacing_json = R"({"background": 0.25, "point_sources": []})";
-  f.provenance = {"0.1.0", "builtin:cylinder", io::fnv1a64_hex("builtin:cylinder"), "--size 0.25 --order 2"};
+  f.provenance = {"0.1.0", "builtin:cylinder", io::fnv1a64_hex("builtin:cylinder"),
+                  "--size 0.25 --order 2"};
 
   io::PrecomputedRules q;
   q.order = 2;
@@ -181,6 +200,24 @@ void check_equal(const io::NefemFile& a, const io::NefemFile& b) {
     CHECK(i->second.t0 == j->second.t0);
     CHECK(i->second.t1 == j->second.t1);
   }
+  REQUIRE(x.gs_points.size() == y.gs_points.size());
+  for (size_t i = 0; i < x.gs_points.size(); ++i) {
+    CHECK(x.gs_points[i].edge == y.gs_points[i].edge);
+    CHECK(x.gs_points[i].t == y.gs_points[i].t);
+    CHECK(x.gs_points[i].x == y.gs_points[i].x);
+  }
+  REQUIRE(x.chains.size() == y.chains.size());
+  for (auto i = x.chains.begin(), j = y.chains.begin(); i != x.chains.end(); ++i, ++j) {
+    CHECK(i->first == j->first);
+    CHECK(i->second.gs == j->second.gs);
+    CHECK(i->second.s == j->second.s);
+    REQUIRE(i->second.pieces.size() == j->second.pieces.size());
+    for (size_t k = 0; k < i->second.pieces.size(); ++k) {
+      const auto &p = i->second.pieces[k], &q = j->second.pieces[k];
+      CHECK((p.kind == q.kind && p.face == q.face && p.uv0 == q.uv0 && p.uv1 == q.uv1 &&
+             p.edge == q.edge && p.t0 == q.t0 && p.t1 == q.t1));
+    }
+  }
   CHECK(a.brep_text == b.brep_text);
   CHECK(a.brep_counts == b.brep_counts);
   CHECK(a.ref_volume == b.ref_volume);
@@ -220,15 +257,17 @@ void require_bad_input(const std::string& path, const std::string& what) {
 /// BadInput naming `path` and containing `what`; that damaged file is left at `path`. The bytes
 /// are not parsed: the test stays correct whatever the layout, and fails if none matches.
 bool some_patch_reports(const std::string& bytes, const std::string& from, const std::string& to,
-                        const std::string& path, const std::string& what, const std::string& anchor = "",
-                        size_t window = 0) {
+                        const std::string& path, const std::string& what,
+                        const std::string& anchor = "", size_t window = 0) {
   std::vector<size_t> starts{0};
   if (!anchor.empty()) {
     starts.clear();
-    for (size_t a = bytes.find(anchor); a != std::string::npos; a = bytes.find(anchor, a + 1)) starts.push_back(a);
+    for (size_t a = bytes.find(anchor); a != std::string::npos; a = bytes.find(anchor, a + 1))
+      starts.push_back(a);
   }
   for (size_t s : starts) {
-    for (size_t p = bytes.find(from, s); p != std::string::npos && (anchor.empty() || p < s + window);
+    for (size_t p = bytes.find(from, s);
+         p != std::string::npos && (anchor.empty() || p < s + window);
          p = bytes.find(from, p + 1)) {
       std::string bad = bytes;
       bad.replace(p, from.size(), to);
@@ -237,7 +276,8 @@ bool some_patch_reports(const std::string& bytes, const std::string& from, const
         io::read(path);
       } catch (const Error& e) {
         const std::string m = e.what();
-        if (e.kind() == ErrorKind::BadInput && m.find(path) != std::string::npos && m.find(what) != std::string::npos)
+        if (e.kind() == ErrorKind::BadInput && m.find(path) != std::string::npos &&
+            m.find(what) != std::string::npos)
           return true;
       }
     }
@@ -299,7 +339,9 @@ TEST_CASE("damaged files are rejected with BadInput naming the file", "[io]") {
   io::write(sample(), good);
   const std::string bytes = slurp(good);
 
-  SECTION("missing file") { require_bad_input(tmp / "missing.nefem.h5", "no such file"); }
+  SECTION("missing file") {
+    require_bad_input(tmp / "missing.nefem.h5", "no such file");
+  }
   SECTION("random bytes") {
     std::mt19937 rng(7);
     std::string noise(4096, '\0');
@@ -314,15 +356,16 @@ TEST_CASE("damaged files are rejected with BadInput naming the file", "[io]") {
     }
   }
   SECTION("wrong version attribute") {
-    // The version is an int32 1 shortly after the attribute's name (no metadata checksums).
-    REQUIRE(some_patch_reports(bytes, le32({1}), le32({7}), tmp / "v7.nefem.h5",
-                               "format version 7 is not supported (this nefem reads 1)",
+    // The version is an int32 2 shortly after the attribute's name (no metadata checksums).
+    REQUIRE(some_patch_reports(bytes, le32({2}), le32({7}), tmp / "v7.nefem.h5",
+                               "format version 7 is not supported (this nefem reads 1 to 2)",
                                std::string("version\0", 8), 96));
     require_bad_input(tmp / "v7.nefem.h5", "format version 7 is not supported");
   }
   SECTION("out-of-range node index") {
-    REQUIRE(some_patch_reports(bytes, le32({0, 1, 2, 4, 1, 3, 2, 4}), le32({0, 1, 2, 4, 1, 3, 99, 4}),
-                               tmp / "node.nefem.h5", "/mesh/tets[1][2] = 99 is not a node id (there are 5)"));
+    REQUIRE(some_patch_reports(bytes, le32({0, 1, 2, 4, 1, 3, 2, 4}),
+                               le32({0, 1, 2, 4, 1, 3, 99, 4}), tmp / "node.nefem.h5",
+                               "/mesh/tets[1][2] = 99 is not a node id (there are 5)"));
   }
   SECTION("out-of-range face id") {
     // /boundary/cells/face = {1, 0, 2}
@@ -331,13 +374,15 @@ TEST_CASE("damaged files are rejected with BadInput naming the file", "[io]") {
   }
   SECTION("out-of-range CAD entity of a node class") {
     // /mesh/node_class/entity = {0, 1, 2, 0, -1}
-    REQUIRE(some_patch_reports(bytes, le32({0, 1, 2, 0, -1}), le32({0, 1, 2, 0, 5}), tmp / "class.nefem.h5",
+    REQUIRE(some_patch_reports(bytes, le32({0, 1, 2, 0, -1}), le32({0, 1, 2, 0, 5}),
+                               tmp / "class.nefem.h5",
                                "/mesh/node_class/entity[4] = 5, expected -1"));
   }
   SECTION("out-of-range CAD edge of a cell side") {
     // /boundary/cells/side_edge = {1, -1, -1,  -1, 0, -1,  -1, -1, -1}
     REQUIRE(some_patch_reports(bytes, le32({1, -1, -1, -1, 0, -1}), le32({1, -1, -1, -1, 8, -1}),
-                               tmp / "edge.nefem.h5", "/boundary/cells/side_edge[1][1] = 8 is not a CAD edge id"));
+                               tmp / "edge.nefem.h5",
+                               "/boundary/cells/side_edge[1][1] = 8 is not a CAD edge id"));
   }
   SECTION("a dataset of the wrong shape") {
     // /mesh/tets is [2, 4]: its dataspace stores the dimensions as 64-bit sizes.
@@ -352,7 +397,8 @@ TEST_CASE("damaged files are rejected with BadInput naming the file", "[io]") {
   }
   SECTION("an invalid enum code") {
     // /mesh/tet_kinds = {2, 1} as int8
-    REQUIRE(some_patch_reports(bytes, std::string("\x02\x01", 2), std::string("\x02\x05", 2), tmp / "kind.nefem.h5",
+    REQUIRE(some_patch_reports(bytes, std::string("\x02\x01", 2), std::string("\x02\x05", 2),
+                               tmp / "kind.nefem.h5",
                                "/mesh/tet_kinds[1] = 5 is not a valid TetKind code (0..2)"));
   }
   SECTION("blocks of random bytes anywhere: an Error, never a crash") {
