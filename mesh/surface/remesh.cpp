@@ -189,8 +189,8 @@ class Remesher {
     }
   }
 
-  // Splits edge (a, b) at the (u,v) midpoint of its longest straight sub-edge: a new node v
-  // inside that CAD face, and four triangles for two. Returns v.
+  // Splits edge (a, b) at the middle of its longest sub-edge: the (u,v) midpoint inside a CAD
+  // face, or the parameter midpoint on a CAD edge; four triangles for two. Returns v.
   std::optional<int> split(int a, int b, std::string* why, bool shape) {
     const auto& p = path(a, b, why);
     if (!p) return std::nullopt;
@@ -198,15 +198,18 @@ class Remesher {
     double longest = 0;
     for (int i = 0; i < (int)p->pieces.size(); ++i) {
       const double l = (p->nodes[i + 1].x - p->nodes[i].x).norm();
-      if (p->pieces[i].kind == SideKind::StraightUV && l > longest) longest = l, best = i;
+      if ((p->pieces[i].kind == SideKind::StraightUV || p->pieces[i].kind == SideKind::CadEdge) &&
+          l > longest)
+        longest = l, best = i;
     }
-    if (best < 0) return *why = "the edge has no straight sub-edge to split", std::nullopt;
+    if (best < 0) return *why = "the edge has no sub-edge to split", std::nullopt;
     const PathPiece& q = p->pieces[best];
     std::vector<int> shared;
     for (int t : node_tris_[a])
       if (std::find(tris_[t].begin(), tris_[t].end(), b) != tris_[t].end()) shared.push_back(t);
     if (shared.size() != 2) return *why = "not a manifold edge", std::nullopt;
-    const int v = atlas_.insert(q.face, 0.5 * (q.uv0 + q.uv1));
+    const int v = q.kind == SideKind::CadEdge ? atlas_.insert_on_edge(q.edge, 0.5 * (q.t0 + q.t1))
+                                              : atlas_.insert(q.face, 0.5 * (q.uv0 + q.uv1));
     if (v < 0) return *why = "its midpoint is in no atlas triangle", std::nullopt;
     node_tris_.resize(atlas_.num_nodes());
     Change c;

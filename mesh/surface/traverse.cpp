@@ -130,6 +130,65 @@ void Atlas::node_normals(int v) {
   }
 }
 
+int Atlas::add_node(const Vec3& x, const NodeClass& c) {
+  nodes_.push_back(x);
+  classes_.push_back(c);
+  fan_.emplace_back();
+  normals_.emplace_back();
+  pole_.push_back(false);
+  return num_nodes() - 1;
+}
+
+// Replaces each triangle in `old` by the fan from v over its sides, leaving out side `skip`.
+void Atlas::split_triangles(const std::vector<int>& old, int v, std::pair<int, int> skip,
+                            const std::function<Vec2(const Tri&)>& uv_of_v) {
+  const int first = static_cast<int>(tris_.size());
+  for (int o : old) {
+    const Tri ot = tris_[o];
+    for (int w : ot.v) std::erase(fan_[w], o);
+    tris_[o].v = {-1, -1, -1};  // retired: no fan holds it
+    tris_[o].face = -1;
+    const Vec2 uv = uv_of_v(ot);
+    for (int q = 0; q < 3; ++q) {
+      if (edge_key(ot.v[q], ot.v[(q + 1) % 3]) == skip) continue;
+      Tri nt;
+      nt.face = ot.face;
+      nt.v = {ot.v[q], ot.v[(q + 1) % 3], v};
+      nt.uv = {ot.uv[q], ot.uv[(q + 1) % 3], uv};
+      tris_.push_back(nt);
+    }
+  }
+  for (int i = first; i < (int)tris_.size(); ++i)
+    for (int w : tris_[i].v) fan_[w].push_back(i);
+  link_sides(first);
+  node_normals(v);
+}
+
+int Atlas::insert_on_edge(int e, double t) {
+  for (int ti = 0; ti < (int)tris_.size(); ++ti) {
+    const Tri& tr = tris_[ti];
+    for (int k = 0; k < 3; ++k) {
+      if (tr.cad_edge[k] != e || tr.pole || tr.next[k] < 0) continue;
+      const int p = tr.v[k], q = tr.v[(k + 1) % 3];
+      const double tp = edge_parameter(m_, cls(p), e, t), tq = edge_parameter(m_, cls(q), e, tp);
+      if (!((tp < t && t < tq) || (tq < t && t < tp))) continue;
+      const int v =
+          add_node(m_.edge(e).geometry->eval(t).x, NodeClass{NodeOn::Edge, e, t, Vec2(0, 0)});
+      const auto key = edge_key(p, q);
+      segment_edge_.erase(key);
+      segment_edge_[edge_key(p, v)] = e;
+      segment_edge_[edge_key(v, q)] = e;
+      split_triangles({ti, tr.next[k]}, v, key, [&](const Tri& o) {
+        const int kp = static_cast<int>(std::find(o.v.begin(), o.v.end(), p) - o.v.begin());
+        const int u = nearest_use(m_, e, o.face, tp, o.uv[kp]);
+        return m_.edge(e).uses[u].pcurve->eval(t);
+      });
+      return v;
+    }
+  }
+  return -1;
+}
+
 int Atlas::insert(int f, const Vec2& uv) {
   const double sigma = m_.face(f).geometry->reversed() ? -1 : 1;
   auto cross = [](const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); };
@@ -142,12 +201,7 @@ int Atlas::insert(int f, const Vec2& uv) {
     for (int k = 0; k < 3; ++k)
       l[k] = sigma * cross(t.uv[(k + 2) % 3] - t.uv[(k + 1) % 3], uv - t.uv[(k + 1) % 3]) / area;
     if (*std::min_element(l.begin(), l.end()) < -1e-12) continue;
-    const int v = num_nodes();
-    nodes_.push_back(m_.face(f).geometry->eval(uv).x);
-    classes_.push_back(NodeClass{NodeOn::Face, f, 0, uv});
-    fan_.emplace_back();
-    normals_.emplace_back();
-    pole_.push_back(false);
+    const int v = add_node(m_.face(f).geometry->eval(uv).x, NodeClass{NodeOn::Face, f, 0, uv});
     // On a side (barycentric ~0 opposite corner k): split both triangles across it.
     int side = -1;
     for (int k = 0; k < 3; ++k)
@@ -157,31 +211,9 @@ int Atlas::insert(int f, const Vec2& uv) {
       old.push_back(t.next[side]);
     else
       side = -1;
-    const int first = static_cast<int>(tris_.size());
-    for (int o : old) {
-      const Tri ot = tris_[o];
-      for (int w : ot.v) std::erase(fan_[w], o);
-      tris_[o].v = {-1, -1, -1};  // retired: no fan holds it
-      tris_[o].face = -1;
-      const int skip = side < 0 ? -1 : [&] {
-        for (int q = 0; q < 3; ++q)
-          if (edge_key(ot.v[q], ot.v[(q + 1) % 3]) == edge_key(t.v[side], t.v[(side + 1) % 3]))
-            return q;
-        return -1;
-      }();
-      for (int q = 0; q < 3; ++q) {
-        if (q == skip) continue;
-        Tri nt;
-        nt.face = f;
-        nt.v = {ot.v[q], ot.v[(q + 1) % 3], v};
-        nt.uv = {ot.uv[q], ot.uv[(q + 1) % 3], uv};
-        tris_.push_back(nt);
-      }
-    }
-    for (int i = first; i < (int)tris_.size(); ++i)
-      for (int w : tris_[i].v) fan_[w].push_back(i);
-    link_sides(first);
-    node_normals(v);
+    const auto skip =
+        side < 0 ? std::pair<int, int>{-1, -1} : edge_key(t.v[side], t.v[(side + 1) % 3]);
+    split_triangles(old, v, skip, [&](const Tri&) { return uv; });
     return v;
   }
   return -1;

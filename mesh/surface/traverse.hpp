@@ -94,6 +94,9 @@ class Atlas {
   /// Adds a node inside face f at (u,v), splitting the atlas triangle (or the two across the
   /// atlas edge) it falls in; returns its id, or -1 when (u,v) is in no triangle of f.
   int insert(int f, const Vec2& uv);
+  /// Adds a node on CAD edge e at parameter t, splitting the two atlas triangles across the
+  /// atlas edge that holds it; returns its id, or -1 when no atlas edge on e holds t.
+  int insert_on_edge(int e, double t);
 
   /// The path of mesh edge (a, b), or nothing (with the reason) when it cannot be traced.
   std::optional<Path> trace(int a, int b, std::string* why = nullptr) const;
@@ -111,6 +114,9 @@ class Atlas {
  private:
   std::optional<Path> along_edge(int a, int b) const;
   void link_sides(int first);
+  int add_node(const Vec3& x, const NodeClass& c);
+  void split_triangles(const std::vector<int>& old, int v, std::pair<int, int> skip,
+                       const std::function<Vec2(const Tri&)>& uv_of_v);
   void node_normals(int v);
   const cad::Model& m_;
   const RawSurface& raw_;
