@@ -17,9 +17,9 @@
 #include "mesh/surface/standard_mesh.hpp"
 #include "mesh/volume/conformity.hpp"
 #include "mesh/volume/metrics.hpp"
-#include "quadrature/breaks.hpp"
 #include "quadrature/curved_mesh.hpp"
 #include "quadrature/element_rules.hpp"
+#include "verification/verify.hpp"
 
 namespace nefem::app {
 namespace {
@@ -92,32 +92,6 @@ void write_outputs(const MeshOptions& o, const cad::Model& model, const surface:
     j["msh"] = o.msh_file;
     progress.say("done", "wrote " + o.msh_file);
   }
-}
-
-// The exact area of every cell of a surface mesh by the quadrature (order 12: round-off on the
-// models' smooth cells), per CAD face; and the count of inverted cells.
-struct SurfaceFigures {
-  std::vector<double> face_area;
-  int inverted = 0;
-  double min_ratio = 1e300;
-};
-SurfaceFigures surface_figures(const cad::Model& model, const surface::BoundaryMesh& b) {
-  SurfaceFigures f;
-  f.face_area.assign(model.num_faces(), 0.0);
-  const quad::CellRules check(8);
-  quad::CellSplitter splitter(check);  // pieces smooth between the faces' knot lines
-  std::vector<quad::SurfaceCell> pieces;
-  for (const auto& face : b.faces)
-    for (const auto& spec : face.cells) {
-      const quad::SurfaceCell cell = quad::make_cell(model, spec);
-      const auto o = quad::orientation(cell, 8);
-      f.inverted += o.negative_points > 0;
-      f.min_ratio = std::min(f.min_ratio, o.min_ratio);
-      pieces.clear();
-      splitter.split(cell, pieces);
-      for (const auto& piece : pieces) f.face_area[spec.face] += quad::area(piece, 12);
-    }
-  return f;
 }
 
 int run_mesh(const MeshOptions& o) {
@@ -194,31 +168,29 @@ int run_mesh(const MeshOptions& o) {
                                std::to_string(rep.gs_points) + " GS-points, min normalised edge " +
                                std::to_string(rep.min_normalized_edge));
     for (const auto& b : rep.blocked) progress.say("remesh", b);
-    const SurfaceFigures fig = surface_figures(model, vm.boundary);
-    double area = 0;
-    for (int f = 0; f < model.num_faces(); ++f) area += fig.face_area[f];
+    const verification::SurfaceReport fig = verification::verify_surface(model, vm.boundary);
     timings["quadrature"] = progress.lap();
-    j["nefem_surface"] = {
-        {"triangles", rep.triangles},
-        {"traversing", rep.traversing},
-        {"gs_points", rep.gs_points},
-        {"min_normalized_edge", rep.min_normalized_edge},
-        {"max_normalized_edge", rep.max_normalized_edge},
-        {"area_rel_error", std::abs(area - model.reference().area) / model.reference().area},
-        {"inverted_cells", fig.inverted},
-        {"min_cell_jacobian_ratio", fig.min_ratio},
-        {"collapses", rep.collapses},
-        {"flips", rep.flips},
-        {"blocked", rep.blocked}};
+    j["nefem_surface"] = {{"triangles", rep.triangles},
+                          {"traversing", rep.traversing},
+                          {"gs_points", rep.gs_points},
+                          {"min_normalized_edge", rep.min_normalized_edge},
+                          {"max_normalized_edge", rep.max_normalized_edge},
+                          {"area_rel_error", fig.area_rel_error},
+                          {"inverted_cells", fig.inverted_cells},
+                          {"min_cell_jacobian_ratio", fig.min_jacobian_ratio},
+                          {"collapses", rep.collapses},
+                          {"flips", rep.flips},
+                          {"blocked", rep.blocked}};
     j["method"] = "nefem";
-    j["validity"] = {{"negative_jacobian_cells", fig.inverted},
+    j["validity"] = {{"negative_jacobian_cells", fig.inverted_cells},
                      {"invalid_tets", 0},
-                     {"min_jacobian_ratio", fig.min_ratio},
-                     {"conforming", true}};
-    if (fig.inverted > 0)
-      throw Error(ErrorKind::MeshingFailure, model.name() + ": the NEFEM surface has " +
-                                                 std::to_string(fig.inverted) +
-                                                 " inverted cells; nothing written");
+                     {"min_jacobian_ratio", fig.min_jacobian_ratio},
+                     {"conforming", fig.problem.empty()}};
+    if (!fig.valid())
+      throw Error(ErrorKind::MeshingFailure,
+                  model.name() + ": the NEFEM surface has " + std::to_string(fig.inverted_cells) +
+                      " inverted cells" + (fig.problem.empty() ? "" : ", " + fig.problem) +
+                      "; nothing written");
     io::NefemFile file;
     file.mesh = vm;
     write_and_time(file);

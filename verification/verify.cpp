@@ -3,14 +3,19 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
+#include <set>
 
 #include "mesh/volume/metrics.hpp"
+#include "quadrature/breaks.hpp"
 #include "quadrature/element_rules.hpp"
 
 namespace nefem::verification {
 namespace {
 
-double rel(double a, double b) { return std::abs(a - b) / std::max(std::abs(b), 1e-300); }
+double rel(double a, double b) {
+  return std::abs(a - b) / std::max(std::abs(b), 1e-300);
+}
 
 // The test field and its divergence, in scaled coordinates.
 struct Field {
@@ -18,11 +23,14 @@ struct Field {
   double L;
   Vec3 F(const Vec3& x) const {
     const Vec3 p = (x - lo) / L;
-    return {std::sin(p.x()) * p.y() * p.y(), std::cos(p.y()) * p.z(), p.x() * p.y() * p.z() * p.z() * p.z()};
+    return {std::sin(p.x()) * p.y() * p.y(), std::cos(p.y()) * p.z(),
+            p.x() * p.y() * p.z() * p.z() * p.z()};
   }
   double div(const Vec3& x) const {
     const Vec3 p = (x - lo) / L;
-    return (std::cos(p.x()) * p.y() * p.y() - std::sin(p.y()) * p.z() + 3 * p.x() * p.y() * p.z() * p.z()) / L;
+    return (std::cos(p.x()) * p.y() * p.y() - std::sin(p.y()) * p.z() +
+            3 * p.x() * p.y() * p.z() * p.z()) /
+           L;
   }
 };
 
@@ -39,7 +47,8 @@ struct Sum {
 
 }  // namespace
 
-VerifyReport verify(const cad::Model& model, const volume::VolumeMesh& mesh, const VerifyOptions& opt) {
+VerifyReport verify(const cad::Model& model, const volume::VolumeMesh& mesh,
+                    const VerifyOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   VerifyReport r;
   r.order = opt.order;
@@ -87,6 +96,45 @@ VerifyReport verify(const cad::Model& model, const volume::VolumeMesh& mesh, con
   r.flux_rel_error = std::abs(r.flux_volume - r.flux_surface) /
                      std::max({std::abs(r.flux_volume), std::abs(r.flux_surface), 1e-300});
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+SurfaceReport verify_surface(const cad::Model& model, const surface::BoundaryMesh& b, int order) {
+  SurfaceReport r;
+  r.face_area.assign(model.num_faces(), 0.0);
+  r.min_jacobian_ratio = 1e300;
+  const quad::CellRules check(8);
+  quad::CellSplitter splitter(check);  // pieces smooth between the faces' knot lines
+  std::vector<quad::SurfaceCell> pieces;
+  std::map<std::pair<int, int>, int> directed;
+  for (const auto& face : b.faces) {
+    std::set<int> faces;
+    for (const auto& spec : face.cells) {
+      const quad::SurfaceCell cell = quad::make_cell(model, spec);
+      const auto o = quad::orientation(cell, 8);
+      r.inverted_cells += o.negative_points > 0;
+      r.min_jacobian_ratio = std::min(r.min_jacobian_ratio, o.min_ratio);
+      pieces.clear();
+      splitter.split(cell, pieces);
+      for (const auto& piece : pieces) r.face_area[spec.face] += quad::area(piece, order);
+      faces.insert(spec.face);
+    }
+    r.traversing += faces.size() > 1;
+    for (int k = 0; k < 3; ++k) ++directed[{face.nodes[k], face.nodes[(k + 1) % 3]}];
+  }
+  for (const auto& [e, n] : directed) {
+    const auto key = surface::edge_key(e.first, e.second);
+    const std::string name =
+        "mesh edge (" + std::to_string(e.first) + ", " + std::to_string(e.second) + ")";
+    if (n != 1 || !directed.count({e.second, e.first}))
+      r.problem = name + " is not in exactly two triangles of opposite orientation";
+    else if (b.edges.count(key) + b.chains.count(key) != 1)
+      r.problem = name + " has no curve, or two";
+    if (!r.problem.empty()) break;
+  }
+  for (double a : r.face_area) r.area_nefem += a;
+  r.area_exact = model.reference().area;
+  r.area_rel_error = std::abs(r.area_nefem - r.area_exact) / r.area_exact;
   return r;
 }
 

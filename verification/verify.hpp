@@ -12,6 +12,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "mesh/cad/model.hpp"
 #include "mesh/volume/conformity.hpp"
@@ -39,6 +40,22 @@ struct VerifyReport {
 
 /// Throws Error(MeshingFailure) only for an invalid tet whose rule cannot be built; the report
 /// otherwise records what failed.
-VerifyReport verify(const cad::Model& model, const volume::VolumeMesh& mesh, const VerifyOptions& options = {});
+VerifyReport verify(const cad::Model& model, const volume::VolumeMesh& mesh,
+                    const VerifyOptions& options = {});
+
+/// Checks of a surface mesh (`nefem mesh --stage surface`): the cells' area per CAD face by the
+/// quadrature (cells cut at knot lines), their orientation, and that the triangles form a closed,
+/// consistently oriented 2-manifold whose every edge has exactly one curve (single or chain).
+struct SurfaceReport {
+  double area_exact = 0, area_nefem = 0, area_rel_error = 0;
+  std::vector<double> face_area;  ///< per CAD face
+  int inverted_cells = 0;         ///< cells with a non-positive Jacobian at a sample point
+  double min_jacobian_ratio = 0;
+  int traversing = 0;   ///< triangles with cells on more than one CAD face
+  std::string problem;  ///< first manifold or curve problem; empty when none
+  bool valid() const { return inverted_cells == 0 && problem.empty(); }
+};
+SurfaceReport verify_surface(const cad::Model& model, const surface::BoundaryMesh& b,
+                             int order = 12);
 
 }  // namespace nefem::verification

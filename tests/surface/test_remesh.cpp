@@ -4,10 +4,13 @@
 #include <map>
 #include <set>
 
+#include "mesh/io/nefem_file.hpp"
 #include "mesh/surface/remesh.hpp"
 #include "mesh/surface/traverse.hpp"
 #include "quadrature/element_rules.hpp"
 #include "tests/support/cad_files.hpp"
+#include "tests/support/temp_dir.hpp"
+#include "verification/verify.hpp"
 
 using namespace nefem;
 
@@ -165,4 +168,29 @@ TEST_CASE("Algorithm 1: normals that turn by more than 120 degrees fail", "[surf
   CHECK(surface::normals_compatible({up}, {at(119)}));
   CHECK_FALSE(surface::normals_compatible({up}, {at(121)}));
   CHECK_FALSE(surface::normals_compatible({up, side}, {at(-100)}));  // any target normal counts
+}
+
+TEST_CASE("remesh: the NEFEM surface survives the .nefem.h5 file, GS-points and chains included",
+          "[surface][remesh][io]") {
+  const Remeshed& r = plate();
+  const test::TempDir tmp;
+  io::NefemFile f;
+  f.mesh.boundary = r.nefem;
+  f.brep_text = cad::brep_text(r.model);
+  f.brep_counts = io::counts_of(r.model);
+  f.ref_area = r.model.reference().area;
+  f.ref_volume = r.model.reference().volume;
+  f.size_h = 0.4;
+  io::write(f, tmp / "s.nefem.h5");
+  const io::NefemFile g = io::read(tmp / "s.nefem.h5");
+  CHECK(g.mesh.boundary.gs_points.size() == r.nefem.gs_points.size());
+  CHECK(g.mesh.boundary.chains.size() == r.nefem.chains.size());
+  const auto before = verification::verify_surface(r.model, r.nefem);
+  const auto after = verification::verify_surface(r.model, g.mesh.boundary);
+  INFO(after.problem);
+  CHECK(after.valid());
+  CHECK(after.traversing == before.traversing);
+  CHECK(after.traversing > 0);
+  CHECK(after.area_rel_error <= 1e-12);
+  CHECK(after.area_nefem == before.area_nefem);
 }
