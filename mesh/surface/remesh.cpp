@@ -20,7 +20,7 @@ double quality(const Vec3& a, const Vec3& b, const Vec3& c) {
   return l > 0 ? 2 * std::sqrt(3.0) * (b - a).cross(c - a).norm() / l : 0;
 }
 
-std::string describe(const cad::Model& m, const NodeClass& c) {
+std::string describe(const NodeClass& c) {
   switch (c.on) {
     case NodeOn::Face:
       return "face " + std::to_string(c.entity);
@@ -31,14 +31,12 @@ std::string describe(const cad::Model& m, const NodeClass& c) {
     case NodeOn::Volume:
       break;
   }
-  (void)m;
   return "the volume";
 }
 
-// An edge curve or sub-edge spec of a path piece (both have the same fields).
-template <class Spec>
-Spec spec_of(const PathPiece& q) {
-  Spec s;
+// The single curve of an edge whose path has one piece.
+EdgeCurveSpec curve_of(const SubEdgeSpec& q) {
+  EdgeCurveSpec s;
   s.kind = q.kind;
   s.face = q.face;
   s.uv0 = q.uv0;
@@ -402,7 +400,7 @@ class Remesher {
       }
       const Path& path = *p->second;
       if (path.crossings() == 0) {
-        out.edges[key] = spec_of<EdgeCurveSpec>(path.pieces[0]);
+        out.edges[key] = curve_of(path.pieces[0]);
         continue;
       }
       EdgeChain chain;
@@ -415,7 +413,7 @@ class Remesher {
         out.gs_points.push_back({path.nodes[i].edge, path.nodes[i].t, path.nodes[i].x});
         chain.s.push_back(cum[i] / total);
       }
-      for (const PathPiece& q : path.pieces) chain.pieces.push_back(spec_of<SubEdgeSpec>(q));
+      chain.pieces = path.pieces;
       out.chains[key] = std::move(chain);
     }
     for (std::size_t t = 0; t < tris_.size(); ++t) {
@@ -432,8 +430,8 @@ class Remesher {
     rep.gs_points = static_cast<int>(out.gs_points.size());
     for (const auto& [e, why] : blocked_)
       if (has_edge(e.first, e.second) && length(e.first, e.second) < 0.5)
-        rep.blocked.push_back("edge between " + describe(m_, atlas_.cls(e.first)) + " and " +
-                              describe(m_, atlas_.cls(e.second)) + " (normalised length " +
+        rep.blocked.push_back("edge between " + describe(atlas_.cls(e.first)) + " and " +
+                              describe(atlas_.cls(e.second)) + " (normalised length " +
                               std::to_string(length(e.first, e.second)) + "): " + why);
     return out;
   }

@@ -49,7 +49,7 @@ Path Path::reversed() const {
 }
 
 Atlas::Atlas(const cad::Model& model, const RawSurface& raw)
-    : m_(model), raw_(raw), nodes_(raw.nodes), classes_(raw.classes) {
+    : m_(model), nodes_(raw.nodes), classes_(raw.classes) {
   const int n = num_nodes();
   fan_.resize(n);
   normals_.resize(n);

@@ -50,14 +50,8 @@ struct SubNode {
 };
 
 /// One sub-edge of a path, on CAD face `face` (-1 for a CadEdge path, whose face depends on the
-/// side it is seen from).
-struct PathPiece {
-  int face = -1;
-  Vec2 uv0{0, 0}, uv1{0, 0};
-  SideKind kind = SideKind::StraightUV;
-  int edge = -1;
-  double t0 = 0, t1 = 0;
-};
+/// side it is seen from; `use` is left -1 for the same reason). The type a chain stores.
+using PathPiece = SubEdgeSpec;
 
 /// The path of a mesh edge from node a to node b: nodes[0] = a, nodes.back() = b.
 struct Path {
@@ -76,7 +70,6 @@ class Atlas {
   Atlas(const cad::Model& model, const RawSurface& raw);
 
   const cad::Model& model() const { return m_; }
-  const RawSurface& raw() const { return raw_; }
   int num_nodes() const { return static_cast<int>(nodes_.size()); }
   const Vec3& x(int n) const { return nodes_[n]; }
   const NodeClass& cls(int n) const { return classes_[n]; }
@@ -119,7 +112,6 @@ class Atlas {
                        const std::function<Vec2(const Tri&)>& uv_of_v);
   void node_normals(int v);
   const cad::Model& m_;
-  const RawSurface& raw_;
   std::vector<Vec3> nodes_;
   std::vector<NodeClass> classes_;
   std::map<std::pair<int, int>, int> segment_edge_;

@@ -7,7 +7,6 @@
 #include "mesh/io/nefem_file.hpp"
 #include "mesh/surface/remesh.hpp"
 #include "mesh/surface/traverse.hpp"
-#include "quadrature/element_rules.hpp"
 #include "tests/support/cad_files.hpp"
 #include "tests/support/temp_dir.hpp"
 #include "verification/verify.hpp"
@@ -38,19 +37,6 @@ Remeshed run(const std::string& spec, double size) {
   return r;
 }
 
-// Area per CAD face by the quadrature's surface cells (order 12), and the cells' orientation.
-std::vector<double> face_areas(const cad::Model& m, const surface::BoundaryMesh& b,
-                               int* inverted = nullptr) {
-  std::vector<double> a(m.num_faces(), 0.0);
-  for (const auto& f : b.faces)
-    for (const auto& spec : f.cells) {
-      const quad::SurfaceCell cell = quad::make_cell(m, spec);
-      a[spec.face] += quad::area(cell, 12);
-      if (inverted) *inverted += quad::orientation(cell, 8).negative_points > 0;
-    }
-  return a;
-}
-
 const Remeshed& plate() {
   static const Remeshed r = run("builtin:plate-cylinders", 0.4);
   return r;
@@ -74,9 +60,10 @@ TEST_CASE(
 
 TEST_CASE("remesh: the cells tile every CAD face exactly, none inverted", "[surface][remesh]") {
   const Remeshed& r = plate();
-  int inverted = 0;
-  const auto ours = face_areas(r.model, r.nefem, &inverted);
-  const auto theirs = face_areas(r.model, r.standard);
+  const auto nefem = verification::verify_surface(r.model, r.nefem);
+  const auto& ours = nefem.face_area;
+  const auto theirs = verification::verify_surface(r.model, r.standard).face_area;
+  const int inverted = nefem.inverted_cells;
   double total = 0;
   for (int f = 0; f < r.model.num_faces(); ++f) {
     INFO("face " << f);
@@ -148,8 +135,9 @@ TEST_CASE("remesh: the same input gives the same mesh", "[surface][remesh][deter
 TEST_CASE("remesh: smooth models without small features keep every face whole",
           "[surface][remesh]") {
   const Remeshed r = run("builtin:torus", 0.4);
-  int inverted = 0;
-  const auto a = face_areas(r.model, r.nefem, &inverted);
+  const auto report = verification::verify_surface(r.model, r.nefem);
+  const auto& a = report.face_area;
+  const int inverted = report.inverted_cells;
   double total = 0;
   for (double x : a) total += x;
   CHECK(std::abs(total - r.model.reference().area) <= 1e-12 * r.model.reference().area);
