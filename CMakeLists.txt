@@ -31,6 +31,9 @@ find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 # CGAL: exact predicates for the remesher's combinatorial decisions (header-only, with GMP).
 find_package(CGAL REQUIRED)
+# TetGen 1.5 (mesh/volume/tetgen_adapter.cpp only): the interior mesher, opened with dlopen.
+find_path(TETGEN_INCLUDE_DIR tetgen.h REQUIRED)
+find_library(TETGEN_LIBRARY tet REQUIRED)
 find_library(GMSH_LIBRARY gmsh REQUIRED)
 # HDF5 (mesh/io only): the OpenMPI flavour, as deal.II links it (DESIGN.md §9). FindHDF5 and
 # FindMPI try-compile C, and the parallel HDF5 headers include mpi.h.
@@ -75,12 +78,16 @@ target_link_libraries(nefem PUBLIC Eigen3::Eigen PRIVATE
   TKShHealing TKOffset TKFillet TKXSBase TKSTEP TKSTEPBase TKSTEPAttr TKSTEP209 TKIGES
   ${GMSH_LIBRARY} nlohmann_json::nlohmann_json)
 target_include_directories(nefem SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS})
-target_link_libraries(nefem PRIVATE ${HDF5_C_LIBRARIES} MPI::MPI_C CGAL::CGAL)
+target_link_libraries(nefem PRIVATE ${HDF5_C_LIBRARIES} MPI::MPI_C CGAL::CGAL ${CMAKE_DL_LIBS})
 target_link_libraries(nefem PRIVATE ${VTK_LIBRARIES} X11::X11)
 vtk_module_autoinit(TARGETS nefem MODULES ${VTK_LIBRARIES})
 target_compile_options(nefem PRIVATE -Wall -Wextra)
 set_target_properties(nefem PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
 target_compile_definitions(nefem PRIVATE NEFEM_VERSION="${PROJECT_VERSION}")
+# TetGen is opened at run time with deep binding (mesh/volume/tetgen_adapter.cpp: Gmsh exports
+# a different TetGen under the same symbol names).
+set_source_files_properties(mesh/volume/tetgen_adapter.cpp PROPERTIES
+  COMPILE_DEFINITIONS "NEFEM_TETGEN_LIBRARY=\"${TETGEN_LIBRARY}\"")
 
 # ---------------------------------------------------------------------------------------------
 # The deal.II bridge (solver_bridge/dealii_*.cpp): C++17, it includes only bridge.hpp and deal.II.

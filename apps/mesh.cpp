@@ -1,9 +1,14 @@
 // nefem mesh MODEL --size H [--spacing F] [--farfield box:K|sphere:K] [--growth G] [--order Q]
-//            [--baseline] [--stage surface|volume] -o OUT.nefem.h5 [--msh FILE] [--json]
+//            [--baseline] [--stage surface|volume] [--method nefem|standard] -o OUT.nefem.h5
+//            [--msh FILE] [--json]
+// --method nefem (default): Gmsh's standard surface -> NEFEM remesher -> grown layer + TetGen
+// interior (quadrature/nefem_mesh.hpp). --method standard: Gmsh's standard volume mesh with
+// every boundary tet curved (quadrature/curved_mesh.hpp), the baseline of the paper's tables.
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <set>
 #include <sstream>
 
 #include "apps/commands.hpp"
@@ -19,13 +24,14 @@
 #include "mesh/volume/metrics.hpp"
 #include "quadrature/curved_mesh.hpp"
 #include "quadrature/element_rules.hpp"
+#include "quadrature/nefem_mesh.hpp"
 #include "verification/verify.hpp"
 
 namespace nefem::app {
 namespace {
 
 struct MeshOptions {
-  std::string model, spacing_file, farfield, stage = "volume", output;
+  std::string model, spacing_file, farfield, stage = "volume", method = "nefem", output;
   double size = 0, growth = 0.2;
   int order = 0;
   bool baseline = false, json = false, quiet = false;
@@ -59,6 +65,48 @@ io::PrecomputedRules precompute(const quad::ElementRules& rules, int order) {
     p.face_offsets.push_back(static_cast<std::int64_t>(p.face_points.size()));
   }
   return p;
+}
+
+// The NEFEM surface's figures (DESIGN.md §7: nefem_surface.*).
+nlohmann::json nefem_surface_json(const surface::RemeshReport& rep,
+                                  const verification::SurfaceReport& fig) {
+  return {{"triangles", rep.triangles},
+          {"traversing", rep.traversing},
+          {"gs_points", rep.gs_points},
+          {"min_normalized_edge", rep.min_normalized_edge},
+          {"max_normalized_edge", rep.max_normalized_edge},
+          {"area_rel_error", fig.area_rel_error},
+          {"inverted_cells", fig.inverted_cells},
+          {"min_cell_jacobian_ratio", fig.min_jacobian_ratio},
+          {"collapses", rep.collapses},
+          {"flips", rep.flips},
+          {"blocked", rep.blocked}};
+}
+
+// The first `limit` invalid tets: kind, boundary faces (traversing or not), CAD faces, ratio.
+std::string invalid_tets_text(const volume::VolumeMesh& vm, const quad::ElementRules& rules,
+                              int limit) {
+  std::string s;
+  int shown = 0;
+  for (int t = 0; t < rules.num_tets() && shown < limit; ++t) {
+    if (rules.valid(t)) continue;
+    ++shown;
+    std::set<int> cad_faces;
+    std::string faces;
+    for (int i = 0; i < 4; ++i) {
+      const int f = rules.boundary_face(t, i);
+      if (f < 0) continue;
+      faces += (faces.empty() ? "" : ",") + std::to_string(f) +
+               (volume::traversing(vm.boundary, f) ? "(traversing)" : "");
+      for (const auto& c : vm.boundary.faces[f].cells) cad_faces.insert(c.face);
+    }
+    std::string cf;
+    for (int f : cad_faces) cf += (cf.empty() ? "" : ",") + std::to_string(f);
+    s += std::string(shown == 1 ? ": " : "; ") + "tet " + std::to_string(t) + " (" +
+         volume::to_string(rules.kind(t)) + ", boundary faces [" + faces + "], CAD faces [" + cf +
+         "], min Jacobian ratio " + std::to_string(rules.validity().tets[t].min_ratio) + ")";
+  }
+  return s;
 }
 
 // Fills the file's model, spacing and provenance, writes it atomically with its exports.
@@ -104,6 +152,8 @@ int run_mesh(const MeshOptions& o) {
   if (o.size <= 0 && o.spacing_file.empty())
     throw_bad_usage("mesh: give --size H or --spacing FILE");
   if (o.order < 0) throw_bad_usage("--order must be >= 0");
+  if (o.method != "nefem" && o.method != "standard")
+    throw_bad_usage("--method '" + o.method + "': expected nefem or standard");
 
   // Spacing first: a bad spacing file costs no meshing.
   std::unique_ptr<surface::Spacing> h =
@@ -170,17 +220,7 @@ int run_mesh(const MeshOptions& o) {
     for (const auto& b : rep.blocked) progress.say("remesh", b);
     const verification::SurfaceReport fig = verification::verify_surface(model, vm.boundary);
     timings["quadrature"] = progress.lap();
-    j["nefem_surface"] = {{"triangles", rep.triangles},
-                          {"traversing", rep.traversing},
-                          {"gs_points", rep.gs_points},
-                          {"min_normalized_edge", rep.min_normalized_edge},
-                          {"max_normalized_edge", rep.max_normalized_edge},
-                          {"area_rel_error", fig.area_rel_error},
-                          {"inverted_cells", fig.inverted_cells},
-                          {"min_cell_jacobian_ratio", fig.min_jacobian_ratio},
-                          {"collapses", rep.collapses},
-                          {"flips", rep.flips},
-                          {"blocked", rep.blocked}};
+    j["nefem_surface"] = nefem_surface_json(rep, fig);
     j["method"] = "nefem";
     j["validity"] = {{"negative_jacobian_cells", fig.inverted_cells},
                      {"invalid_tets", 0},
@@ -211,49 +251,103 @@ int run_mesh(const MeshOptions& o) {
     }
     return 0;
   }
-  // The standard mesh, refined where a tet is too coarse for the curvature (curved_mesh.hpp).
-  progress.say("surface", "standard mesh by Gmsh");
-  quad::CurvedStandardMesh cm =
-      quad::curved_standard_mesh(model, *h, gopt, o.stage == "surface" ? 0 : 3);
-  if (cm.passes > 0)
-    progress.say("surface", "meshed " + std::to_string(cm.passes) + " more times, refined around " +
-                                std::to_string(cm.refined_tets) + " tets with no valid cone split");
-  const volume::VolumeMesh& vm = *cm.mesh;
-  const int refinements = cm.refined_tets;
-  j["refined_tets"] = refinements;
-  timings["surface"] = progress.lap();
+  const surface::Spacing user_h =
+      *h;  // as given: the baseline and the figures use it, not the refined one
+  const volume::VolumeMesh* mesh = nullptr;
+  const quad::ElementRules* rules_ptr = nullptr;
+  quad::CurvedStandardMesh cm;
+  quad::NefemMesh nm;
+  int layer_tets = 0;
+  if (o.method == "nefem") {
+    // Standard surface -> NEFEM remesher -> layer + TetGen -> rules (quadrature/nefem_mesh.hpp).
+    progress.say("surface", "standard mesh by Gmsh, NEFEM remesher, layer, TetGen interior");
+    nm = quad::nefem_mesh(model, *h);
+    if (nm.passes > 0)
+      progress.say("surface", "meshed " + std::to_string(nm.passes) +
+                                  " more times, refined around " + std::to_string(nm.refined_tets) +
+                                  " tets with no valid cone split");
+    timings["surface"] = nm.surface_seconds;
+    timings["remesh"] = nm.remesh_seconds;
+    timings["layer"] = nm.volume.layer_seconds;
+    timings["interior"] = nm.volume.interior_seconds;
+    progress.lap();
+    mesh = nm.mesh.get();
+    rules_ptr = nm.rules.get();
+    j["refined_tets"] = nm.refined_tets;
+    j["fem_surface"] = {{"triangles", nm.fem_triangles},
+                        {"min_normalized_edge", nm.fem_surface.min},
+                        {"max_normalized_edge", nm.fem_surface.max}};
+    const verification::SurfaceReport fig = verification::verify_surface(model, mesh->boundary);
+    const auto& rep = nm.remesh;
+    j["nefem_surface"] = nefem_surface_json(rep, fig);
+    const auto& vr = nm.volume;
+    j["layer"] = {{"traversing", vr.traversing},
+                  {"layer_tets", vr.layer_tets},
+                  {"closing_tets", vr.closing_tets},
+                  {"gap_tets", vr.gap_tets},
+                  {"merged_tops", vr.merged_tops},
+                  {"unplaced", vr.unplaced},
+                  {"repairs", vr.repairs},
+                  {"interior_tets", vr.interior_tets},
+                  {"interior_nodes", vr.interior_nodes},
+                  {"regions", vr.regions},
+                  {"kept_regions", vr.kept_regions}};
+    layer_tets = vr.layer_tets;
+    j["method"] = "nefem";
+    progress.say("layer", std::to_string(vr.layer_tets) + " layer tets (" +
+                              std::to_string(vr.closing_tets) + " closing), " +
+                              std::to_string(vr.unplaced) + " traversing triangles left to TetGen");
+    progress.say("interior", std::to_string(vr.interior_tets) + " tets by TetGen, " +
+                                 std::to_string(vr.interior_nodes) + " interior nodes, " +
+                                 std::to_string(vr.kept_regions) + " of " +
+                                 std::to_string(vr.regions) + " regions inside the domain");
+  } else {
+    // The standard mesh, refined where a tet is too coarse for the curvature (curved_mesh.hpp).
+    progress.say("surface", "standard mesh by Gmsh");
+    cm = quad::curved_standard_mesh(model, *h, gopt, 3);
+    if (cm.passes > 0)
+      progress.say("surface", "meshed " + std::to_string(cm.passes) +
+                                  " more times, refined around " + std::to_string(cm.refined_tets) +
+                                  " tets with no valid cone split");
+    mesh = cm.mesh.get();
+    rules_ptr = cm.rules.get();
+    j["refined_tets"] = cm.refined_tets;
+    timings["surface"] = progress.lap();
+    const auto tris = triangles(mesh->boundary);
+    const auto fem = volume::normalized_edge_lengths(mesh->boundary.nodes, tris, *h);
+    j["fem_surface"] = {{"triangles", tris.size()},
+                        {"min_normalized_edge", fem.min},
+                        {"max_normalized_edge", fem.max}};
+    // Every boundary element curved with a one-face sub-mesh (no traversing elements).
+    timings["remesh"] = 0.0;
+    timings["layer"] = 0.0;
+    const double area =
+        quad::total_area(*rules_ptr, 16);  // round-off on smooth cells (docs/QUADRATURE.md)
+    j["nefem_surface"] = {
+        {"triangles", tris.size()},
+        {"traversing", 0},
+        {"gs_points", 0},
+        {"min_normalized_edge", fem.min},
+        {"max_normalized_edge", fem.max},
+        {"area_rel_error", std::abs(area - model.reference().area) / model.reference().area}};
+    j["method"] = "standard";
+    timings["interior"] = cm.gmsh_seconds;
+  }
+  const volume::VolumeMesh& vm = *mesh;
+  const quad::ElementRules& rules = *rules_ptr;
   const auto tris = triangles(vm.boundary);
-  const auto fem = volume::normalized_edge_lengths(vm.boundary.nodes, tris, *h);
-  progress.say("surface", std::to_string(tris.size()) + " triangles, min normalised edge " +
-                              std::to_string(fem.min));
-  j["fem_surface"] = {{"triangles", tris.size()},
-                      {"min_normalized_edge", fem.min},
-                      {"max_normalized_edge", fem.max}};
-  // The NEFEM remesher is not in yet: the NEFEM surface is the standard one, every boundary
-  // element curved with a one-face sub-mesh (no traversing elements).
-  timings["remesh"] = 0.0;
-  timings["layer"] = 0.0;
-
-  const quad::ElementRules& rules = *cm.rules;
-  const double area =
-      quad::total_area(rules, 16);  // round-off on smooth cells (docs/QUADRATURE.md)
-  j["nefem_surface"] = {
-      {"triangles", tris.size()},
-      {"traversing", 0},
-      {"gs_points", 0},
-      {"min_normalized_edge", fem.min},
-      {"max_normalized_edge", fem.max},
-      {"area_rel_error", std::abs(area - model.reference().area) / model.reference().area}};
-  j["method"] = "standard";
-  timings["interior"] = o.stage == "volume" ? cm.gmsh_seconds : 0.0;
-
+  const double fem_min = j["fem_surface"]["min_normalized_edge"].get<double>();
+  const double fem_max = j["fem_surface"]["max_normalized_edge"].get<double>();
+  progress.say("surface", std::to_string(tris.size()) +
+                              " boundary triangles, FEM min normalised edge " +
+                              std::to_string(fem_min));
   if (o.stage == "volume") {
-    const auto vol = volume::normalized_edge_lengths(vm.boundary.nodes, vm.tets, *h);
+    const auto vol = volume::normalized_edge_lengths(vm.boundary.nodes, vm.tets, user_h);
     const auto q = volume::tet_quality(vm.boundary.nodes, vm.tets);
     const auto counts = rules.counts();
     j["volume"] = {{"nodes", vm.boundary.nodes.size()},
                    {"tets", vm.tets.size()},
-                   {"layer_tets", 0},
+                   {"layer_tets", layer_tets},
                    {"curved_tets", counts.face_cone + counts.split},
                    {"min_normalized_edge", vol.min},
                    {"max_normalized_edge", vol.max},
@@ -261,9 +355,16 @@ int run_mesh(const MeshOptions& o) {
                    {"max_dihedral_deg", q.max_dihedral_deg},
                    {"max_radius_edge", q.max_radius_edge}};
     if (o.baseline) {
+      // Gmsh's standard volume mesh of the same CAD and spacing (straight, as Gmsh gives it).
+      progress.say("baseline", "Gmsh's standard volume mesh");
+      surface::GmshOptions bopt;
+      bopt.dim = 3;
+      const surface::StandardMesh sm = surface::gmsh_mesh(model, user_h, bopt);
+      const auto bvol = volume::normalized_edge_lengths(sm.boundary.nodes, sm.tets, user_h);
       j["baseline"] = {
-          {"tets", vm.tets.size()}, {"min_normalized_edge", vol.min}, {"seconds", cm.gmsh_seconds}};
-      j["increase_factor"] = 1.0;
+          {"tets", sm.tets.size()}, {"min_normalized_edge", bvol.min}, {"seconds", sm.seconds}};
+      j["increase_factor"] = bvol.min > 0 ? vol.min / bvol.min : 0.0;
+      progress.lap();
     }
   }
   const auto& v = rules.validity();
@@ -281,8 +382,8 @@ int run_mesh(const MeshOptions& o) {
                 model.name() + ": the mesh is not valid (" + std::to_string(v.negative_cells) +
                     " negative 3D cells, " + std::to_string(v.negative_surface_cells) +
                     " inverted surface cells, " + std::to_string(v.invalid_tets) + " invalid tets" +
-                    (conforming ? std::string() : ", " + conf.first_problem) +
-                    "); nothing written");
+                    (conforming ? std::string() : ", " + conf.first_problem) + ")" +
+                    invalid_tets_text(vm, rules, 3) + "; nothing written");
   }
   for (int t = 0; t < rules.num_tets(); ++t)
     file.tet_kinds.push_back(static_cast<std::int8_t>(rules.kind(t)));
@@ -294,16 +395,22 @@ int run_mesh(const MeshOptions& o) {
   } else {
     std::printf("%s -> %s\n", model.name().c_str(), o.output.c_str());
     std::printf("  %-34s %zu\n", "boundary triangles", tris.size());
-    std::printf("  %-34s %.4f / %.4f\n", "FEM surface min / max norm. edge", fem.min, fem.max);
+    std::printf("  %-34s %.4f / %.4f\n", "FEM surface min / max norm. edge", fem_min, fem_max);
     if (j.contains("volume")) {
       std::printf("  %-34s %zu / %zu\n", "nodes / tets", j["volume"]["nodes"].get<std::size_t>(),
                   j["volume"]["tets"].get<std::size_t>());
       std::printf("  %-34s %d\n", "curved tets", j["volume"]["curved_tets"].get<int>());
+      std::printf("  %-34s %d\n", "layer tets", layer_tets);
       std::printf("  %-34s %.4f / %.4f\n", "volume min / max norm. edge",
                   j["volume"]["min_normalized_edge"].get<double>(),
                   j["volume"]["max_normalized_edge"].get<double>());
       std::printf("  %-34s %.2f\n", "min dihedral (deg)",
                   j["volume"]["min_dihedral_deg"].get<double>());
+      if (j.contains("baseline"))
+        std::printf("  %-34s %zu tets, min norm. edge %.4f, %.2f s (increase factor %.2f)\n",
+                    "Gmsh standard volume mesh", j["baseline"]["tets"].get<std::size_t>(),
+                    j["baseline"]["min_normalized_edge"].get<double>(),
+                    j["baseline"]["seconds"].get<double>(), j["increase_factor"].get<double>());
     }
     std::printf("  %-34s %.3g\n", "surface area rel. error",
                 j["nefem_surface"]["area_rel_error"].get<double>());
@@ -327,6 +434,9 @@ void register_mesh(CLI::App& app, Commands& cmds) {
   sub->add_option("--order", o->order, "also store element and face rules of order Q in the file");
   sub->add_flag("--baseline", o->baseline, "report the standard Gmsh mesh's figures too");
   sub->add_option("--stage", o->stage, "surface or volume (default volume)");
+  sub->add_option(
+      "--method", o->method,
+      "nefem (default: remesher, layer, TetGen) or standard (Gmsh's volume mesh, curved)");
   sub->add_option("-o,--output", o->output, "output .nefem.h5 file")->required();
   sub->add_option("--msh", o->msh_file, "also write the straight mesh as a Gmsh 4.1 .msh file");
   sub->add_flag("--json", o->json, "print one JSON object on stdout");

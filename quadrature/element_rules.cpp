@@ -15,7 +15,9 @@ using volume::TetKind;
 // Local faces of a positively oriented tet, outward, opposite vertex i.
 constexpr int kFaces[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
 
-std::string nodes_text(int a, int b) { return "(" + std::to_string(a) + ", " + std::to_string(b) + ")"; }
+std::string nodes_text(int a, int b) {
+  return "(" + std::to_string(a) + ", " + std::to_string(b) + ")";
+}
 
 // Whether b is a rotation of a (same orientation).
 bool same_cycle(const std::array<int, 3>& a, const std::array<int, 3>& b) {
@@ -36,7 +38,8 @@ void merge(JacobianReport& into, const JacobianReport& r) {
 }
 
 // Validity of a tet's cones: the merged report; returns how many cones are invalid.
-int check_cones(const std::vector<ConeCell>& cones, const CellRules& rules, JacobianReport& report) {
+int check_cones(const std::vector<ConeCell>& cones, const CellRules& rules,
+                JacobianReport& report) {
   report = {};
   int bad = 0;
   for (const auto& c : cones) {
@@ -83,63 +86,107 @@ double score(const std::vector<BaseSamples>& bases, const Vec3& m) {
 
 // ---- edge curves and cells ------------------------------------------------------------------
 
-EdgeCurve::EdgeCurve(const cad::Model& model, const surface::EdgeCurveSpec& spec) : spec_(spec) {
-  switch (spec.kind) {
+void EdgeCurve::add_piece(const cad::Model& model, surface::SideKind kind, int face, int edge,
+                          Piece p) {
+  p.kind = kind;
+  switch (kind) {
     case surface::SideKind::StraightUV:
-      if (spec.face < 0 || spec.face >= model.num_faces())
-        throw_bad_input("edge curve: face " + std::to_string(spec.face) + " is not a face of model " + model.name());
-      face_ = model.face(spec.face).geometry.get();
-      if (!face_) throw_bad_input("edge curve: face " + std::to_string(spec.face) + " has no geometry");
+      if (face < 0 || face >= model.num_faces())
+        throw_bad_input("edge curve: face " + std::to_string(face) + " is not a face of model " +
+                        model.name());
+      p.face = model.face(face).geometry.get();
+      if (!p.face) throw_bad_input("edge curve: face " + std::to_string(face) + " has no geometry");
       break;
     case surface::SideKind::CadEdge:
-      if (spec.edge < 0 || spec.edge >= model.num_edges())
-        throw_bad_input("edge curve: edge " + std::to_string(spec.edge) + " is not an edge of model " + model.name());
-      curve_ = model.edge(spec.edge).geometry.get();
-      if (!curve_)
-        throw_bad_input("edge curve: CAD edge " + std::to_string(spec.edge) +
+      if (edge < 0 || edge >= model.num_edges())
+        throw_bad_input("edge curve: edge " + std::to_string(edge) + " is not an edge of model " +
+                        model.name());
+      p.curve = model.edge(edge).geometry.get();
+      if (!p.curve)
+        throw_bad_input("edge curve: CAD edge " + std::to_string(edge) +
                         " is degenerate; a mesh edge cannot run along it");
       break;
     case surface::SideKind::CubicUV:
-      throw_bad_input("edge curve: a CubicUV mesh edge carries no control points; give the curve as StraightUV "
-                      "or CadEdge");
+      throw_bad_input(
+          "edge curve: a CubicUV mesh edge carries no control points; give the curve as StraightUV "
+          "or CadEdge");
   }
-  const auto add = [&](double s) {
-    if (s > 1e-12 && s < 1 - 1e-12) breaks_.push_back(s);
+  const double ds = p.s1 - p.s0;
+  const auto add = [&](double sigma) {
+    const double s = p.s0 + sigma * ds;
+    if (sigma > 1e-12 && sigma < 1 - 1e-12 && s > 1e-12 && s < 1 - 1e-12) breaks_.push_back(s);
   };
-  if (curve_) {
-    if (spec.t1 != spec.t0)
-      for (double t : curve_->breaks()) add((t - spec.t0) / (spec.t1 - spec.t0));
+  if (p.curve) {
+    if (p.t1 != p.t0)
+      for (double t : p.curve->breaks()) add((t - p.t0) / (p.t1 - p.t0));
   } else {
-    const std::array<std::vector<double>, 2> lines = {face_->u_breaks(), face_->v_breaks()};
+    const std::array<std::vector<double>, 2> lines = {p.face->u_breaks(), p.face->v_breaks()};
     for (int axis = 0; axis < 2; ++axis) {
-      const double a = spec.uv0[axis], b = spec.uv1[axis];
+      const double a = p.uv0[axis], b = p.uv1[axis];
       for (double c : lines[axis])
         if ((a - c) * (b - c) < 0) add((c - a) / (b - a));
     }
   }
+  if (!pieces_.empty()) breaks_.push_back(p.s0);
+  pieces_.push_back(p);
   std::sort(breaks_.begin(), breaks_.end());
 }
 
-cad::CurvePoint EdgeCurve::eval(double s) const {
-  if (curve_) {
-    const double dt = spec_.t1 - spec_.t0;
-    const cad::CurvePoint p = curve_->eval(spec_.t0 + s * dt);
-    return {p.x, dt * p.dt};
+EdgeCurve::EdgeCurve(const cad::Model& model, const surface::EdgeCurveSpec& spec) {
+  Piece p;
+  p.uv0 = spec.uv0;
+  p.uv1 = spec.uv1;
+  p.t0 = spec.t0;
+  p.t1 = spec.t1;
+  add_piece(model, spec.kind, spec.face, spec.edge, p);
+}
+
+EdgeCurve::EdgeCurve(const cad::Model& model, const surface::EdgeChain& chain) {
+  if (chain.pieces.size() != chain.s.size() + 1)
+    throw_bad_input("edge chain: " + std::to_string(chain.pieces.size()) + " sub-edges for " +
+                    std::to_string(chain.s.size()) + " GS-points (expected one more)");
+  for (std::size_t i = 0; i < chain.pieces.size(); ++i) {
+    const surface::SubEdgeSpec& e = chain.pieces[i];
+    Piece p;
+    p.s0 = i == 0 ? 0.0 : chain.s[i - 1];
+    p.s1 = i == chain.s.size() ? 1.0 : chain.s[i];
+    if (!(p.s0 < p.s1) || p.s0 < 0 || p.s1 > 1)
+      throw_bad_input("edge chain: its s_k are not increasing in (0,1) at sub-edge " +
+                      std::to_string(i));
+    p.uv0 = e.uv0;
+    p.uv1 = e.uv1;
+    p.t0 = e.t0;
+    p.t1 = e.t1;
+    add_piece(model, e.kind, e.face, e.edge, p);
   }
-  const Vec2 d = spec_.uv1 - spec_.uv0;
-  const cad::SurfacePoint p = face_->eval((1 - s) * spec_.uv0 + s * spec_.uv1);
-  return {p.x, d.x() * p.du + d.y() * p.dv};
+}
+
+cad::CurvePoint EdgeCurve::eval(double s) const {
+  std::size_t i = 0;
+  while (i + 1 < pieces_.size() && s > pieces_[i].s1) ++i;
+  const Piece& p = pieces_[i];
+  const double ds = p.s1 - p.s0, sigma = (s - p.s0) / ds;
+  if (p.curve) {
+    const double dt = p.t1 - p.t0;
+    const cad::CurvePoint c = p.curve->eval(p.t0 + sigma * dt);
+    return {c.x, (dt / ds) * c.dt};
+  }
+  const Vec2 d = p.uv1 - p.uv0;
+  const cad::SurfacePoint q = p.face->eval((1 - sigma) * p.uv0 + sigma * p.uv1);
+  return {q.x, (d.x() * q.du + d.y() * q.dv) / ds};
 }
 
 bool EdgeCurve::straight() const {
+  if (pieces_.size() != 1) return false;
+  const Piece& p = pieces_.front();
   bool hint = false;
-  if (curve_) {
-    hint = curve_->is_straight();
+  if (p.curve) {
+    hint = p.curve->is_straight();
   } else {
-    const cad::SurfaceKind k = face_->kind();
-    hint = face_->is_planar() ||
-           (spec_.uv0.x() == spec_.uv1.x() &&
-            (k == cad::SurfaceKind::Cylinder || k == cad::SurfaceKind::Cone || k == cad::SurfaceKind::Extrusion));
+    const cad::SurfaceKind k = p.face->kind();
+    hint = p.face->is_planar() || (p.uv0.x() == p.uv1.x() && (k == cad::SurfaceKind::Cylinder ||
+                                                              k == cad::SurfaceKind::Cone ||
+                                                              k == cad::SurfaceKind::Extrusion));
   }
   if (!hint) return false;
   const Vec3 a = eval(0).x, b = eval(1).x, chord = b - a;
@@ -147,31 +194,40 @@ bool EdgeCurve::straight() const {
   if (!(len > 0)) return false;
   for (int k = 1; k <= 7; ++k) {
     const double s = k / 8.0;
-    const cad::CurvePoint p = eval(s);
-    if ((p.x - ((1 - s) * a + s * b)).norm() > 1e-12 * len || (p.dt - chord).norm() > 1e-9 * len) return false;
+    const cad::CurvePoint c = eval(s);
+    if ((c.x - ((1 - s) * a + s * b)).norm() > 1e-12 * len || (c.dt - chord).norm() > 1e-9 * len)
+      return false;
   }
   return true;
 }
 
 SurfaceCell make_cell(const cad::Model& model, const surface::CellSpec& spec, double tol) {
   if (spec.face < 0 || spec.face >= model.num_faces())
-    throw_bad_input("cell: face " + std::to_string(spec.face) + " is not a face of model " + model.name());
+    throw_bad_input("cell: face " + std::to_string(spec.face) + " is not a face of model " +
+                    model.name());
   std::array<CellSide, 3> sides;
   for (int k = 0; k < 3; ++k) {
     const surface::CellSideSpec& s = spec.sides[k];
     switch (s.kind) {
-      case surface::SideKind::StraightUV: sides[k] = CellSide::straight(); break;
-      case surface::SideKind::CubicUV: sides[k] = CellSide::cubic(s.cubic[0], s.cubic[1], s.cubic[2], s.cubic[3]); break;
+      case surface::SideKind::StraightUV:
+        sides[k] = CellSide::straight();
+        break;
+      case surface::SideKind::CubicUV:
+        sides[k] = CellSide::cubic(s.cubic[0], s.cubic[1], s.cubic[2], s.cubic[3]);
+        break;
       case surface::SideKind::CadEdge: {
-        const std::string where = "cell on face " + std::to_string(spec.face) + ", side " + std::to_string(k);
+        const std::string where =
+            "cell on face " + std::to_string(spec.face) + ", side " + std::to_string(k);
         if (s.edge < 0 || s.edge >= model.num_edges())
-          throw_bad_input(where + ": edge " + std::to_string(s.edge) + " is not an edge of model " + model.name());
+          throw_bad_input(where + ": edge " + std::to_string(s.edge) + " is not an edge of model " +
+                          model.name());
         const auto& uses = model.edge(s.edge).uses;
         if (s.use < 0 || s.use >= int(uses.size()))
-          throw_bad_input(where + ": edge " + std::to_string(s.edge) + " has no use " + std::to_string(s.use));
+          throw_bad_input(where + ": edge " + std::to_string(s.edge) + " has no use " +
+                          std::to_string(s.use));
         if (uses[s.use].face != spec.face || !uses[s.use].pcurve)
-          throw_bad_input(where + ": use " + std::to_string(s.use) + " of edge " + std::to_string(s.edge) +
-                          " is not a pcurve on this face");
+          throw_bad_input(where + ": use " + std::to_string(s.use) + " of edge " +
+                          std::to_string(s.edge) + " is not a pcurve on this face");
         sides[k] = CellSide::on_pcurve(uses[s.use].pcurve, s.t0, s.t1);
         break;
       }
@@ -193,7 +249,8 @@ ElementRules::~ElementRules() = default;
 ElementRules::ElementRules(ElementRules&&) noexcept = default;
 ElementRules& ElementRules::operator=(ElementRules&&) noexcept = default;
 
-ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& mesh, const ElementRulesOptions& options)
+ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& mesh,
+                           const ElementRulesOptions& options)
     : mesh_(&mesh), options_(options), cache_(std::make_unique<Cache>()) {
   const auto& nodes = mesh.boundary.nodes;
   const int n = static_cast<int>(nodes.size());
@@ -201,18 +258,35 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
   endpoint_tol_ = options.endpoint_tol * std::max(model.tolerances().size, 1e-300);
 
   // Curved edges.
+  const auto check_ends = [&](std::pair<int, int> key, const EdgeCurve& curve) {
+    const auto [a, b] = key;
+    const double miss =
+        std::max((curve.eval(0).x - nodes[a]).norm(), (curve.eval(1).x - nodes[b]).norm());
+    if (!(miss <= endpoint_tol_))
+      throw_bad_input("boundary edge " + nodes_text(a, b) + ": its curve ends miss the nodes by " +
+                      std::to_string(miss) + " (tolerance " + std::to_string(endpoint_tol_) +
+                      "); orient it from the smaller node id to the larger");
+  };
   for (const auto& [key, spec] : mesh.boundary.edges) {
     const auto [a, b] = key;
     if (!(0 <= a && a < b && b < n))
-      throw_bad_input("boundary edge " + nodes_text(a, b) + ": node ids out of order or out of range (nodes: " +
-                      std::to_string(n) + ")");
+      throw_bad_input("boundary edge " + nodes_text(a, b) +
+                      ": node ids out of order or out of range (nodes: " + std::to_string(n) + ")");
     auto curve = std::make_shared<const EdgeCurve>(model, spec);
-    const double miss = std::max((curve->eval(0).x - nodes[a]).norm(), (curve->eval(1).x - nodes[b]).norm());
-    if (!(miss <= endpoint_tol_))
-      throw_bad_input("boundary edge " + nodes_text(a, b) + ": its curve ends miss the nodes by " + std::to_string(miss) +
-                      " (tolerance " + std::to_string(endpoint_tol_) +
-                      "); orient it from the smaller node id to the larger");
-    if (!(options.detect_straight_edges && curve->straight())) curved_.emplace(key, std::move(curve));
+    check_ends(key, *curve);
+    if (!(options.detect_straight_edges && curve->straight()))
+      curved_.emplace(key, std::move(curve));
+  }
+  for (const auto& [key, chain] : mesh.boundary.chains) {
+    const auto [a, b] = key;
+    if (!(0 <= a && a < b && b < n))
+      throw_bad_input("traversing edge " + nodes_text(a, b) +
+                      ": node ids out of order or out of range (nodes: " + std::to_string(n) + ")");
+    if (mesh.boundary.edges.count(key))
+      throw_bad_input("traversing edge " + nodes_text(a, b) + " is also a one-piece boundary edge");
+    auto curve = std::make_shared<const EdgeCurve>(model, chain);
+    check_ends(key, *curve);
+    curved_.emplace(key, std::move(curve));
   }
 
   // Boundary faces and their cells.
@@ -222,8 +296,10 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
   for (std::size_t f = 0; f < mesh.boundary.faces.size(); ++f) {
     const auto& bf = mesh.boundary.faces[f];
     for (int v : bf.nodes)
-      if (v < 0 || v >= n) throw_bad_input("boundary face " + std::to_string(f) + ": node id out of range");
-    if (bf.cells.empty()) throw_bad_input("boundary face " + std::to_string(f) + " has no integration cells");
+      if (v < 0 || v >= n)
+        throw_bad_input("boundary face " + std::to_string(f) + ": node id out of range");
+    if (bf.cells.empty())
+      throw_bad_input("boundary face " + std::to_string(f) + " has no integration cells");
     if (!face_of.emplace(sorted(bf.nodes), int(f)).second)
       throw_bad_input("boundary face " + std::to_string(f) + " repeats another face's nodes");
     std::vector<SurfaceCell> cells;
@@ -278,7 +354,8 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
     } else if (boundary == 1 && !apex_curved) {
       t.kind = TetKind::FaceCone;
       const Vec3 apex = nodes[v[opposite]];
-      for (const auto& cell : face_cells_[t.faces[opposite]]) t.cones.push_back(ConeCell{cell, apex});
+      for (const auto& cell : face_cells_[t.faces[opposite]])
+        t.cones.push_back(ConeCell{cell, apex});
       t.bad = check_cones(t.cones, check, report);
       t.valid = t.bad == 0;
     } else if (misoriented || !options_.vertex_cones || !build_vertex_cone(tet, t, report)) {
@@ -295,7 +372,9 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
     validity_.negative_cells += t.bad;
     validity_.min_ratio = std::min(validity_.min_ratio, report.min_ratio);
     validity_.invalid_tets += t.valid ? 0 : 1;
-    (t.kind == TetKind::Straight ? counts_.straight : t.kind == TetKind::FaceCone ? counts_.face_cone : counts_.split)++;
+    (t.kind == TetKind::Straight   ? counts_.straight
+     : t.kind == TetKind::FaceCone ? counts_.face_cone
+                                   : counts_.split)++;
   }
 }
 
@@ -305,11 +384,16 @@ std::array<Vec3, 4> ElementRules::vertices(int tet) const {
   return {x[v[0]], x[v[1]], x[v[2]], x[v[3]]};
 }
 
-bool ElementRules::curved_edge(int a, int b) const { return curved_.count(surface::edge_key(a, b)) > 0; }
+bool ElementRules::curved_edge(int a, int b) const {
+  return curved_.count(surface::edge_key(a, b)) > 0;
+}
 
-std::optional<Vec3> ElementRules::split_point(int tet) const { return tets_.at(tet).m; }
+std::optional<Vec3> ElementRules::split_point(int tet) const {
+  return tets_.at(tet).m;
+}
 
-void ElementRules::face_cones(int tet, const Tet& t, int i, const Vec3& apex, std::vector<ConeCell>& cones) const {
+void ElementRules::face_cones(int tet, const Tet& t, int i, const Vec3& apex,
+                              std::vector<ConeCell>& cones) const {
   const auto& v = mesh_->tets[tet];
   const auto& x = mesh_->boundary.nodes;
   const int bf = t.faces[i];
@@ -356,7 +440,8 @@ bool ElementRules::build_vertex_cone(int tet, Tet& t, JacobianReport& report) {
   const CellRules& check = rules(options_.validity_order);
   // Vertices opposite a boundary face first: that is the paper's case when it applies.
   std::array<int, 4> order{0, 1, 2, 3};
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return (t.faces[a] >= 0) > (t.faces[b] >= 0); });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return (t.faces[a] >= 0) > (t.faces[b] >= 0); });
   for (int i : order) {
     bool ruled = true;  // every face through v_i is the cone from v_i over its opposite edge
     for (int j = 0; j < 4 && ruled; ++j) {
@@ -418,7 +503,8 @@ void ElementRules::build_split(int tet, Tet& t, JacobianReport& report, bool sea
       }
     for (int i = 0; i < 4; ++i)
       if (t.faces[i] >= 0)
-        for (const auto& cell : face_cells_[t.faces[i]]) curved_points.push_back(cell.map(1.0 / 3, 1.0 / 3).x);
+        for (const auto& cell : face_cells_[t.faces[i]])
+          curved_points.push_back(cell.map(1.0 / 3, 1.0 / 3).x);
     for (const auto& p : curved_points) {
       lo = lo.cwiseMin(p);
       hi = hi.cwiseMax(p);
@@ -452,7 +538,8 @@ void ElementRules::build_split(int tet, Tet& t, JacobianReport& report, bool sea
 const CellRules& ElementRules::rules(int order) const {
   std::lock_guard<std::mutex> lock(cache_->mutex);
   auto it = cache_->rules.find(order);
-  if (it == cache_->rules.end()) it = cache_->rules.emplace(order, std::make_unique<const CellRules>(order)).first;
+  if (it == cache_->rules.end())
+    it = cache_->rules.emplace(order, std::make_unique<const CellRules>(order)).first;
   return *it->second;
 }
 
@@ -460,16 +547,19 @@ VolumeRule ElementRules::compute_element_rule(int tet, int order) const {
   const Tet& t = tets_.at(tet);
   if (!t.valid)
     throw Error(ErrorKind::MeshingFailure,
-                "tet " + std::to_string(tet) + " (" + volume::to_string(t.kind) + "): no valid decomposition, min Jacobian ratio " +
-                    std::to_string(validity_.tets[tet].min_ratio) + "; remesh around it (smaller or better shaped elements)");
+                "tet " + std::to_string(tet) + " (" + volume::to_string(t.kind) +
+                    "): no valid decomposition, min Jacobian ratio " +
+                    std::to_string(validity_.tets[tet].min_ratio) +
+                    "; remesh around it (smaller or better shaped elements)");
   const CellRules& r = rules(order);
   if (t.kind == TetKind::Straight) return straight_tet_rule(vertices(tet), r);
   VolumeRule out;
   for (const auto& c : t.cones) out.append(cone_rule(c, r));
   for (double w : out.weights)
     if (!(w > 0))
-      throw Error(ErrorKind::MeshingFailure, "tet " + std::to_string(tet) + ": a cone has a non-positive weight at order " +
-                                                 std::to_string(order) + " though it passed the validity sampling");
+      throw Error(ErrorKind::MeshingFailure,
+                  "tet " + std::to_string(tet) + ": a cone has a non-positive weight at order " +
+                      std::to_string(order) + " though it passed the validity sampling");
   return out;
 }
 

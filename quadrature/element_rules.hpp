@@ -37,8 +37,8 @@
 // on the wrong side of one of its boundary faces (the face's node order, outward from the
 // domain, is not the tet's outward order): reported with min ratio <= -1, no search.
 //
-// Not yet: an edge curve is one piece (EdgeCurveSpec has no GS-point chain or s_k splits); when
-// it gets them, a blended face must be cut where each s_k split is met (DESIGN §3).
+// Traversing edges (BoundaryMesh::chains) are curved edges too: their EdgeCurve is piecewise, its
+// s_k are among its breaks, so a blended face is cut where each s_k split is met (DESIGN §3).
 //
 // Validity: every 3D cell (cone, or a straight tet: det of its affine map, ratio +-1) is sampled
 // as quad::validity does at validity_order; surface cells by quad::orientation.
@@ -67,24 +67,36 @@
 namespace nefem::quad {
 
 /// The canonical curve of a boundary mesh edge. Holds pointers into the model's geometry.
+/// A traversing edge (EdgeChain) is piecewise: on [s_i, s_{i+1}] (s_0 = 0, s_{k+1} = 1) it is its
+/// sub-edge i at sigma = (s - s_i) / (s_{i+1} - s_i), so C'(s) = C_i'(sigma) / (s_{i+1} - s_i).
 class EdgeCurve final : public SpaceCurve {
  public:
   /// Throws Error(BadInput) on a bad face or edge index, a degenerate CAD edge, or a CubicUV spec
   /// (edge specs carry no control points yet).
   EdgeCurve(const cad::Model& model, const surface::EdgeCurveSpec& spec);
+  /// A traversing edge. Throws Error(BadInput) as above, or when the s_i are not increasing in
+  /// (0,1) or do not match the pieces.
+  EdgeCurve(const cad::Model& model, const surface::EdgeChain& chain);
   cad::CurvePoint eval(double s) const override;
-  /// A straight segment with an affine parametrisation (see the header comment).
+  /// A straight segment with an affine parametrisation (see the header comment); a chain never is.
   bool straight() const;
-  const surface::EdgeCurveSpec& spec() const { return spec_; }
-  /// Values of s in (0,1), sorted, where C is not smooth: the CAD curve's knots (CadEdge), or
-  /// where the (u,v) segment crosses a knot line of its face (StraightUV).
+  /// Values of s in (0,1), sorted, where C is not smooth: the s_i of a chain, the CAD curve's
+  /// knots (CadEdge), or where a (u,v) segment crosses a knot line of its face (StraightUV).
   const std::vector<double>& breaks() const { return breaks_; }
+  int num_pieces() const { return static_cast<int>(pieces_.size()); }
 
  private:
-  surface::EdgeCurveSpec spec_;
+  struct Piece {
+    double s0 = 0, s1 = 1;
+    surface::SideKind kind = surface::SideKind::StraightUV;
+    Vec2 uv0{0, 0}, uv1{0, 0};
+    double t0 = 0, t1 = 0;
+    const cad::FaceGeometry* face = nullptr;
+    const cad::CurveGeometry* curve = nullptr;
+  };
+  void add_piece(const cad::Model& model, surface::SideKind kind, int face, int edge, Piece p);
+  std::vector<Piece> pieces_;
   std::vector<double> breaks_;
-  const cad::FaceGeometry* face_ = nullptr;
-  const cad::CurveGeometry* curve_ = nullptr;
 };
 
 /// The surface cell of a cell spec: CadEdge sides follow uses[use].pcurve over [t0, t1], CubicUV
@@ -93,11 +105,11 @@ SurfaceCell make_cell(const cad::Model& model, const surface::CellSpec& spec,
                       double tol = SurfaceCell::kDefaultTol);
 
 struct ElementRulesOptions {
-  int validity_order = 8;                 ///< sampling order of the validity checks
-  bool vertex_cones = true;               ///< try cones from a vertex before a Split
-  bool detect_straight_edges = true;      ///< straight boundary edges do not count as curved
-  double accept_ratio = 0.1;              ///< centroid accepted as split point above this ratio
-  double endpoint_tol = 1e-7;             ///< edge curve ends vs nodes, relative to the model size
+  int validity_order = 8;             ///< sampling order of the validity checks
+  bool vertex_cones = true;           ///< try cones from a vertex before a Split
+  bool detect_straight_edges = true;  ///< straight boundary edges do not count as curved
+  double accept_ratio = 0.1;          ///< centroid accepted as split point above this ratio
+  double endpoint_tol = 1e-7;         ///< edge curve ends vs nodes, relative to the model size
 };
 
 struct ElementValidity {
@@ -105,12 +117,14 @@ struct ElementValidity {
   int cells = 0;                     ///< 3D cells checked (a straight tet counts as one)
   int negative_cells = 0;            ///< 3D cells with a sample j <= 0
   int invalid_tets = 0;
-  double min_ratio = 1;              ///< over all 3D cells
-  int surface_cells = 0;             ///< boundary cells, after the cuts at knot lines
-  int negative_surface_cells = 0;    ///< boundary cells not positively oriented in (u,v)
-  BreakStats breaks;                 ///< cells cut at knot lines (quadrature/breaks.hpp)
+  double min_ratio = 1;            ///< over all 3D cells
+  int surface_cells = 0;           ///< boundary cells, after the cuts at knot lines
+  int negative_surface_cells = 0;  ///< boundary cells not positively oriented in (u,v)
+  BreakStats breaks;               ///< cells cut at knot lines (quadrature/breaks.hpp)
   double min_surface_ratio = 1;
-  bool valid() const { return negative_cells == 0 && invalid_tets == 0 && negative_surface_cells == 0; }
+  bool valid() const {
+    return negative_cells == 0 && invalid_tets == 0 && negative_surface_cells == 0;
+  }
 };
 
 struct TetKindCounts {
@@ -119,7 +133,8 @@ struct TetKindCounts {
 
 class ElementRules {
  public:
-  ElementRules(const cad::Model& model, const volume::VolumeMesh& mesh, const ElementRulesOptions& options = {});
+  ElementRules(const cad::Model& model, const volume::VolumeMesh& mesh,
+               const ElementRulesOptions& options = {});
   ~ElementRules();
   ElementRules(ElementRules&&) noexcept;
   ElementRules& operator=(ElementRules&&) noexcept;
@@ -165,7 +180,8 @@ class ElementRules {
   std::array<Vec3, 4> vertices(int tet) const;
   std::vector<ConeCell> split_cones(int tet, const Tet& t, const Vec3& m) const;
   /// Appends the cones from `apex` over the tet's local face i (its cells, blend or flat).
-  void face_cones(int tet, const Tet& t, int i, const Vec3& apex, std::vector<ConeCell>& cones) const;
+  void face_cones(int tet, const Tet& t, int i, const Vec3& apex,
+                  std::vector<ConeCell>& cones) const;
   /// Cones from one vertex over its opposite face, when every face through that vertex is ruled
   /// from it (no curved edge at the vertex; boundary faces through it planar). True if valid.
   bool build_vertex_cone(int tet, Tet& t, JacobianReport& report);

@@ -1,0 +1,100 @@
+// nefem — the NEFEM volume mesh (DESIGN.md §2, the paper's §4): a layer of tetrahedra grown from
+// the traversing boundary triangles, the rest of the domain meshed by TetGen, stitched by
+// renumbering.
+//
+// Traversing triangle: a boundary face whose cells lie on more than one CAD face, or one of
+// whose edges is a traversing edge (BoundaryMesh::chains).
+//
+// With grow_curved, triangles with a cell on a curved face grow too: the interior mesher then never
+// joins two curved boundary faces in one sliver, and every curved face's tet has a top that sees
+// it.
+//
+// Edge loop (paper §4.2). Two traversing (or, with grow_curved, curved) triangles T1 = (a,b,c), T2
+// = (b,a,d) sharing an edge, with the straight dihedral angle theta inside the domain below
+// close_angle (2 pi / 3), are closed by the one tet {a,b,c,d} (sharpest angle first; a triangle is
+// closed once). Every other traversing triangle T grows one tet (T, p_T) with its top node
+//   p_T = c_T - d * m_T,  c_T the centroid, d = height * h(c_T),
+// m_T the unit mean of the exact outward normals at T's cell centroids weighted by cell area
+// (surface-based averaging over the integration cells). The top must see T's curved face (the
+// visibility of §4.3): the caller's place_apex moves p_T into the intersection of the cells'
+// tangent half-spaces (a rim triangle over a thin edge needs its top beyond both faces), and
+// apex_quality(face, p) (the smallest Jacobian ratio of the cones from p over the face's cells,
+// from quadrature/) must then be >= min_apex_quality. d is halved (at most shrink_steps times)
+// until it is, then the straight normal is tried instead of m_T.
+// A triangle whose top cannot be placed is left to TetGen and reported (unplaced).
+// Tops of grown tets on neighbouring triangles closer than merge_below h(x) are merged into one
+// shared top when it still sees each face (as the paper's top nodes serve both triangles of an
+// edge): the tets then share the side face over the edge, and no sliver is left between them.
+//
+// Second loop (the paper's Figure 8c): over each edge (a, b) between two grown tets with tops
+// p1 != p2, the gap tet {a, b, p1, p2} is added, so the interior mesher never sees the curved
+// (traversing) edge: only the layer's tets carry it.
+//
+// Self-intersection. The PLC (the non-layer boundary triangles, the exterior faces of the layer
+// tets and of the closing tets) is checked exactly (plc_check.hpp). A layer tet in an
+// intersecting pair has its height halved, then is removed (its triangle goes back to the PLC),
+// a closing tet is removed at once; at most max_repairs rounds, then Error(MeshingFailure)
+// naming the triangles and their CAD faces.
+//
+// Interior: TetGen (tetgen_adapter.hpp) with sizes h at the PLC nodes. The result's nodes are
+// the boundary nodes (same ids, same classes), then the top nodes, then TetGen's interior
+// nodes (class Volume). Tets are positively oriented.
+#pragma once
+
+#include <functional>
+#include <numbers>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "mesh/cad/model.hpp"
+#include "mesh/surface/boundary_mesh.hpp"
+#include "mesh/surface/spacing.hpp"
+#include "mesh/volume/tetgen_adapter.hpp"
+#include "mesh/volume/volume_mesh.hpp"
+
+namespace nefem::volume {
+
+struct LayerOptions {
+  bool grow = true;                               ///< false: TetGen on the NEFEM surface alone
+  bool grow_curved = false;                       ///< also grow on triangles with a curved cell
+  std::vector<int> also_grow;                     ///< further boundary faces to grow on
+  double height = 0.5;                            ///< d = height * h(c_T)
+  double close_angle = 2 * std::numbers::pi / 3;  ///< close two triangles below this angle
+  int shrink_steps = 3;                           ///< halvings of d per direction
+  double min_apex_quality = 0.05;                 ///< bound on apex_quality
+  int max_repairs = 6;                            ///< self-intersection repair rounds
+  /// Smallest Jacobian ratio of the cones from p over boundary face f's cells (> 0: valid).
+  /// Empty: every top is accepted.
+  std::function<double(int face, const Vec3& p)> apex_quality;
+  /// A top near p that sees face f's cells with a margin (a length), or nothing (quadrature's
+  /// visible_apex). Empty: p itself.
+  std::function<std::optional<Vec3>(int face, const Vec3& p, double margin)> place_apex;
+  double margin = 0.05;      ///< of the placement, times d
+  double merge_below = 0.6;  ///< merge neighbouring tops closer than this h
+};
+
+struct NefemVolumeReport {
+  int traversing = 0;                 ///< traversing boundary triangles
+  int layer_tets = 0;                 ///< grown tets plus closing tets
+  int closing_tets = 0;               ///< tets closing two triangles at a sharp edge
+  int gap_tets = 0;                   ///< tets closing the gap between two grown tets over an edge
+  int unplaced = 0;                   ///< traversing triangles left to TetGen
+  int repairs = 0;                    ///< layer tets shrunk or removed for self-intersection
+  int merged_tops = 0;                ///< grown tets that share a neighbour's top
+  int interior_tets = 0;              ///< TetGen's
+  int interior_nodes = 0;             ///< TetGen's new nodes
+  int regions = 0, kept_regions = 0;  ///< regions TetGen found, and those inside the domain
+  double layer_seconds = 0, interior_seconds = 0;
+  std::vector<int> layer;  ///< ids of the layer tets in the result
+};
+
+/// Throws Error(MeshingFailure) when the PLC cannot be made valid or TetGen fails.
+VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& surface,
+                        const surface::Spacing& h, const LayerOptions& layer = {},
+                        const TetgenOptions& tetgen = {}, NefemVolumeReport* report = nullptr);
+
+/// Whether boundary face f of `surface` is traversing (see above).
+bool traversing(const surface::BoundaryMesh& surface, int f);
+
+}  // namespace nefem::volume

@@ -1,0 +1,57 @@
+#include "mesh/volume/plc_check.hpp"
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_mesh_processing/self_intersections.h>
+#include <CGAL/Surface_mesh.h>
+
+#include <iterator>
+#include <map>
+
+namespace nefem::volume {
+
+PlcReport check_plc(const std::vector<Vec3>& nodes,
+                    const std::vector<std::array<int, 3>>& triangles, std::size_t limit) {
+  using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+  using Mesh = CGAL::Surface_mesh<Kernel::Point_3>;
+  PlcReport r;
+  // Every edge in exactly two triangles, once in each direction.
+  std::map<std::pair<int, int>, int> directed;  // directed edge -> a triangle using it
+  for (std::size_t f = 0; f < triangles.size(); ++f)
+    for (int k = 0; k < 3; ++k)
+      if (!directed.emplace(std::pair{triangles[f][k], triangles[f][(k + 1) % 3]}, int(f)).second &&
+          r.problem.empty()) {
+        r.problem = "triangle " + std::to_string(f) + ": its edge (" +
+                    std::to_string(triangles[f][k]) + ", " +
+                    std::to_string(triangles[f][(k + 1) % 3]) +
+                    ") is used twice in the same direction";
+        r.bad_triangle = int(f);
+      }
+  for (const auto& [e, f] : directed)
+    if (!directed.count({e.second, e.first}) && r.problem.empty()) {
+      r.problem = "edge (" + std::to_string(e.first) + ", " + std::to_string(e.second) +
+                  ") bounds one triangle only";
+      r.bad_triangle = f;
+    }
+  Mesh mesh;
+  std::vector<Mesh::Vertex_index> v;
+  v.reserve(nodes.size());
+  for (const auto& x : nodes) v.push_back(mesh.add_vertex(Kernel::Point_3(x.x(), x.y(), x.z())));
+  for (std::size_t f = 0; f < triangles.size() && r.problem.empty(); ++f)
+    if (mesh.add_face(v[triangles[f][0]], v[triangles[f][1]], v[triangles[f][2]]) ==
+        Mesh::null_face())
+      r.problem = "triangle " + std::to_string(f) + " makes the surface non-manifold at a vertex",
+      r.bad_triangle = int(f);
+  if (!r.problem.empty()) {
+    r.manifold = false;
+    return r;
+  }
+  std::vector<std::pair<Mesh::Face_index, Mesh::Face_index>> pairs;
+  CGAL::Polygon_mesh_processing::self_intersections(mesh, std::back_inserter(pairs));
+  for (const auto& [a, b] : pairs) {
+    if (r.intersections.size() >= limit) break;
+    r.intersections.emplace_back(static_cast<int>(a.idx()), static_cast<int>(b.idx()));
+  }
+  return r;
+}
+
+}  // namespace nefem::volume

@@ -1,0 +1,55 @@
+// nefem — the TetGen adapter (the only file that includes tetgen.h): a closed, straight,
+// piecewise linear complex of triangles -> a tetrahedral mesh of the region it bounds, with the
+// input triangles kept as faces (TetGen -pY: no Steiner point on the boundary, so the first
+// nodes of the result are the input nodes, in order, and stitching is renumbering).
+//
+// Which side is meshed. The triangles are oriented with their normal (b-a) x (c-a) pointing out
+// of the domain. TetGen meshes every region the facets enclose (-A numbers them); a region is
+// kept when the tets on its boundary faces lie on the inner side of those faces (majority of the
+// faces, an exact orientation test each), so a flow domain needs no hole point inside the body.
+//
+// Sizes. sizes[i] > 0 is the wanted edge length at node i (TetGen -m, interpolated inside);
+// -q bounds the radius-edge ratio and the smallest dihedral angle of the new tets.
+//
+// Errors. The PLC is checked exactly first (plc_check.hpp: closed, manifold, no intersecting
+// facets), since TetGen 1.5 can crash on its own failure path. TetGen's int codes become
+// Error(MeshingFailure) naming the cause and the remedy (3: self-intersecting facets, 4: a feature
+// below TetGen's tolerance, 5: two facets too close, 1: out of memory, 2 and others: an internal
+// error). TetGen's own messages, which it prints on stdout, are sent to stderr while it runs
+// (stdout is kept for --json). Not thread-safe: the adapter redirects the process's stdout while
+// TetGen runs.
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "core/vec.hpp"
+
+namespace nefem::volume {
+
+struct Plc {
+  std::vector<Vec3> nodes;
+  std::vector<std::array<int, 3>> triangles;  ///< oriented out of the domain
+  std::vector<double> sizes;                  ///< wanted edge length per node (empty: none)
+};
+
+struct TetgenOptions {
+  double radius_edge = 1.6;  ///< -q: max radius-edge ratio of new tets (TetGen's default 2.0)
+  double min_dihedral = 12;  ///< -q: min dihedral angle of new tets, degrees
+  long max_steiner = -1;     ///< -S: cap on inserted interior points (-1: none)
+  double epsilon = 1e-10;    ///< -T: coplanarity tolerance, relative
+};
+
+struct TetgenResult {
+  std::vector<Vec3> nodes;               ///< the input nodes first, then TetGen's interior nodes
+  std::vector<std::array<int, 4>> tets;  ///< positively oriented
+  int regions = 0;                       ///< regions TetGen found
+  int kept_regions = 0;                  ///< regions inside the domain
+  double seconds = 0;
+};
+
+/// Throws Error(BadInput) on a malformed PLC (indices, sizes) and Error(MeshingFailure) when
+/// TetGen fails or changes the boundary.
+TetgenResult tetgen_mesh(const Plc& plc, const TetgenOptions& options = {});
+
+}  // namespace nefem::volume

@@ -1,0 +1,130 @@
+#include "quadrature/nefem_mesh.hpp"
+
+#include "quadrature/refine.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <map>
+#include <set>
+
+namespace nefem::quad {
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+}  // namespace
+
+double apex_quality(const std::vector<SurfaceCell>& cells, const Vec3& p, const CellRules& rules) {
+  double worst = cells.empty() ? -1.0 : 1.0;
+  for (const auto& c : cells) worst = std::min(worst, validity(ConeCell{c, p}, rules).min_ratio);
+  return worst;
+}
+
+std::optional<Vec3> visible_apex(const std::vector<SurfaceCell>& cells, const Vec3& preferred,
+                                 double margin, const CellRules& rules, int sweeps) {
+  std::vector<Vec3> n;
+  std::vector<double> bound;  // n . a <= bound
+  for (const auto& c : cells) {
+    const ConeCell cone{c, preferred};
+    for (const auto& q : validity_points(cone, rules)) {
+      const ConeBasePoint b = cone.base_point(q[0], q[1]);
+      const Vec3 nk = b.dxi.cross(b.deta);
+      if (!(nk.norm() > 0)) continue;
+      n.push_back(nk);
+      bound.push_back(nk.dot(b.x) - margin * nk.norm());
+    }
+  }
+  Vec3 a = preferred;
+  for (int sweep = 0; sweep < sweeps; ++sweep) {
+    bool moved = false;
+    for (std::size_t k = 0; k < n.size(); ++k) {
+      const double excess = n[k].dot(a) - bound[k];
+      if (excess > 0) {
+        a -= (excess / n[k].squaredNorm()) * n[k];
+        moved = true;
+      }
+    }
+    if (!moved) break;
+  }
+  if (!(apex_quality(cells, a, rules) > 0)) return std::nullopt;
+  return a;
+}
+
+NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
+                     const NefemMeshOptions& options) {
+  NefemMesh out;
+  const CellRules check(options.check_order);
+  surface::RemeshOptions ropt = options.remesh;
+  if (!ropt.cell_check)
+    ropt.cell_check = [&](const surface::CellSpec& c) {
+      return orientation(make_cell(model, c), check).negative_points == 0;
+    };
+  for (int pass = 0;; ++pass) {
+    auto t = std::chrono::steady_clock::now();
+    const surface::RawSurface raw = surface::gmsh_mesh_raw(model, h, options.gmsh);
+    std::vector<std::array<int, 3>> tris;
+    for (const auto& tr : raw.triangles) tris.push_back(tr.v);
+    out.fem_surface = volume::normalized_edge_lengths(raw.nodes, tris, h);
+    out.fem_triangles = static_cast<int>(tris.size());
+    out.surface_seconds = seconds_since(t);
+    t = std::chrono::steady_clock::now();
+    surface::BoundaryMesh surface = surface::remesh(model, raw, h, ropt, &out.remesh);
+    out.remesh_seconds = seconds_since(t);
+
+    // The layer's apex test on each face's cells (cut at knot lines as the rules cut them).
+    std::vector<std::vector<SurfaceCell>> cells(surface.faces.size());
+    CellSplitter splitter(check);
+    volume::LayerOptions lopt = options.layer;
+    const auto cells_of = [&](int f) -> const std::vector<SurfaceCell>& {
+      if (cells[f].empty())
+        for (const auto& c : surface.faces[f].cells) splitter.split(make_cell(model, c), cells[f]);
+      return cells[f];
+    };
+    if (!lopt.apex_quality)
+      lopt.apex_quality = [&](int f, const Vec3& p) { return apex_quality(cells_of(f), p, check); };
+    if (!lopt.place_apex)
+      lopt.place_apex = [&](int f, const Vec3& p, double margin) {
+        return visible_apex(cells_of(f), p, margin, check);
+      };
+    std::set<int> extra;
+    for (int round = 0;; ++round) {
+      out.rules.reset();  // it points into the mesh it replaces
+      out.mesh = std::make_unique<volume::VolumeMesh>(
+          volume::nefem_volume(model, surface, h, lopt, options.tetgen, &out.volume));
+      t = std::chrono::steady_clock::now();
+      out.rules = std::make_unique<ElementRules>(model, *out.mesh);
+      out.rules_seconds = seconds_since(t);
+      if (out.rules->validity().invalid_tets == 0 || round >= options.local_rounds) break;
+      // Grow the layer over the boundary faces that share an edge with an invalid tet.
+      const std::size_t before = extra.size();
+      std::map<std::pair<int, int>, std::vector<int>> faces_at;
+      for (std::size_t f = 0; f < surface.faces.size(); ++f)
+        for (int k = 0; k < 3; ++k)
+          faces_at[surface::edge_key(surface.faces[f].nodes[k],
+                                     surface.faces[f].nodes[(k + 1) % 3])]
+              .push_back(int(f));
+      for (int tet = 0; tet < out.rules->num_tets(); ++tet) {
+        if (out.rules->valid(tet)) continue;
+        const auto& v = out.mesh->tets[tet];
+        for (int i = 0; i < 4; ++i)
+          for (int k = i + 1; k < 4; ++k) {
+            const auto it = faces_at.find(surface::edge_key(v[i], v[k]));
+            if (it != faces_at.end()) extra.insert(it->second.begin(), it->second.end());
+          }
+      }
+      if (extra.size() == before) break;
+      lopt.also_grow.assign(extra.begin(), extra.end());
+      ++out.local_rounds;
+    }
+    out.passes = pass;
+    if (out.rules->validity().invalid_tets == 0 || pass >= options.max_passes) return out;
+    const std::vector<surface::PointSource> sources =
+        sources_at_invalid_tets(*out.mesh, *out.rules, h);
+    for (const auto& s : sources) h.add(s);
+    out.refined_tets += static_cast<int>(sources.size());
+  }
+}
+
+}  // namespace nefem::quad

@@ -1,0 +1,64 @@
+// nefem — the NEFEM mesh end to end (DESIGN.md §2): the standard surface mesh (Gmsh), the NEFEM
+// remesher (traversing elements), the grown layer and TetGen's interior (mesh/volume), and the
+// element rules with their validity (quadrature).
+//
+// The remesher's new cells must pass the dense orientation test of their surface map, and the
+// layer's top nodes must see their face: apex_quality is the smallest validity ratio of the
+// cones from the top over the face's cells.
+// Where a tet has no valid cone decomposition, the layer is first grown over the boundary faces
+// that share an edge with it (at most local_rounds times: the surface is kept, only the layer
+// and the interior are made again). If tets are still invalid, the spacing is halved around them (a
+// point source at its centroid, radius its longest edge, ratio 2) and everything is meshed again,
+// at most max_passes times; the last attempt is returned either way (check rules->validity()).
+#pragma once
+
+#include <memory>
+#include <optional>
+
+#include "mesh/cad/model.hpp"
+#include "mesh/surface/remesh.hpp"
+#include "mesh/surface/standard_mesh.hpp"
+#include "mesh/volume/metrics.hpp"
+#include "mesh/volume/nefem_volume.hpp"
+#include "quadrature/element_rules.hpp"
+
+namespace nefem::quad {
+
+struct NefemMeshOptions {
+  surface::GmshOptions gmsh{.dim = 2};
+  surface::RemeshOptions remesh;
+  volume::LayerOptions layer;
+  volume::TetgenOptions tetgen;
+  int local_rounds = 3;  ///< rounds that grow the layer over the faces at invalid tets, per pass
+  int max_passes = 3;
+  int check_order = 8;  ///< sampling order of the cell and apex checks
+};
+
+struct NefemMesh {
+  std::unique_ptr<volume::VolumeMesh> mesh;  ///< a stable address: `rules` points into it
+  std::unique_ptr<ElementRules> rules;
+  volume::EdgeLengthStats fem_surface;  ///< Gmsh's standard surface mesh, last pass
+  int fem_triangles = 0;
+  surface::RemeshReport remesh;
+  volume::NefemVolumeReport volume;
+  int refined_tets = 0;  ///< point sources added over all passes
+  int passes = 0;        ///< meshings after the first
+  int local_rounds = 0;  ///< layer regrowths, over all passes
+  double surface_seconds = 0, remesh_seconds = 0, rules_seconds = 0;  ///< last pass
+};
+
+/// Throws what the stages throw (Error(MeshingFailure) from the layer or TetGen, ...).
+NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
+                     const NefemMeshOptions& options = {});
+
+/// Smallest validity ratio of the cones from p over cells (at `order`); -1 when there are none.
+double apex_quality(const std::vector<SurfaceCell>& cells, const Vec3& p, const CellRules& rules);
+
+/// A point that sees every cell: the cone from it has j = (F_xi x F_eta) . (F - a) > 0 at the
+/// validity samples, each half-space n_k . a <= n_k . F_k - margin |n_k| (n_k = F_xi x F_eta),
+/// reached from `preferred` by cyclic projections onto the violated half-spaces (at most
+/// `sweeps` sweeps). Returns the point when every cone is valid, else nothing.
+std::optional<Vec3> visible_apex(const std::vector<SurfaceCell>& cells, const Vec3& preferred,
+                                 double margin, const CellRules& rules, int sweeps = 100);
+
+}  // namespace nefem::quad

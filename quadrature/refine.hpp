@@ -1,0 +1,20 @@
+// nefem — local refinement of the spacing where a tet has no valid cone decomposition.
+//
+// One point source per invalid tet: centred at its vertex centroid c, size h(c)/2, radius its
+// longest edge, ratio 2. The size is read from h as it is before the sources are added, so a
+// pass halves h at most once locally.
+#pragma once
+
+#include <vector>
+
+#include "mesh/surface/spacing.hpp"
+#include "mesh/volume/volume_mesh.hpp"
+#include "quadrature/element_rules.hpp"
+
+namespace nefem::quad {
+
+std::vector<surface::PointSource> sources_at_invalid_tets(const volume::VolumeMesh& mesh,
+                                                          const ElementRules& rules,
+                                                          const surface::Spacing& h);
+
+}  // namespace nefem::quad
