@@ -1,19 +1,51 @@
 #include "quadrature/curved_mesh.hpp"
 
 #include <algorithm>
+#include <set>
+#include <utility>
 
 namespace nefem::quad {
 
+int split_invalid_tets(const cad::Model& model, volume::VolumeMesh& mesh,
+                       std::unique_ptr<ElementRules>& rules, int rounds) {
+  int split = 0;
+  for (int round = 0; round < rounds && rules->validity().invalid_tets > 0; ++round) {
+    const auto& x = mesh.boundary.nodes;
+    std::set<std::pair<int, int>> edges;  // sorted: the splits do not depend on the tet order
+    for (int t = 0; t < rules->num_tets(); ++t) {
+      if (rules->valid(t)) continue;
+      const auto& v = mesh.tets[t];
+      std::pair<int, int> best{-1, -1};
+      double longest = 0;
+      for (int i = 0; i < 4; ++i)
+        for (int k = i + 1; k < 4; ++k) {
+          const double l = (x[v[i]] - x[v[k]]).norm();
+          if (l > longest && !volume::is_boundary_edge(mesh, v[i], v[k]))
+            longest = l, best = surface::edge_key(v[i], v[k]);
+        }
+      if (best.first >= 0) edges.insert(best);
+    }
+    if (edges.empty()) break;
+    rules.reset();  // it points into the mesh being changed
+    for (const auto& [a, b] : edges) split += volume::split_interior_edge(mesh, a, b) >= 0 ? 1 : 0;
+    rules = std::make_unique<ElementRules>(model, mesh);
+  }
+  return split;
+}
+
 CurvedStandardMesh curved_standard_mesh(const cad::Model& model, surface::Spacing& h,
-                                        const surface::GmshOptions& options, int max_passes) {
+                                        const surface::GmshOptions& options, int max_passes,
+                                        int split_rounds) {
   CurvedStandardMesh out;
   for (int pass = 0;; ++pass) {
     surface::StandardMesh sm = surface::gmsh_mesh(model, h, options);
     out.gmsh_seconds = sm.seconds;
     out.rules.reset();  // it points into the mesh it replaces
-    out.mesh = std::make_unique<volume::VolumeMesh>(volume::VolumeMesh{std::move(sm.boundary), std::move(sm.tets)});
+    out.mesh = std::make_unique<volume::VolumeMesh>(
+        volume::VolumeMesh{std::move(sm.boundary), std::move(sm.tets)});
     out.rules = std::make_unique<ElementRules>(model, *out.mesh);
     out.passes = pass;
+    out.split_edges = split_invalid_tets(model, *out.mesh, out.rules, split_rounds);
     if (out.rules->validity().invalid_tets == 0 || pass >= max_passes) return out;
     const auto& x = out.mesh->boundary.nodes;
     std::vector<surface::PointSource> sources;
