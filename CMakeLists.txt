@@ -8,6 +8,12 @@ endif()
 find_package(deal.II 9.4 REQUIRED HINTS /usr/share/cmake/deal.II)
 deal_ii_initialize_cached_variables()
 project(nefem VERSION 0.1.0 LANGUAGES CXX)
+# deal_ii_initialize_cached_variables also caches CMAKE_CXX_FLAGS_RELEASE as "" (deal.II adds its
+# own flags only to the targets of deal_ii_setup_target), which left every other target of a
+# fresh Release build at -O0: 6-70x slower (bench/bench_quadrature.cpp). Restore CMake's default.
+if(CMAKE_BUILD_TYPE STREQUAL "Release" AND NOT CMAKE_CXX_FLAGS_RELEASE)
+  set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG" CACHE STRING "Flags used by the compiler during release builds." FORCE)
+endif()
 
 # C++20 for the library and the tool; the deal.II bridge (added later) compiles as C++17.
 set(CMAKE_CXX_STANDARD 20)

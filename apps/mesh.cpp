@@ -218,9 +218,13 @@ int run_mesh(const MeshOptions& o) {
   if (cm.passes > 0)
     progress.say("surface", "meshed " + std::to_string(cm.passes) + " more times, refined around " +
                                 std::to_string(cm.refined_tets) + " tets with no valid cone split");
+  if (cm.split_edges > 0)
+    progress.say("surface", "split " + std::to_string(cm.split_edges) +
+                                " interior edges of tets with no valid cone split");
   const volume::VolumeMesh& vm = *cm.mesh;
   const int refinements = cm.refined_tets;
   j["refined_tets"] = refinements;
+  j["split_edges"] = cm.split_edges;
   timings["surface"] = progress.lap();
   const auto tris = triangles(vm.boundary);
   const auto fem = volume::normalized_edge_lengths(vm.boundary.nodes, tris, *h);

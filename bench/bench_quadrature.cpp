@@ -1,7 +1,8 @@
 // nefem — benchmark of quadrature rule construction, in quadrature points per second, against the
 // raw rate of the CAD surface evaluation (S, S_u, S_v) it rests on, measured in the same run.
 //
-// For each model (meshed once per process: Gmsh standard mesh -> VolumeMesh -> ElementRules):
+// For each model (meshed once per process: quad::curved_standard_mesh without remeshing, i.e. the
+// Gmsh standard mesh with the interior edges of its invalid tets split -> ElementRules):
 //   BM_RawSurfaceEval/<model>/q:Q      FaceGeometry::eval (batched, per run of points on one
 //                                      face) at exactly the (u,v) of the boundary cells'
 //                                      quadrature points at order Q; items = evaluations.
@@ -24,6 +25,7 @@
 #include "mesh/cad/model.hpp"
 #include "mesh/surface/standard_mesh.hpp"
 #include "mesh/volume/volume_mesh.hpp"
+#include "quadrature/curved_mesh.hpp"
 #include "quadrature/element_rules.hpp"
 
 using namespace nefem;
@@ -57,15 +59,17 @@ const std::vector<ModelSpec>& specs() {
 /// One meshed model with its element rules, built on first use and kept for the process.
 struct Case {
   cad::Model model;
-  volume::VolumeMesh mesh;
+  std::unique_ptr<volume::VolumeMesh> mesh;
   std::unique_ptr<quad::ElementRules> rules;
   std::vector<int> curved, straight;  // valid tets by kind
   int cells = 0, invalid = 0;
 
   explicit Case(const ModelSpec& s) : model(cad::load_model(s.spec)) {
-    const surface::StandardMesh sm = surface::gmsh_mesh(model, surface::Spacing(s.size));
-    mesh = volume::VolumeMesh{sm.boundary, sm.tets};
-    rules = std::make_unique<quad::ElementRules>(model, mesh);
+    // As `nefem mesh` makes it, but with no remeshing: invalid tets get their interior edges split.
+    surface::Spacing h(s.size);
+    quad::CurvedStandardMesh cm = quad::curved_standard_mesh(model, h, {}, 0);
+    mesh = std::move(cm.mesh);
+    rules = std::move(cm.rules);
     for (int t = 0; t < rules->num_tets(); ++t) {
       if (!rules->valid(t)) {
         ++invalid;
@@ -94,7 +98,8 @@ void mesh_counters(benchmark::State& state, const Case& c) {
 void rate_counters(benchmark::State& state, double per_iteration) {
   state.SetItemsProcessed(int64_t(per_iteration) * state.iterations());
   state.counters["points"] = per_iteration;
-  state.counters["points_per_second"] = benchmark::Counter(per_iteration, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["points_per_second"] =
+      benchmark::Counter(per_iteration, benchmark::Counter::kIsIterationInvariantRate);
 }
 
 /// The (u,v) at which the boundary face rules of order q evaluate their surfaces, in the order
@@ -148,7 +153,8 @@ void BM_FaceRules(benchmark::State& state, std::size_t model) {
     for (int f = 0; f < c.rules->num_boundary_faces(); ++f) {
       // boundary_face_rule without its cache.
       quad::FaceRule rule;
-      for (const quad::SurfaceCell& cell : c.rules->face_cells(f)) quad::append_surface_rule(cell, r, rule);
+      for (const quad::SurfaceCell& cell : c.rules->face_cells(f))
+        quad::append_surface_rule(cell, r, rule);
       points += rule.size();
       benchmark::DoNotOptimize(rule.points.data());
     }
@@ -178,16 +184,19 @@ void BM_ElementRules(benchmark::State& state, std::size_t model, bool curved) {
 void register_all() {
   for (std::size_t m = 0; m < specs().size(); ++m) {
     const std::string key = specs()[m].key;
-    auto* raw = benchmark::RegisterBenchmark(("BM_RawSurfaceEval/" + key).c_str(), BM_RawSurfaceEval, m);
+    auto* raw =
+        benchmark::RegisterBenchmark(("BM_RawSurfaceEval/" + key).c_str(), BM_RawSurfaceEval, m);
     auto* face = benchmark::RegisterBenchmark(("BM_FaceRules/" + key).c_str(), BM_FaceRules, m);
     for (auto* b : {raw, face})
       for (int q : kFaceOrders) b->Arg(q);
-    auto* curved = benchmark::RegisterBenchmark(("BM_ElementRules/" + key + "/curved").c_str(), BM_ElementRules, m, true);
-    auto* straight =
-        benchmark::RegisterBenchmark(("BM_ElementRules/" + key + "/straight").c_str(), BM_ElementRules, m, false);
+    auto* curved = benchmark::RegisterBenchmark(("BM_ElementRules/" + key + "/curved").c_str(),
+                                                BM_ElementRules, m, true);
+    auto* straight = benchmark::RegisterBenchmark(("BM_ElementRules/" + key + "/straight").c_str(),
+                                                  BM_ElementRules, m, false);
     for (auto* b : {curved, straight})
       for (int q : kElementOrders) b->Arg(q);
-    for (auto* b : {raw, face, curved, straight}) b->ArgName("q")->MinTime(kMinTime)->Unit(benchmark::kMillisecond);
+    for (auto* b : {raw, face, curved, straight})
+      b->ArgName("q")->MinTime(kMinTime)->Unit(benchmark::kMillisecond);
   }
 }
 
