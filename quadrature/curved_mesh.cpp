@@ -26,9 +26,11 @@ int split_invalid_tets(const cad::Model& model, volume::VolumeMesh& mesh,
       if (best.first >= 0) edges.insert(best);
     }
     if (edges.empty()) break;
+    const int invalid = rules->validity().invalid_tets;
     rules.reset();  // it points into the mesh being changed
     for (const auto& [a, b] : edges) split += volume::split_interior_edge(mesh, a, b) >= 0 ? 1 : 0;
     rules = std::make_unique<ElementRules>(model, mesh);
+    if (rules->validity().invalid_tets >= invalid) break;  // splitting does not help these tets
   }
   return split;
 }

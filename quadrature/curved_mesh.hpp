@@ -33,8 +33,9 @@ struct CurvedStandardMesh {
   double gmsh_seconds = 0;  ///< Gmsh's time in the last meshing
 };
 
-/// Split rounds until every tet is valid (or no invalid tet has an interior edge left); returns
-/// the number of edges split. `rules` is rebuilt on `mesh` after each round.
+/// Split rounds until every tet is valid, no invalid tet has an interior edge left, or a round
+/// leaves as many invalid tets as before; returns the number of edges split. `rules` is rebuilt
+/// on `mesh` after each round.
 int split_invalid_tets(const cad::Model& model, volume::VolumeMesh& mesh,
                        std::unique_ptr<ElementRules>& rules, int rounds);
 
