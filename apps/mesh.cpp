@@ -274,6 +274,8 @@ int run_mesh(const MeshOptions& o) {
     mesh = nm.mesh.get();
     rules_ptr = nm.rules.get();
     j["refined_tets"] = nm.refined_tets;
+    j["split_edges"] = nm.split_edges;
+    j["layer_regrowths"] = nm.local_rounds;
     j["fem_surface"] = {{"triangles", nm.fem_triangles},
                         {"min_normalized_edge", nm.fem_surface.min},
                         {"max_normalized_edge", nm.fem_surface.max}};
@@ -309,9 +311,13 @@ int run_mesh(const MeshOptions& o) {
       progress.say("surface", "meshed " + std::to_string(cm.passes) +
                                   " more times, refined around " + std::to_string(cm.refined_tets) +
                                   " tets with no valid cone split");
+    if (cm.split_edges > 0)
+      progress.say("surface", "split " + std::to_string(cm.split_edges) +
+                                  " interior edges of tets with no valid cone split");
     mesh = cm.mesh.get();
     rules_ptr = cm.rules.get();
     j["refined_tets"] = cm.refined_tets;
+    j["split_edges"] = cm.split_edges;
     timings["surface"] = progress.lap();
     const auto tris = triangles(mesh->boundary);
     const auto fem = volume::normalized_edge_lengths(mesh->boundary.nodes, tris, *h);

@@ -118,6 +118,8 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
       lopt.also_grow.assign(extra.begin(), extra.end());
       ++out.local_rounds;
     }
+    // Slivers the layer did not take: split their longest interior edge (the boundary is kept).
+    out.split_edges = split_invalid_tets(model, *out.mesh, out.rules, options.split_rounds);
     out.passes = pass;
     if (out.rules->validity().invalid_tets == 0 || pass >= options.max_passes) return out;
     const std::vector<surface::PointSource> sources =

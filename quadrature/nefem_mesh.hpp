@@ -7,7 +7,8 @@
 // cones from the top over the face's cells.
 // Where a tet has no valid cone decomposition, the layer is first grown over the boundary faces
 // that share an edge with it (at most local_rounds times: the surface is kept, only the layer
-// and the interior are made again). If tets are still invalid, the spacing is halved around them (a
+// and the interior are made again), then their longest interior edges are split (refine.hpp).
+// If tets are still invalid, the spacing is halved around them (a
 // point source at its centroid, radius its longest edge, ratio 2) and everything is meshed again,
 // at most max_passes times; the last attempt is returned either way (check rules->validity()).
 #pragma once
@@ -30,6 +31,7 @@ struct NefemMeshOptions {
   volume::LayerOptions layer;
   volume::TetgenOptions tetgen;
   int local_rounds = 3;  ///< rounds that grow the layer over the faces at invalid tets, per pass
+  int split_rounds = 4;  ///< rounds of interior edge splits at invalid tets (refine.hpp), per pass
   int max_passes = 3;
   int check_order = 8;  ///< sampling order of the cell and apex checks
 };
@@ -44,6 +46,7 @@ struct NefemMesh {
   int refined_tets = 0;  ///< point sources added over all passes
   int passes = 0;        ///< meshings after the first
   int local_rounds = 0;  ///< layer regrowths, over all passes
+  int split_edges = 0;   ///< interior edges split, last pass
   double surface_seconds = 0, remesh_seconds = 0, rules_seconds = 0;  ///< last pass
 };
 

@@ -5,8 +5,10 @@
 // pass halves h at most once locally.
 #pragma once
 
+#include <memory>
 #include <vector>
 
+#include "mesh/cad/model.hpp"
 #include "mesh/surface/spacing.hpp"
 #include "mesh/volume/volume_mesh.hpp"
 #include "quadrature/element_rules.hpp"
@@ -16,5 +18,11 @@ namespace nefem::quad {
 std::vector<surface::PointSource> sources_at_invalid_tets(const volume::VolumeMesh& mesh,
                                                           const ElementRules& rules,
                                                           const surface::Spacing& h);
+
+/// Split rounds until every tet is valid, no invalid tet has an interior edge left, or a round
+/// leaves as many invalid tets as before; returns the number of edges split. `rules` is rebuilt
+/// on `mesh` after each round.
+int split_invalid_tets(const cad::Model& model, volume::VolumeMesh& mesh,
+                       std::unique_ptr<ElementRules>& rules, int rounds);
 
 }  // namespace nefem::quad
