@@ -1,6 +1,7 @@
 #include "solver_bridge/export_mesh.hpp"
 
 #include <algorithm>
+#include <array>
 #include <limits>
 #include <map>
 #include <memory>
@@ -18,11 +19,65 @@ Vec3 vec(const Point& p) {
   return {p[0], p[1], p[2]};
 }
 
-// What the projector needs of a boundary face: each cell's CAD face and (u,v) centroid.
+// What the projector needs of a boundary face's cells: the CAD face, the (u,v) points that seed
+// Newton (the centroid, then the corners), the exact outward normal at the centroid and the
+// cell's size in 3D (its longest side).
 struct CellSeed {
   int face;
-  Vec2 uv;
+  std::array<Vec2, 4> guesses;
+  Vec3 normal;
+  double size;
 };
+
+// The outward unit normal of the face at uv, oriented as the seed cell's. At a pole of the
+// parametrisation S_u x S_v vanishes: take it a little towards the cell's centroid. Past a pole
+// (a Newton iterate that crosses it lands on the other sheet of the parametrisation) S_u x S_v
+// points inwards: the cell's own normal tells.
+Vec3 oriented_normal(const cad::FaceGeometry& g, const Vec2& uv, const CellSeed& s) {
+  Vec3 n = g.normal(uv);
+  if (!(n.norm() > 0.5)) n = g.normal(0.999 * uv + 0.001 * s.guesses[0]);
+  return n.dot(s.normal) < 0 ? Vec3(-n) : n;
+}
+
+// Whether pr is a closest point of the surface to x, not just where Newton stopped: x - S(uv)
+// lies along the normal (a stationary point of the distance). Newton stuck at a pole, where
+// S_u = 0 makes the step singular, fails this.
+bool stationary(const Vec3& x, const cad::SurfaceProjection& pr, const Vec3& normal, double size) {
+  const Vec3 r = x - pr.x;
+  return (r - r.dot(normal) * normal).norm() <= 1e-8 * size;
+}
+
+// The closest point on a boundary face's CAD surfaces to x and the outward normal there: Newton
+// from every cell's guesses, then OCC's global search on each CAD face; the nearest stationary
+// result. If none is stationary (not met on the test models), the nearest result.
+BoundaryPoint closest_point(const cad::Model& model, const std::vector<CellSeed>& seeds,
+                            const Vec3& x) {
+  BoundaryPoint best, fallback;
+  double best_d = std::numeric_limits<double>::infinity(), fallback_d = best_d;
+  auto consider = [&](const cad::FaceGeometry& g, const CellSeed& s,
+                      const cad::SurfaceProjection& pr) {
+    const Vec3 n = oriented_normal(g, pr.uv, s);
+    const bool ok = stationary(x, pr, n, s.size);
+    double& d = ok ? best_d : fallback_d;
+    BoundaryPoint& b = ok ? best : fallback;
+    if (pr.distance < d) {
+      d = pr.distance;
+      b.x = point(pr.x);
+      b.normal = point(n);
+    }
+  };
+  for (const CellSeed& s : seeds)
+    for (const Vec2& uv : s.guesses) {
+      const cad::FaceGeometry& g = *model.face(s.face).geometry;
+      consider(g, s, g.project(x, uv));
+    }
+  if (best_d < std::numeric_limits<double>::infinity()) return best;
+  for (const CellSeed& s : seeds) {
+    const cad::FaceGeometry& g = *model.face(s.face).geometry;
+    consider(g, s, g.project(x));
+  }
+  return best_d < std::numeric_limits<double>::infinity() ? best : fallback;
+}
 
 }  // namespace
 
@@ -177,30 +232,25 @@ Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh,
   for (const auto& face : out.faces) {
     const int f = rules.boundary_face(face.tet, face.local_face);
     std::vector<CellSeed> s;
-    for (const auto& c : mesh.boundary.faces[f].cells)
-      s.push_back({c.face, (c.uv[0] + c.uv[1] + c.uv[2]) / 3.0});
+    for (const auto& c : mesh.boundary.faces[f].cells) {
+      const cad::FaceGeometry& g = *model.face(c.face).geometry;
+      const Vec2 centroid = (c.uv[0] + c.uv[1] + c.uv[2]) / 3.0;
+      std::array<Vec3, 3> x;
+      for (int k = 0; k < 3; ++k) x[k] = g.eval(c.uv[k]).x;
+      const double size = std::max({(x[1] - x[0]).norm(), (x[2] - x[1]).norm(),
+                                    (x[0] - x[2]).norm(), std::numeric_limits<double>::min()});
+      CellSeed seed{c.face, {centroid, c.uv[0], c.uv[1], c.uv[2]}, g.normal(centroid), size};
+      // A centroid at a pole has no normal: take one a little towards a corner.
+      if (!(seed.normal.norm() > 0.5)) seed.normal = g.normal(0.999 * centroid + 0.001 * c.uv[0]);
+      s.push_back(seed);
+    }
     seeds->push_back(std::move(s));
   }
   const cad::Model* m = &model;
   out.to_boundary = [m, seeds](int face, const Point& p) {
     if (face < 0 || face >= static_cast<int>(seeds->size()))
       throw_bad_input("bridge: boundary face " + std::to_string(face) + " out of range");
-    const Vec3 x = vec(p);
-    BoundaryPoint best;
-    double best_d = std::numeric_limits<double>::infinity();
-    for (const auto& s : (*seeds)[face]) {
-      const cad::FaceGeometry& g = *m->face(s.face).geometry;
-      const cad::SurfaceProjection pr = g.project(x, s.uv);
-      if (pr.distance < best_d) {
-        best_d = pr.distance;
-        best.x = point(pr.x);
-        Vec3 n = g.normal(pr.uv);
-        // At a pole S_u x S_v vanishes: take the normal a little towards the cell's centroid.
-        if (!(n.norm() > 0.5)) n = g.normal(0.999 * pr.uv + 0.001 * s.uv);
-        best.normal = point(n);
-      }
-    }
-    return best;
+    return closest_point(*m, (*seeds)[face], vec(p));
   };
   return out;
 }

@@ -18,10 +18,13 @@
 //                     at its middle (the P2 baseline's edge nodes): the closest point of its
 //                     CAD face to the chord's midpoint, or the CAD edge's point at s = 1/2;
 //   exact figures     the model's reference volume and area;
-//   to_boundary       closest point on the face's CAD surfaces (FaceGeometry::project, seeded
-//                     at each cell's (u,v) centroid; the nearest over the face's cells) and the
-//                     exact outward normal there. It points into `model`, which must outlive
-//                     the returned Mesh's use of it.
+//   to_boundary       closest point on the face's CAD surfaces and the exact outward normal
+//                     there: FaceGeometry::project seeded at each cell's (u,v) centroid and
+//                     corners (then OCC's global search), keeping the nearest result that is a
+//                     stationary point of the distance (x - S along the normal; Newton can stop
+//                     at a pole of the parametrisation, where S_u = 0), its normal oriented as
+//                     the cell's (past a pole S_u x S_v points inwards). It points into `model`,
+//                     which must outlive the returned Mesh's use of it.
 // Throws what ElementRules throws for an invalid tet (Error(MeshingFailure)), and
 // Error(BadInput) when a boundary face is bounded by no tet.
 #pragma once

@@ -201,6 +201,72 @@ TEST_CASE("Poisson P2 on the sphere converges at rate > 2.5 in L2",
   CHECK(e[1] < p2[1]);
 }
 
+TEST_CASE("to_boundary gives the closest point and outward normal, also at the sphere's poles",
+          "[bridge][projection]") {
+  // The baselines' boundary data come from Mesh::to_boundary. Newton seeded at a cell's (u,v)
+  // centroid used to stop at a pole of the sphere's parametrisation (S_u = 0), 0.2 away from the
+  // closest point, or to cross it onto the other sheet, where S_u x S_v points inwards: 11 of
+  // 10000 points wrong at H = 0.25, which made the P2 baseline's errors erratic.
+  const auto f = make("builtin:sphere", 0.25);
+  const bridge::Mesh m = bridge::export_mesh(f->model, f->mesh, *f->rules, 4);
+  double worst_x = 0, worst_n = 0, polar = 0;
+  for (std::size_t fi = 0; fi < m.faces.size(); ++fi) {
+    const bridge::BoundaryFace& b = m.faces[fi];
+    for (int i = 0; i <= 4; ++i)  // a lattice on the straight triangle, corners included
+      for (int j = 0; i + j <= 4; ++j) {
+        Vec3 x = Vec3::Zero();
+        const double l[3] = {(4.0 - i - j) / 4, i / 4.0, j / 4.0};
+        for (int k = 0; k < 3; ++k)
+          x += l[k] * Vec3(m.nodes[b.nodes[k]][0], m.nodes[b.nodes[k]][1], m.nodes[b.nodes[k]][2]);
+        const bridge::BoundaryPoint bp = m.to_boundary(static_cast<int>(fi), {x.x(), x.y(), x.z()});
+        const Vec3 exact = x.normalized();
+        worst_x = std::max(worst_x, (Vec3(bp.x[0], bp.x[1], bp.x[2]) - exact).norm());
+        worst_n =
+            std::max(worst_n, (Vec3(bp.normal[0], bp.normal[1], bp.normal[2]) - exact).norm());
+        polar = std::max(polar, std::abs(exact.z()));
+      }
+  }
+  INFO("worst point error " << worst_x << ", worst normal error " << worst_n);
+  CHECK(polar > 0.999);  // the lattice reaches the poles
+  CHECK(worst_x < 1e-8);
+  CHECK(worst_n < 1e-8);
+}
+
+TEST_CASE("P2 baseline with boundary data projected near the poles converges monotonically",
+          "[bridge][poisson][convergence]") {
+  // Regression for the erratic P2 baseline (p = 3 L2 errors 2.1e-4, 5.9e-5, 3.0e-4 on these three
+  // sphere meshes, from Dirichlet data taken at wrong closest points near the poles): with the
+  // data right, its error falls at every refinement at a rate above 2.5 (theory: min(p + 1, 3)
+  // asymptotically, P2 geometry), and stays far below the straight baseline's.
+  const double sizes[3] = {0.5, 0.35, 0.25};
+  double h[3], nefem[3], p2[3], straight[3];
+  for (int k = 0; k < 3; ++k) {
+    const auto f = make("builtin:sphere", sizes[k]);
+    const bridge::Mesh m =
+        bridge::export_mesh(f->model, f->mesh, *f->rules, bridge::default_order(3));
+    const bridge::PoissonProblem pb = verification::Manufactured::for_model(f->model).problem();
+    bridge::SolveOptions o;
+    o.degree = 3;
+    h[k] = std::cbrt(f->model.reference().volume / f->mesh.tets.size());
+    nefem[k] = bridge::solve_poisson(m, pb, o).l2_error;
+    o.geometry = bridge::Geometry::P2;
+    const bridge::SolveResult r = bridge::solve_poisson(m, pb, o);
+    p2[k] = r.l2_error;
+    CHECK(r.folded_cells == 0);
+    o.geometry = bridge::Geometry::Straight;
+    straight[k] = bridge::solve_poisson(m, pb, o).l2_error;
+  }
+  for (int k = 1; k < 3; ++k) {
+    const double rate = std::log(p2[k - 1] / p2[k]) / std::log(h[k - 1] / h[k]);
+    INFO("H = " << sizes[k] << ": P2 L2 " << p2[k - 1] << " -> " << p2[k] << " (rate " << rate
+                << "), NEFEM " << nefem[k] << ", straight " << straight[k]);
+    CHECK(p2[k] < p2[k - 1]);
+    CHECK(rate > 2.5);
+    CHECK(p2[k] < 0.01 * straight[k]);
+    CHECK(nefem[k] < p2[k]);
+  }
+}
+
 TEST_CASE("the bridge rejects a mesh whose faces do not match its tets", "[bridge][errors]") {
   const auto f = make("builtin:sphere", 0.6);
   bridge::Mesh m = bridge::export_mesh(f->model, f->mesh, *f->rules, 4);
