@@ -1,5 +1,6 @@
 // nefem solve MESH.nefem.h5 --problem poisson --degree P [--order Q] [--geometry nefem|straight|p2]
-//             [--penalty G] [--preconditioner amg|ssor] [--tolerance T] [--neumann F1,F2] [--json]
+//             [--penalty G] [--preconditioner amg|ssor] [--tolerance T] [--neumann F1,F2]
+//             [--neumann-side +x|-x|+y|-y|+z|-z] [--json]
 // Solves the manufactured Poisson problem (verification/poisson_study.hpp) on a mesh file with
 // deal.II through the bridge, and reports its errors against the exact solution. Under mpirun
 // every process reads the mesh and builds its rules, the bridge distributes the solve
@@ -24,6 +25,7 @@ struct SolveArgs {
   int degree = 1, order = 0;
   double penalty = 10, tolerance = 1e-14;
   std::vector<int> neumann;
+  std::string neumann_side;
   bool no_projection = false, json = false, quiet = false;
 };
 
@@ -62,8 +64,8 @@ int run_solve(const SolveArgs& a) {
                             std::to_string(a.degree) + ", " + a.geometry + " geometry, order " +
                             std::to_string(order) + ", " + std::to_string(procs.size) +
                             " MPI process" + (procs.size > 1 ? "es" : ""));
-  const bridge::SolveResult r =
-      call_bridge([&] { return bridge::solve_poisson(bm, mf.problem(a.neumann), so); });
+  const bridge::SolveResult r = call_bridge(
+      [&] { return bridge::solve_poisson(bm, mf.problem(a.neumann, a.neumann_side), so); });
   timings["solve"] = progress.lap();
   timings["total"] =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -76,6 +78,7 @@ int run_solve(const SolveArgs& a) {
   j["penalty"] = a.penalty;
   j["tolerance"] = a.tolerance;
   j["neumann_faces"] = a.neumann;
+  j["neumann_side"] = a.neumann_side;
   j["volume_exact"] = bm.exact_volume;
   j["area_exact"] = bm.exact_area;
   j["dealii"] = bridge::dealii_version();
@@ -124,6 +127,8 @@ void register_solve(CLI::App& app, Commands& cmds) {
   sub->add_option("--neumann", a->neumann,
                   "CAD faces with Neumann data (others: Dirichlet by Nitsche)")
       ->delimiter(',');
+  sub->add_option("--neumann-side", a->neumann_side,
+                  "Neumann data also on one side of the model's centre: +x, -x, +y, -y, +z, -z");
   sub->add_flag("--no-projection", a->no_projection,
                 "baselines: Dirichlet data u(x) on their own faces instead of u at the closest "
                 "boundary point");

@@ -1,6 +1,6 @@
 // nefem study MODEL --problem poisson --degrees 1,2,3 --sizes H1,H2,H3 [--order Q] [--penalty G]
 //             [--preconditioner amg|ssor] [--baselines straight,p2 | --no-baseline]
-//             [--neumann F1,F2] [--json]
+//             [--neumann F1,F2] [--neumann-side +x|-x|+y|-y|+z|-z] [--json]
 // Convergence study of the manufactured Poisson problem: NEFEM (exact geometry) and the
 // isoparametric baselines, straight-sided and P2, on the same Gmsh meshes
 // (verification/poisson_study.hpp). Under mpirun every process meshes, each solve is
@@ -27,6 +27,7 @@ struct StudyArgs {
   int order = 0;
   double penalty = 10;
   std::vector<int> neumann;
+  std::string neumann_side;
   std::string plot;  // --plot F.png
   bool no_baseline = false, json = false, quiet = false;
 };
@@ -113,6 +114,7 @@ int run_study(const StudyArgs& a) {
   so.penalty = a.penalty;
   so.preconditioner = parse_preconditioner(a.preconditioner);
   so.neumann_faces = a.neumann;
+  so.neumann_side = a.neumann_side;
   if (a.order < 0) throw_bad_usage("--order must be >= 1 (0: 2p + 2)");
   if (!(a.penalty > 0)) throw_bad_usage("--penalty must be > 0");
   if (a.sizes.empty()) throw_bad_usage("study: give --sizes H1,H2,...");
@@ -130,6 +132,8 @@ int run_study(const StudyArgs& a) {
   j["order"] = a.order > 0 ? nlohmann::json(a.order) : nlohmann::json("2p+2");
   j["penalty"] = a.penalty;
   j["preconditioner"] = a.preconditioner;
+  j["neumann_faces"] = a.neumann;
+  j["neumann_side"] = a.neumann_side;
   j["rate_against"] = "h_eff = (volume / tets)^(1/3)";
   j["rows"] = rows_json(r.rows);
   j["baseline_rows"] = rows_json(r.baseline_rows);
@@ -179,6 +183,8 @@ void register_study(CLI::App& app, Commands& cmds) {
   sub->add_option("--penalty", a->penalty, "Nitsche penalty gamma (default 10)");
   sub->add_option("--preconditioner", a->preconditioner, "amg (default) or ssor");
   sub->add_option("--neumann", a->neumann, "CAD faces with Neumann data")->delimiter(',');
+  sub->add_option("--neumann-side", a->neumann_side,
+                  "Neumann data also on one side of the model's centre: +x, -x, +y, -y, +z, -z");
   sub->add_option("--baselines", a->baselines, "baselines: straight and/or p2 (default both)")
       ->delimiter(',');
   sub->add_flag("--no-baseline", a->no_baseline, "skip the baselines");

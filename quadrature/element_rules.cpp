@@ -198,7 +198,8 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
   const auto& nodes = mesh.boundary.nodes;
   const int n = static_cast<int>(nodes.size());
   const CellRules& check = rules(options.validity_order);
-  endpoint_tol_ = options.endpoint_tol * std::max(model.tolerances().size, 1e-300);
+  endpoint_tol_ = std::max(options.endpoint_tol * std::max(model.tolerances().size, 1e-300),
+                           2 * model.max_edge_gap());
 
   // Curved edges.
   for (const auto& [key, spec] : mesh.boundary.edges) {

@@ -29,8 +29,8 @@
 //     a(u,v) += int_G [ -(grad u . n) v - (grad v . n) u + sigma u v ],
 //     l(v)   += int_G [ -(grad v . n) g + sigma g v ],      sigma = penalty p^2 / h_F,
 //     h_F = 3 |K| / |F| (the height of the cell over the face, from the same rules);
-//   Neumann, on the CAD faces listed in PoissonProblem::neumann_faces: l(v) += int_G (grad u . n)
-//   v.
+//   Neumann, on the CAD faces listed in PoissonProblem::neumann_faces and at the points of
+//   PoissonProblem::neumann_region: l(v) += int_G (grad u . n) v.
 //
 // Curved interior faces. A tet with a curved edge has curved faces inside the domain too (the
 // face through a curved edge is its edge blend: the ruled surface from the opposite vertex for
@@ -176,6 +176,10 @@ struct PoissonProblem {
   VectorFunction grad_u;
   std::vector<int>
       neumann_faces;  ///< CAD face ids with Neumann data; every other face is Dirichlet
+  /// Optional: Neumann data also at the boundary points x where this holds (e.g. one side of a
+  /// plane, for models of a single CAD face), whatever their CAD face. Asked at the exact points
+  /// (Nefem) or at the closest boundary point of each baseline face point.
+  std::function<bool(const Point& x)> neumann_region;
 };
 
 struct SolveOptions {

@@ -84,6 +84,9 @@ Assembly assemble(const Discretisation& d, const PoissonProblem& pb, const Solve
   const unsigned int n = d.fe.n_dofs_per_cell();
   const double p2 = static_cast<double>(o.degree) * o.degree;
   const std::set<int> neumann(pb.neumann_faces.begin(), pb.neumann_faces.end());
+  auto neumann_at = [&](int cad_face, const bridge::Point& x) {
+    return neumann.count(cad_face) > 0 || (pb.neumann_region && pb.neumann_region(x));
+  };
   Assembly out;
   CellValues values(
       d, update_values | update_gradients | update_quadrature_points | update_JxW_values);
@@ -159,7 +162,7 @@ Assembly assemble(const Discretisation& d, const PoissonProblem& pb, const Solve
             grad[i] = fb.shape_grad(i, q);
           }
           const bridge::Point& x = b.points[q];
-          const bool is_neumann = neumann.count(b.point_cad_face[q]) > 0;
+          const bool is_neumann = neumann_at(b.point_cad_face[q], x);
           const Tensor<1, 3> normal = to_tensor(b.normals[q]);
           const double g = is_neumann ? 0.0 : pb.u(x);
           const double g_n = is_neumann ? to_tensor(pb.grad_u(x)) * normal : 0.0;
@@ -172,7 +175,6 @@ Assembly assemble(const Discretisation& d, const PoissonProblem& pb, const Solve
           face_area += mapped_face.JxW(q);
         out.area += face_area;
         const double sigma = o.penalty * p2 * face_area / (3.0 * cell_measure);
-        const bool is_neumann = neumann.count(b.cad_face) > 0;
         const bool project = o.project_boundary_data && static_cast<bool>(m.to_boundary);
         for (unsigned int q = 0; q < mapped_face.n_quadrature_points; ++q) {
           for (unsigned int i = 0; i < n; ++i) {
@@ -182,13 +184,16 @@ Assembly assemble(const Discretisation& d, const PoissonProblem& pb, const Solve
           const bridge::Point x = to_plain(mapped_face.quadrature_point(q));
           const Tensor<1, 3> normal = mapped_face.normal_vector(q);
           double g = 0, g_n = 0;
+          bool is_neumann = false;
           if (project) {
             const BoundaryPoint bp = m.to_boundary(bi, x);
+            is_neumann = neumann_at(b.cad_face, bp.x);
             if (is_neumann)
               g_n = to_tensor(pb.grad_u(bp.x)) * to_tensor(bp.normal);
             else
               g = pb.u(bp.x);
           } else {
+            is_neumann = neumann_at(b.cad_face, x);
             if (is_neumann)
               g_n = to_tensor(pb.grad_u(x)) * normal;
             else

@@ -58,8 +58,18 @@ Manufactured Manufactured::for_model(const cad::Model& model) {
   return m;
 }
 
-bridge::PoissonProblem Manufactured::problem(const std::vector<int>& neumann_faces) const {
+bridge::PoissonProblem Manufactured::problem(const std::vector<int>& neumann_faces,
+                                             const std::string& neumann_side) const {
   bridge::PoissonProblem p;
+  if (!neumann_side.empty()) {
+    const std::string axes = "xyz";
+    const std::size_t axis = neumann_side.size() == 2 ? axes.find(neumann_side[1]) : axes.npos;
+    if (axis == axes.npos || (neumann_side[0] != '+' && neumann_side[0] != '-'))
+      throw_bad_usage("--neumann-side '" + neumann_side + "': expected +x, -x, +y, -y, +z or -z");
+    const double sign = neumann_side[0] == '+' ? 1.0 : -1.0;
+    const double c = centre[static_cast<int>(axis)];
+    p.neumann_region = [axis, sign, c](const bridge::Point& x) { return sign * (x[axis] - c) > 0; };
+  }
   p.name = "poisson";
   const Manufactured m = *this;
   p.u = [m](const bridge::Point& x) { return m.u(vec(x)); };
@@ -109,7 +119,7 @@ StudyReport poisson_study(const cad::Model& model, const StudyOptions& o,
     if (progress) progress(s);
   };
   const Manufactured mf = Manufactured::for_model(model);
-  const bridge::PoissonProblem problem = mf.problem(o.neumann_faces);
+  const bridge::PoissonProblem problem = mf.problem(o.neumann_faces, o.neumann_side);
   StudyReport r;
   r.model = model.name();
   r.solution = mf.describe();

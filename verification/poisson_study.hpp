@@ -44,8 +44,12 @@ struct Manufactured {
   Vec3 grad(const Vec3& x) const;
   double f(const Vec3& x) const;  ///< -lap u
   static Manufactured for_model(const cad::Model& model);
-  /// The problem for the bridge (its functions copy this object).
-  bridge::PoissonProblem problem(const std::vector<int>& neumann_faces = {}) const;
+  /// The problem for the bridge (its functions copy this object). Neumann data on the CAD faces
+  /// `neumann_faces` and, with `neumann_side` one of "+x", "-x", "+y", "-y", "+z", "-z", on the
+  /// boundary points on that side of the centre (x > c_x for "+x"): a mixed problem on a model
+  /// of one CAD face. Throws Error(BadUsage) for another side.
+  bridge::PoissonProblem problem(const std::vector<int>& neumann_faces = {},
+                                 const std::string& neumann_side = {}) const;
   std::string describe() const;
 };
 
@@ -60,6 +64,7 @@ struct StudyOptions {
   double penalty = 10;
   bridge::Preconditioner preconditioner = bridge::Preconditioner::AMG;
   std::vector<int> neumann_faces;
+  std::string neumann_side;  ///< see Manufactured::problem
 };
 
 struct StudyRow {

@@ -8,6 +8,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "core/error.hpp"
 #include "mesh/cad/model.hpp"
 #include "mesh/surface/standard_mesh.hpp"
 #include "quadrature/curved_mesh.hpp"
@@ -160,6 +161,31 @@ TEST_CASE("NEFEM reproduces polynomials of the FE degree exactly on the curved d
     o.project_boundary_data = false;
     const bridge::SolveResult r = bridge::solve_poisson(m, polynomial(p), o);
     CHECK(r.l2_error <= 1e-10 * r.l2_norm);
+  }
+}
+
+TEST_CASE("NEFEM reproduces polynomials with Neumann data on one side of the sphere",
+          "[bridge][poisson][neumann]") {
+  // The mixed problem on a model of one CAD face: Neumann data grad u . n (exact normals) where
+  // z > 0, Nitsche below. Consistent, so u_h = u for u in V_h. A Neumann term with a wrong normal
+  // or a point on the wrong side of the split would show.
+  const auto f = make("builtin:sphere", 0.6);
+  const bridge::Mesh m = bridge::export_mesh(f->model, f->mesh, *f->rules, 20);
+  const verification::Manufactured mf = verification::Manufactured::for_model(f->model);
+  CHECK_THROWS_AS(mf.problem({}, "z"), Error);
+  const bridge::PoissonProblem side = mf.problem({}, "+z");
+  REQUIRE(side.neumann_region);
+  CHECK(side.neumann_region({0.0, 0.0, 1.0}));
+  CHECK(!side.neumann_region({0.0, 0.0, -1.0}));
+  for (int p = 1; p <= 3; ++p) {
+    bridge::PoissonProblem pb = polynomial(p);
+    pb.neumann_region = side.neumann_region;
+    bridge::SolveOptions o;
+    o.degree = p;
+    const bridge::SolveResult r = bridge::solve_poisson(m, pb, o);
+    INFO("p = " << p << ": L2 " << r.l2_error << ", H1 " << r.h1_error);
+    CHECK(r.l2_error <= 1e-10 * r.l2_norm);
+    CHECK(r.h1_error <= 1e-9 * r.h1_seminorm);
   }
 }
 
