@@ -154,6 +154,8 @@ class ElementRules {
   TetKindCounts counts() const { return counts_; }
   /// Reference rules of one order (cached).
   const CellRules& rules(int order) const;
+  /// The tolerance its BlendedTriangles are built with (edge curve ends vs nodes, absolute).
+  double endpoint_tolerance() const { return endpoint_tol_; }
 
  private:
   struct Tet {

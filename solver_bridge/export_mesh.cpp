@@ -182,7 +182,7 @@ Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh,
       if (!curved) continue;
       const std::array<Vec3, 3> corners = {mesh.boundary.nodes[g[0]], mesh.boundary.nodes[g[1]],
                                            mesh.boundary.nodes[g[2]]};
-      const quad::BlendedTriangle face(corners, sides);
+      const quad::BlendedTriangle face(corners, sides, rules.endpoint_tolerance());
       const Vec3 straight_normal = (corners[1] - corners[0]).cross(corners[2] - corners[0]);
       const quad::TriangleRule& tr = ref.for_sides(face.curved());
       InteriorFace out_face;
