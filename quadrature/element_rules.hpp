@@ -105,11 +105,14 @@ SurfaceCell make_cell(const cad::Model& model, const surface::CellSpec& spec,
                       double tol = SurfaceCell::kDefaultTol);
 
 struct ElementRulesOptions {
-  int validity_order = 8;             ///< sampling order of the validity checks
-  bool vertex_cones = true;           ///< try cones from a vertex before a Split
-  bool detect_straight_edges = true;  ///< straight boundary edges do not count as curved
-  double accept_ratio = 0.1;          ///< centroid accepted as split point above this ratio
-  double endpoint_tol = 1e-7;         ///< edge curve ends vs nodes, relative to the model size
+  int validity_order = 8;                 ///< sampling order of the validity checks
+  bool vertex_cones = true;               ///< try cones from a vertex before a Split
+  bool detect_straight_edges = true;      ///< straight boundary edges do not count as curved
+  double accept_ratio = 0.1;              ///< centroid accepted as split point above this ratio
+  /// Edge curve ends vs nodes, relative to the model size; never below twice the model's
+  /// measured edge gap (cad::Model::max_edge_gap): a node on one face and a curve on the other
+  /// face's pcurve are that far apart in a file whose faces do not meet.
+  double endpoint_tol = 1e-7;
 };
 
 struct ElementValidity {
@@ -166,6 +169,8 @@ class ElementRules {
   TetKindCounts counts() const { return counts_; }
   /// Reference rules of one order (cached).
   const CellRules& rules(int order) const;
+  /// The tolerance its BlendedTriangles are built with (edge curve ends vs nodes, absolute).
+  double endpoint_tolerance() const { return endpoint_tol_; }
 
  private:
   struct Tet {
