@@ -6,6 +6,7 @@
 #include <map>
 #include <set>
 
+#include "core/error.hpp"
 #include "mesh/volume/metrics.hpp"
 #include "quadrature/breaks.hpp"
 #include "quadrature/element_rules.hpp"
@@ -44,6 +45,34 @@ struct Sum {
   }
   double value() const { return s + c; }
 };
+
+// The surface cell of a spec. A corner may miss the end of its pcurve side by the file's own
+// gap (a corner at a CAD vertex where the pcurves of two edges do not meet): when the quadrature's
+// default bound refuses it, the bound is widened to the miss, provided S maps it within the
+// measured gap of that side's CAD edge. Anything farther off is still an error.
+quad::SurfaceCell cell_within_gaps(const cad::Model& model, const surface::CellSpec& spec) {
+  try {
+    return quad::make_cell(model, spec);
+  } catch (const Error&) {
+    const auto& g = *model.face(spec.face).geometry;
+    double scale = 1, miss = 0;
+    for (const Vec2& c : spec.uv) scale = std::max(scale, c.cwiseAbs().maxCoeff());
+    for (int k = 0; k < 3; ++k) {
+      const surface::CellSideSpec& s = spec.sides[k];
+      if (s.kind != surface::SideKind::CadEdge) continue;
+      const cad::Edge& e = model.edge(s.edge);
+      if (s.use < 0 || s.use >= static_cast<int>(e.uses.size())) throw;
+      const double gap = std::max({e.gap, e.tolerance, model.tolerances().length()});
+      const auto& pc = *e.uses[s.use].pcurve;
+      for (auto [t, c] : {std::pair{s.t0, spec.uv[k]}, std::pair{s.t1, spec.uv[(k + 1) % 3]}}) {
+        const Vec2 end = pc.eval(t);
+        if ((g.eval(end).x - g.eval(c).x).norm() > gap) throw;
+        miss = std::max(miss, (end - c).cwiseAbs().maxCoeff());
+      }
+    }
+    return quad::make_cell(model, spec, 1.01 * miss / scale);
+  }
+}
 
 }  // namespace
 
@@ -110,7 +139,7 @@ SurfaceReport verify_surface(const cad::Model& model, const surface::BoundaryMes
   for (const auto& face : b.faces) {
     std::set<int> faces;
     for (const auto& spec : face.cells) {
-      const quad::SurfaceCell cell = quad::make_cell(model, spec);
+      const quad::SurfaceCell cell = cell_within_gaps(model, spec);
       const auto o = quad::orientation(cell, 8);
       r.inverted_cells += o.negative_points > 0;
       r.min_jacobian_ratio = std::min(r.min_jacobian_ratio, o.min_ratio);

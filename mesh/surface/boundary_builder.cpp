@@ -52,8 +52,13 @@ class Builder {
         fail("node " + std::to_string(tri.v[k]) + " of a triangle on face " + std::to_string(f) +
              " has no (u,v) on that face; its classification is broken");
     }
-    // Pick the most compact combination in (u,v): seams then resolve to the triangle's side.
-    const std::array<int, 3> best = pick_compact(cand);
+    // Pick the most compact combination in (u,v): seams then resolve to the triangle's side; a
+    // corner next to a side on a CAD edge takes that edge's pcurve end.
+    std::array<int, 3> side_edge{-1, -1, -1};
+    for (int k = 0; k < 3; ++k)
+      if (auto s = segments_.find(edge_key(tri.v[k], tri.v[(k + 1) % 3])); s != segments_.end())
+        side_edge[k] = s->second->edge;
+    const std::array<int, 3> best = pick_for_triangle(cand, side_edge);
     std::array<int, 3> v = tri.v;
     std::array<Candidate, 3> c{cand[0][best[0]], cand[1][best[1]], cand[2][best[2]]};
     const int poles = c[0].pole + c[1].pole + c[2].pole;
@@ -163,8 +168,30 @@ class Builder {
            std::to_string(s.uv1.y()) + ")";
   }
 
+  // How far apart the B-rep lets the images of one node be: the measured gaps (and stated
+  // tolerances) of the CAD edges through it, at least the model's length tolerance.
+  double node_gap(int n) const {
+    const NodeClass& c = raw_.classes[n];
+    double g = m_.tolerances().length();
+    auto add = [&](int e) { g = std::max({g, m_.edge(e).gap, m_.edge(e).tolerance}); };
+    if (c.on == NodeOn::Edge) add(c.entity);
+    if (c.on == NodeOn::Vertex)
+      for (int e : m_.vertex(c.entity).edges) add(e);
+    return g;
+  }
+
+  // Whether (u,v) p and q on face f are one point of node n: S maps them within its gap, and
+  // they are not a period apart (a seam's two sides).
+  bool same_point(int f, int n, const Vec2& p, const Vec2& q) const {
+    if ((p - q).norm() <= 1e-12 * (1 + p.norm() + q.norm())) return true;
+    const auto& g = *m_.face(f).geometry;
+    const cad::ParamBox box = g.bounds();
+    return (p - q).norm() <= 1e-3 * std::hypot(box.u.length(), box.v.length()) &&
+           (g.eval(p).x - g.eval(q).x).norm() <= node_gap(n);
+  }
+
   // The canonical curve of mesh edge (a, b), stored from the smaller node id; two triangles
-  // that share the edge must agree on it.
+  // that share the edge must agree on it (up to the gaps of the file at its ends).
   void record(int a, int b, EdgeCurveSpec spec) {
     if (a > b) {
       std::swap(a, b);
@@ -174,11 +201,11 @@ class Builder {
     auto [it, fresh] = out_.edges.try_emplace({a, b}, spec);
     if (fresh) return;
     const EdgeCurveSpec& o = it->second;
-    const double tol =
-        1e-12 * (1 + spec.uv0.norm() + spec.uv1.norm() + std::abs(spec.t0) + std::abs(spec.t1));
-    const bool same = o.kind == spec.kind && o.face == spec.face && o.edge == spec.edge &&
-                      (o.uv0 - spec.uv0).norm() <= tol && (o.uv1 - spec.uv1).norm() <= tol &&
-                      std::abs(o.t0 - spec.t0) <= tol && std::abs(o.t1 - spec.t1) <= tol;
+    const double tol = 1e-12 * (1 + std::abs(spec.t0) + std::abs(spec.t1));
+    bool same = o.kind == spec.kind && o.face == spec.face && o.edge == spec.edge &&
+                std::abs(o.t0 - spec.t0) <= tol && std::abs(o.t1 - spec.t1) <= tol;
+    if (same && spec.kind != SideKind::CadEdge)
+      same = same_point(spec.face, a, o.uv0, spec.uv0) && same_point(spec.face, b, o.uv1, spec.uv1);
     if (!same)
       fail("mesh edge (" + std::to_string(a) + ", " + std::to_string(b) +
            ") gets two different curves from its triangles (" + describe(o) + " and " +

@@ -2,6 +2,7 @@
 #include <gmsh.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <mutex>
@@ -41,27 +42,63 @@ struct EntityMap {
   std::unordered_map<int, int> face, edge, vertex;  // gmsh tag -> model id
 };
 
+// Votes of sample triangles of Gmsh surface `tag`: the model faces that hold each one's
+// centroid. Its (u,v) is the mean of its nodes' (u,v), unless S maps that mean far from the
+// triangle: Gmsh can give a boundary node a (u,v) one period off (a node on a cone's seam gets
+// u = 2 pi on a face that starts at u = 0: "failed to compute parameters"), which S maps to the
+// very same point. Such a triangle's centroid goes onto Gmsh's surface in 3D instead, and onto
+// each model face by a Newton projection seeded at its nodes' (u,v).
 int match_face(const cad::Model& m, int tag, double tol) {
   std::vector<std::size_t> etags, enodes;
   gmsh::model::mesh::getElementsByType(2, etags, enodes, tag);
+  if (etags.empty()) return -1;
   std::vector<std::size_t> ntags;
   std::vector<double> coord, param;
   gmsh::model::mesh::getNodes(ntags, coord, param, 2, tag, true, true);
-  if (param.size() != 2 * ntags.size() || etags.empty()) return -1;
-  std::unordered_map<std::size_t, Vec2> uv;
-  for (std::size_t i = 0; i < ntags.size(); ++i) uv[ntags[i]] = {param[2 * i], param[2 * i + 1]};
+  if (param.size() != 2 * ntags.size()) return -1;
+  std::unordered_map<std::size_t, std::pair<Vec3, Vec2>> node;
+  for (std::size_t i = 0; i < ntags.size(); ++i)
+    node[ntags[i]] = {at(coord, i), Vec2(param[2 * i], param[2 * i + 1])};
   std::unordered_map<int, int> votes;
   const std::size_t tries = std::min<std::size_t>(etags.size(), 25);
   for (std::size_t k = 0; k < tries; ++k) {
     const std::size_t e = k * (etags.size() / tries);
-    Vec2 c(0, 0);
-    for (int j = 0; j < 3; ++j) c += uv[enodes[3 * e + j]] / 3.0;
-    std::vector<double> x;
-    gmsh::model::getValue(2, tag, {c.x(), c.y()}, x);
-    const Vec3 xc(x[0], x[1], x[2]);
+    std::array<std::pair<Vec3, Vec2>, 3> corner;
+    Vec3 c(0, 0, 0);
+    Vec2 uv(0, 0);
+    for (int j = 0; j < 3; ++j) {
+      const auto it = node.find(enodes[3 * e + j]);
+      if (it == node.end()) return -1;
+      corner[j] = it->second;
+      c += corner[j].first / 3.0;
+      uv += corner[j].second / 3.0;
+    }
+    double diameter = 0;
+    for (int j = 0; j < 3; ++j)
+      diameter = std::max(diameter, (corner[j].first - corner[(j + 1) % 3].first).norm());
+    std::vector<double> x, unused;
+    gmsh::model::getValue(2, tag, {uv.x(), uv.y()}, x);
+    Vec3 xc(x[0], x[1], x[2]);
+    const bool mean_fits = (xc - c).norm() <= diameter;
+    if (!mean_fits) {
+      gmsh::model::getClosestPoint(2, tag, {c.x(), c.y(), c.z()}, x, unused);
+      if (x.size() != 3) continue;
+      xc = Vec3(x[0], x[1], x[2]);
+    }
     for (int f = 0; f < m.num_faces(); ++f) {
       const auto& g = *m.face(f).geometry;
-      if ((g.eval(c).x - xc).norm() <= tol && g.contains(c)) ++votes[f];
+      if (mean_fits) {
+        if ((g.eval(uv).x - xc).norm() <= tol && g.contains(uv)) ++votes[f];
+        continue;
+      }
+      for (const auto& [xj, uvj] : corner) {
+        if ((g.eval(uvj).x - xc).norm() > 2 * diameter + tol) continue;
+        const cad::SurfaceProjection p = g.project(xc, uvj);
+        if ((p.x - xc).norm() <= tol && g.contains(p.uv)) {
+          ++votes[f];
+          break;
+        }
+      }
     }
   }
   int best = -1, count = 0;

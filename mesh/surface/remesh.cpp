@@ -105,7 +105,28 @@ class Remesher {
     return it->second;
   }
 
-  std::optional<SubMesh> submesh(const Tri& t, std::string* why) {
+  // The sub-mesh of triangle t, with the caller's cell test applied (both cached per triangle:
+  // the test is costly and the same triangle is tried by many operations).
+  std::optional<SubMesh> submesh(Tri t, std::string* why) {
+    std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());
+    auto it = subs_.find(t);
+    if (it == subs_.end()) {
+      std::string reason;
+      it = subs_.emplace(t, std::pair{build(t, &reason), std::string()}).first;
+      auto& [s, r] = it->second;
+      if (s && o_.cell_check)
+        for (const CellSpec& cell : s->cells)
+          if (!accepts(o_.cell_check, cell, &reason)) {
+            s.reset();
+            break;
+          }
+      r = reason;
+    }
+    if (why && !it->second.first) *why = it->second.second;
+    return it->second.first;
+  }
+
+  std::optional<SubMesh> build(const Tri& t, std::string* why) {
     std::array<Path, 3> p;
     for (int k = 0; k < 3; ++k) {
       const int a = t[k], b = t[(k + 1) % 3];
@@ -113,7 +134,7 @@ class Remesher {
       if (!q) return std::nullopt;
       p[k] = a < b ? *q : q->reversed();
     }
-    return build_submesh(atlas_, p, why, o_.cell_check);
+    return build_submesh(atlas_, p, why);
   }
 
   struct Change {
@@ -447,6 +468,7 @@ class Remesher {
   std::vector<std::vector<int>> node_tris_;
   std::map<std::pair<int, int>, std::optional<Path>> paths_;
   std::map<std::pair<int, int>, std::string> reasons_;
+  std::map<Tri, std::pair<std::optional<SubMesh>, std::string>> subs_;
   std::map<std::pair<int, int>, std::string> blocked_;
 };
 

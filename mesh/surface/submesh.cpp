@@ -44,6 +44,10 @@ Vec2 side_point(const cad::Model& m, const CellSideSpec& s, const Vec2& a, const
   return a + r * (b - a);
 }
 
+// How far apart (relative) the ends of two CAD-edge sides at one cell corner may be: well below
+// the quadrature's bound on a corner missing its side's end (1e-7).
+constexpr double kCornerUv = 1e-8;
+
 class SubMeshBuilder {
  public:
   SubMeshBuilder(const Atlas& atlas, std::string* why,
@@ -265,6 +269,7 @@ class SubMeshBuilder {
       r.sides.insert(r.sides.begin() + k + 1, b);
       r.uv.insert(r.uv.begin() + k + 1, m_.edge(a.edge).uses[a.use].pcurve->eval(tm));
     }
+    if (!snap_corners(r)) return false;
     struct C {
       Vec2 uv;
       Vec3 x;
@@ -305,6 +310,7 @@ class SubMeshBuilder {
       cell.sides = {poly[ip].next, poly[best].next, m == 3 ? poly[in].next : diag};
       if (!valid(cell, sigma))
         return fail(why_, "an inverted cell on face " + std::to_string(r.face));
+      if (check_ && !accepts(check_, cell, why_)) return false;
       out.cells.push_back(cell);
       for (const Vec2& uv : cell.uv) {
         const Vec3 nrm = a_.normal(r.face, uv);
@@ -313,6 +319,34 @@ class SubMeshBuilder {
       if (m == 3) break;
       poly[ip].next = diag;
       poly.erase(poly.begin() + best);
+    }
+    return true;
+  }
+
+  // A corner of a region at the end of a CAD-edge side is that pcurve's end: in real files the
+  // pcurves of the edges at a CAD vertex, and the (u,v) a path starts from, miss each other by
+  // the edges' gaps. Two CAD-edge sides whose ends miss each other at one corner cannot make a
+  // cell (its corner would miss one of its sides).
+  bool snap_corners(Region& r) const {
+    const int n = static_cast<int>(r.uv.size());
+    auto end_of = [&](const CellSideSpec& s, bool start) {
+      return m_.edge(s.edge).uses[s.use].pcurve->eval(start ? s.t0 : s.t1);
+    };
+    for (int k = 0; k < n; ++k) {
+      const CellSideSpec& out = r.sides[k];
+      const CellSideSpec& in = r.sides[(k + n - 1) % n];
+      const bool o = out.kind == SideKind::CadEdge, i = in.kind == SideKind::CadEdge;
+      if (o && i) {
+        const Vec2 a = end_of(in, false), b = end_of(out, true);
+        if ((a - b).cwiseAbs().maxCoeff() > kCornerUv * (1 + a.norm()))
+          return fail(why_, "the pcurves of CAD edges " + std::to_string(in.edge) + " and " +
+                                std::to_string(out.edge) + " miss each other on face " +
+                                std::to_string(r.face) + " at a corner inside the triangle");
+      }
+      if (o)
+        r.uv[k] = end_of(out, true);
+      else if (i)
+        r.uv[k] = end_of(in, false);
     }
     return true;
   }
@@ -344,6 +378,17 @@ class SubMeshBuilder {
 };
 
 }  // namespace
+
+bool accepts(const std::function<bool(const CellSpec&)>& check, const CellSpec& cell,
+             std::string* why) {
+  try {
+    if (check(cell)) return true;
+    return fail(why, "a cell on face " + std::to_string(cell.face) + " fails the cell check");
+  } catch (const std::exception& e) {
+    return fail(why, "a cell on face " + std::to_string(cell.face) +
+                         " is refused by the cell check: " + e.what());
+  }
+}
 
 std::optional<SubMesh> build_submesh(const Atlas& atlas, const std::array<Path, 3>& p,
                                      std::string* why,

@@ -67,7 +67,11 @@ Atlas::Atlas(const cad::Model& model, const RawSurface& raw)
                     m_.name() + ": atlas: node " + std::to_string(t.v[k]) +
                         " has no (u,v) on face " + std::to_string(t.face));
     }
-    const auto pick = pick_compact(cand);
+    std::array<int, 3> side_edge{-1, -1, -1};
+    for (int k = 0; k < 3; ++k)
+      if (auto s = segment_edge_.find(edge_key(t.v[k], t.v[(k + 1) % 3])); s != segment_edge_.end())
+        side_edge[k] = s->second;
+    const auto pick = pick_for_triangle(cand, side_edge);
     for (int k = 0; k < 3; ++k) {
       t.uv[k] = cand[k][pick[k]].uv;
       if (cand[k][pick[k]].pole) t.pole = true, pole_[t.v[k]] = true;

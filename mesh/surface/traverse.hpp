@@ -139,6 +139,11 @@ std::optional<SubMesh> build_submesh(const Atlas& atlas, const std::array<Path, 
                                      std::string* why = nullptr,
                                      const std::function<bool(const CellSpec&)>& cell_check = {});
 
+/// Whether `check` (a caller's cell test) accepts `cell`; an exception from it is a refusal
+/// with its message in `why`.
+bool accepts(const std::function<bool(const CellSpec&)>& check, const CellSpec& cell,
+             std::string* why);
+
 /// Algorithm 1 of the paper: every normal at the target node against every normal of the
 /// sub-nodes involved; n_i . n_j < limit (the paper: -1/2) fails.
 bool normals_compatible(const std::vector<Vec3>& target, const std::vector<Vec3>& others,

@@ -1,5 +1,6 @@
 #include "mesh/surface/uv_candidates.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -51,6 +52,34 @@ std::array<int, 3> pick_compact(const std::array<std::vector<UvCandidate>, 3>& c
         if (cost < best_cost) best_cost = cost, best = pick;
       }
   return best;
+}
+
+std::array<int, 3> pick_for_triangle(const std::array<std::vector<UvCandidate>, 3>& c,
+                                     const std::array<int, 3>& side_edge) {
+  std::array<int, 3> pick = pick_compact(c);
+  // The pcurve ends at a vertex are one point up to the file's gaps, far below the triangle's
+  // own size in (u,v); a seam's other side is a period away.
+  double size = 0;
+  for (int a = 0; a < 3; ++a)
+    for (int b = a + 1; b < 3; ++b)
+      if (!c[a][pick[a]].pole && !c[b][pick[b]].pole)
+        size = std::max(size, (c[a][pick[a]].uv - c[b][pick[b]].uv).norm());
+  for (int k = 0; k < 3; ++k) {
+    if (c[k][pick[k]].pole) continue;
+    for (int e : {side_edge[k], side_edge[(k + 2) % 3]}) {
+      if (e < 0) continue;
+      int best = -1;
+      double d = std::numeric_limits<double>::infinity();
+      for (int j = 0; j < (int)c[k].size(); ++j)
+        if (c[k][j].edge == e && !c[k][j].pole && (c[k][j].uv - c[k][pick[k]].uv).squaredNorm() < d)
+          d = (c[k][j].uv - c[k][pick[k]].uv).squaredNorm(), best = j;
+      if (best >= 0 && std::sqrt(d) <= 1e-2 * size) {
+        pick[k] = best;
+        break;
+      }
+    }
+  }
+  return pick;
 }
 
 double edge_parameter(const cad::Model& m, const NodeClass& c, int e, double near) {

@@ -29,6 +29,13 @@ std::vector<UvCandidate> uv_candidates(const cad::Model& m, const NodeClass& c, 
 /// Every list must be non-empty.
 std::array<int, 3> pick_compact(const std::array<std::vector<UvCandidate>, 3>& c);
 
+/// pick_compact, then at a corner next to a side that lies on CAD edge e (side_edge[k]: the CAD
+/// edge under side (k, k+1), or -1) the candidate of e's pcurve: a cell's corner must be the end
+/// of its pcurve side, and in real files the pcurves of the edges at a CAD vertex miss each
+/// other by the edges' gaps.
+std::array<int, 3> pick_for_triangle(const std::array<std::vector<UvCandidate>, 3>& c,
+                                     const std::array<int, 3>& side_edge);
+
 /// The parameter of a node classified `c` along CAD edge e: its own t on e, or the end of e at
 /// its vertex (the end nearer `near` when e is closed).
 double edge_parameter(const cad::Model& m, const NodeClass& c, int e, double near);
