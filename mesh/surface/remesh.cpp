@@ -7,6 +7,7 @@
 #include <map>
 #include <optional>
 #include <set>
+#include <tuple>
 
 #include "mesh/surface/traverse.hpp"
 
@@ -151,11 +152,18 @@ class Remesher {
     std::vector<double> before, after;
     for (int t : c.removed) add_uv_areas(m_, sub_[t].cells, before);
     for (int t : c.changed) add_uv_areas(m_, sub_[t].cells, before);
+    // A new triangle may be as flat as the flattest one it replaces (the slivers of a narrow
+    // face go one collapse at a time), never flatter than that and min_quality both.
+    double floor = o_.min_quality;
+    for (const std::vector<int>* old : {&c.removed, &c.changed})
+      for (int t : *old)
+        floor = std::min(
+            floor, quality(atlas_.x(tris_[t][0]), atlas_.x(tris_[t][1]), atlas_.x(tris_[t][2])));
     c.score = 1;
     for (const Tri& t : c.new_tris) {
       const Vec3 &x0 = atlas_.x(t[0]), &x1 = atlas_.x(t[1]), &x2 = atlas_.x(t[2]);
       const double q = quality(x0, x1, x2);
-      if (shape && q < o_.min_quality) return *why = "a new triangle would be too flat", false;
+      if (shape && !(q > 0 && q >= floor)) return *why = "a new triangle would be too flat", false;
       c.score = std::min(c.score, q);
       for (int k = 0; k < 3; ++k)
         if (length(t[k], t[(k + 1) % 3]) > o_.max_length)
@@ -227,9 +235,20 @@ class Remesher {
     for (int t : node_tris_[a])
       if (std::find(tris_[t].begin(), tris_[t].end(), b) != tris_[t].end()) shared.push_back(t);
     if (shared.size() != 2) return *why = "not a manifold edge", std::nullopt;
-    const int v = q.kind == SideKind::CadEdge ? atlas_.insert_on_edge(q.edge, 0.5 * (q.t0 + q.t1))
-                                              : atlas_.insert(q.face, 0.5 * (q.uv0 + q.uv1));
-    if (v < 0) return *why = "its midpoint is in no atlas triangle", std::nullopt;
+    // A refused split leaves its node in the atlas: a later try at the same point reuses it.
+    const bool on_edge = q.kind == SideKind::CadEdge;
+    const Vec2 mid = on_edge ? Vec2(0.5 * (q.t0 + q.t1), 0) : Vec2(0.5 * (q.uv0 + q.uv1));
+    const auto key = std::tuple{on_edge, on_edge ? q.edge : q.face, mid.x(), mid.y()};
+    int v = -1;
+    if (auto it = inserted_.find(key); it != inserted_.end()) {
+      if (it->second < static_cast<int>(node_tris_.size()) && !node_tris_[it->second].empty())
+        return *why = "its midpoint is already a node of the mesh", std::nullopt;
+      v = it->second;
+    } else {
+      v = on_edge ? atlas_.insert_on_edge(q.edge, mid.x()) : atlas_.insert(q.face, mid);
+      if (v < 0) return *why = "its midpoint is in no atlas triangle", std::nullopt;
+      inserted_[key] = v;
+    }
     node_tris_.resize(atlas_.num_nodes());
     Change c;
     for (int t : shared) {
@@ -469,6 +488,7 @@ class Remesher {
   std::map<std::pair<int, int>, std::optional<Path>> paths_;
   std::map<std::pair<int, int>, std::string> reasons_;
   std::map<Tri, std::pair<std::optional<SubMesh>, std::string>> subs_;
+  std::map<std::tuple<bool, int, double, double>, int> inserted_;  // split nodes in the atlas
   std::map<std::pair<int, int>, std::string> blocked_;
 };
 

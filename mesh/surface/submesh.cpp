@@ -218,7 +218,15 @@ class SubMeshBuilder {
       s.use = u;
       s.t0 = t;
       traversed_.insert({e, u});
-      if (best >= 0) {
+      const int v = dir > 0 ? edge.v1 : edge.v0;
+      // A corner of the triangle at the end vertex of e whose path leaves on another face: the
+      // whole wedge of f at the vertex is inside the triangle, so f's region goes on along the
+      // next edge of f's loop there, as at a swallowed corner (but the vertex is a corner).
+      const bool corner_at_end =
+          best >= 0 && pieces_[best].face != f && pieces_[best].start.kind == SubNode::Kind::Node &&
+          a_.cls(pieces_[best].start.id).on == NodeOn::Vertex &&
+          a_.cls(pieces_[best].start.id).entity == v && std::abs(best_t - t_end) <= eps;
+      if (best >= 0 && !corner_at_end) {
         s.t1 = best_t;
         r.uv.push_back(uv);
         r.sides.push_back(s);
@@ -229,12 +237,12 @@ class SubMeshBuilder {
                  std::nullopt;
         return best;
       }
-      // The edge ends inside the triangle: its vertex is a CAD corner the triangle swallows.
+      // The edge ends inside the triangle (its vertex is a CAD corner the triangle swallows) or
+      // at a corner of the triangle whose path leaves f.
       s.t1 = t_end;
       r.uv.push_back(uv);
       r.sides.push_back(s);
-      const int v = dir > 0 ? edge.v1 : edge.v0;
-      swallowed_.insert(v);
+      if (!corner_at_end) swallowed_.insert(v);
       uv = use.pcurve->eval(t_end);
       const cad::Loop& loop = m_.face(f).loops[use.loop];
       int i = 0;

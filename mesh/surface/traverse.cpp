@@ -317,7 +317,7 @@ std::optional<Path> Atlas::trace(int a, int b, std::string* why) const {
   path.nodes.push_back(SubNode{SubNode::Kind::Node, a, -1, 0, xa});
   // Start: a triangle at a that holds b, or the one the plane leaves toward b.
   int cur = -1, exit_side = -1;
-  double best = 0.2;
+  double best = 0;  // any crossing ahead of a (cornered stars: b lies round a bend)
   for (int ti : fan_[a]) {
     const Tri& t = tris_[ti];
     const int k = corner(t, a);
