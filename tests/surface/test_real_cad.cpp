@@ -1,0 +1,123 @@
+// mesh/surface: regression cases of real CAD files through the standard mesh and the remesher
+// (issue 3): Gmsh's entity map, vertex corners on pcurves with gaps, the caller's cell check,
+// and collapses among the slivers of a narrow face.
+#include <catch2/catch.hpp>
+
+#include <map>
+#include <stdexcept>
+
+#include "mesh/surface/remesh.hpp"
+#include "mesh/surface/standard_mesh.hpp"
+#include "tests/support/cad_files.hpp"
+#include "verification/verify.hpp"
+
+using namespace nefem;
+
+namespace {
+
+surface::RawSurface surface_mesh(const cad::Model& m, double size) {
+  surface::GmshOptions o;
+  o.dim = 2;
+  return surface::gmsh_mesh_raw(m, surface::Spacing(size), o);
+}
+
+// Every directed edge once, and its reverse once: a closed, consistently oriented 2-manifold.
+bool closed_manifold(const surface::BoundaryMesh& b) {
+  std::map<std::pair<int, int>, int> directed;
+  for (const auto& f : b.faces)
+    for (int k = 0; k < 3; ++k) ++directed[{f.nodes[k], f.nodes[(k + 1) % 3]}];
+  for (const auto& [e, n] : directed)
+    if (n != 1 || directed.count({e.second, e.first}) != 1) return false;
+  return true;
+}
+
+}  // namespace
+
+TEST_CASE(
+    "regression pump_nut: a tiny cone face whose seam node Gmsh wraps by 2 pi maps to its face",
+    "[surface][gmsh][regression]") {
+  const cad::Model m = cad::load_model(test::cad_path("pump_nut.brep"));
+  surface::RawSurface raw;
+  REQUIRE_NOTHROW(raw = surface_mesh(m, 8));
+  std::vector<int> per_face(m.num_faces(), 0);
+  for (const auto& t : raw.triangles) ++per_face.at(t.face);
+  for (int f = 0; f < m.num_faces(); ++f) {
+    INFO("face " << f);
+    CHECK(per_face[f] > 0);
+  }
+  const surface::BoundaryMesh b = surface::build_boundary(m, raw);
+  CHECK(closed_manifold(b));
+}
+
+TEST_CASE(
+    "regression crank_arm: vertex corners take their CAD-edge side's pcurve end; edges agree "
+    "up to the file's gaps",
+    "[surface][gmsh][regression]") {
+  const cad::Model m = cad::load_model(test::cad_path("crank_arm.brep"));
+  const surface::RawSurface raw = surface_mesh(m, 8);
+  surface::BoundaryMesh b;
+  REQUIRE_NOTHROW(b = surface::build_boundary(m, raw));
+  CHECK(closed_manifold(b));
+  // A corner with one pcurve side is that pcurve's end (to round-off).
+  int checked = 0;
+  for (const auto& f : b.faces)
+    for (const auto& c : f.cells)
+      for (int k = 0; k < 3; ++k) {
+        const auto& out = c.sides[k];
+        const auto& in = c.sides[(k + 2) % 3];
+        const bool o = out.kind == surface::SideKind::CadEdge;
+        const bool i = in.kind == surface::SideKind::CadEdge;
+        if (o == i) continue;
+        const auto& s = o ? out : in;
+        const Vec2 end = m.edge(s.edge).uses[s.use].pcurve->eval(o ? s.t0 : s.t1);
+        CHECK((end - c.uv[k]).norm() <= 1e-12 * (1 + end.norm()));
+        ++checked;
+      }
+  CHECK(checked > 100);
+}
+
+TEST_CASE("regression: the remesher applies the caller's cell check, and a throwing check refuses",
+          "[surface][remesh][regression]") {
+  const cad::Model m = cad::load_model("builtin:plate-cylinders");
+  const surface::RawSurface raw = surface_mesh(m, 0.4);
+  const surface::Spacing h(0.4);
+  int calls = 0;
+  surface::RemeshOptions o;
+  o.cell_check = [&calls](const surface::CellSpec&) { return ++calls > 0; };
+  surface::RemeshReport counted;
+  surface::remesh(m, raw, h, o, &counted);
+  CHECK(calls > 0);
+  CHECK(counted.collapses > 0);
+
+  o.cell_check = [](const surface::CellSpec&) -> bool { throw std::runtime_error("no"); };
+  surface::RemeshReport refused;
+  surface::BoundaryMesh b;
+  REQUIRE_NOTHROW(b = surface::remesh(m, raw, h, o, &refused));
+  CHECK(refused.collapses == 0);
+  CHECK(refused.flips == 0);
+  CHECK(b.faces.size() == raw.triangles.size());
+  CHECK(closed_manifold(b));
+}
+
+TEST_CASE("regression pump_nut: collapses among the slivers of its 0.002 faces, tiling exact",
+          "[surface][remesh][regression]") {
+  const cad::Model m = cad::load_model(test::cad_path("pump_nut.brep"));
+  const surface::RawSurface raw = surface_mesh(m, 8);
+  const surface::Spacing h(8);
+  surface::RemeshReport rep;
+  const surface::BoundaryMesh b = surface::remesh(m, raw, h, {}, &rep);
+  for (const auto& s : rep.blocked) INFO(s);
+  // Gmsh's min is 0.00027 (the 0.002 edge); flat triangles may go one collapse at a time.
+  CHECK(rep.min_normalized_edge > 0.1);
+  CHECK(closed_manifold(b));
+  const auto ours = verification::verify_surface(m, b);
+  const auto theirs = verification::verify_surface(m, surface::build_boundary(m, raw));
+  INFO(ours.problem);
+  CHECK(ours.valid());
+  const double A = m.reference().area;
+  for (int f = 0; f < m.num_faces(); ++f) {
+    INFO("face " << f);
+    CHECK(std::abs(ours.face_area[f] - theirs.face_area[f]) <= 1e-12 * A);
+  }
+  CHECK(ours.area_rel_error <= 1e-12);
+}
