@@ -259,25 +259,51 @@ class SubMeshBuilder {
     return fail(why_, "too many CAD edges inside one triangle"), std::nullopt;
   }
 
-  // Cuts a region into cells by straight diagonals (ear clipping in (u,v)).
+  // Splits CAD-edge side k of a region at its parameter midpoint (a new corner on the pcurve).
+  void split_side(Region& r, int k) const {
+    CellSideSpec a = r.sides[k], b = r.sides[k];
+    const double tm = 0.5 * (a.t0 + a.t1);
+    a.t1 = tm;
+    b.t0 = tm;
+    r.sides[k] = a;
+    r.sides.insert(r.sides.begin() + k + 1, b);
+    r.uv.insert(r.uv.begin() + k + 1, m_.edge(a.edge).uses[a.use].pcurve->eval(tm));
+  }
+
+  // Cuts a region into cells. Where a cell would be inverted because a CAD-edge side bends
+  // too much for one cell, every CAD-edge side is halved (new corners on the pcurves, so the
+  // tiling stays exact) and the region is cut again, up to three times.
   bool cells_of(Region& r, SubMesh& out) {
-    const auto& g = *m_.face(r.face).geometry;
-    const int sigma = g.reversed() ? -1 : 1;
     // Fewer than three corners (a lens between a path and a CAD edge): split a curved side.
     while (r.uv.size() < 3) {
       int k = -1;
       for (int i = 0; i < (int)r.sides.size(); ++i)
         if (r.sides[i].kind == SideKind::CadEdge) k = i;
       if (k < 0) return fail(why_, "a region has fewer than three corners");
-      CellSideSpec a = r.sides[k], b = r.sides[k];
-      const double tm = 0.5 * (a.t0 + a.t1);
-      a.t1 = tm;
-      b.t0 = tm;
-      r.sides[k] = a;
-      r.sides.insert(r.sides.begin() + k + 1, b);
-      r.uv.insert(r.uv.begin() + k + 1, m_.edge(a.edge).uses[a.use].pcurve->eval(tm));
+      split_side(r, k);
     }
     if (!snap_corners(r)) return false;
+    for (int level = 0;; ++level) {
+      SubMesh cut;
+      bool inverted = false;
+      if (clip(r, cut, inverted)) {
+        out.cells.insert(out.cells.end(), cut.cells.begin(), cut.cells.end());
+        out.corner_normals.insert(out.corner_normals.end(), cut.corner_normals.begin(),
+                                  cut.corner_normals.end());
+        return true;
+      }
+      bool curved = false;
+      for (int k = static_cast<int>(r.sides.size()) - 1; k >= 0; --k)
+        if (r.sides[k].kind == SideKind::CadEdge) split_side(r, k), curved = true;
+      if (!inverted || !curved || level == 3) return false;
+    }
+  }
+
+  // Cuts a region into cells by straight diagonals (ear clipping in (u,v)); `inverted` tells
+  // whether it failed on an inverted cell.
+  bool clip(const Region& r, SubMesh& out, bool& inverted) {
+    const auto& g = *m_.face(r.face).geometry;
+    const int sigma = g.reversed() ? -1 : 1;
     struct C {
       Vec2 uv;
       Vec3 x;
@@ -317,7 +343,7 @@ class SubMeshBuilder {
       CellSideSpec diag;  // straight in (u,v)
       cell.sides = {poly[ip].next, poly[best].next, m == 3 ? poly[in].next : diag};
       if (!valid(cell, sigma))
-        return fail(why_, "an inverted cell on face " + std::to_string(r.face));
+        return inverted = true, fail(why_, "an inverted cell on face " + std::to_string(r.face));
       if (check_ && !accepts(check_, cell, why_)) return false;
       out.cells.push_back(cell);
       for (const Vec2& uv : cell.uv) {
