@@ -16,6 +16,10 @@ rows=(
   "tests/data/cad/t20_part.step 5"
   "tests/data/cad/plate_six_holes.stp 20"
   "tests/data/cad/onera_m6_blunt_te.igs 60"
+  "tests/data/cad/onera_m6_blunt_te.igs 30"
+  "tests/data/cad/crank_arm.brep 4"
+  "tests/data/cad/pump_nut.brep 8"
+  "tests/data/cad/pump_nut.brep 4"
   "builtin:blunt-wing 100"
 )
 echo "| model | H | Gmsh min | nefem min | nefem max | triangles FEM -> NEFEM | traversing | GS-points | area rel. error | short edges left |"

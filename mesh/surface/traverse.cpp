@@ -288,7 +288,6 @@ std::optional<Path> Atlas::trace(int a, int b, std::string* why) const {
   if (pole_[a] || pole_[b])
     return fail(why, "an end is a singular point of its face"), std::nullopt;
   if (auto p = along_edge(a, b)) return p;
-  const Vec3 xa = x(a), xb = x(b), ab = xb - xa;
   Vec3 n = Vec3::Zero();
   for (int v : {a, b}) {
     Vec3 s = Vec3::Zero();
@@ -296,7 +295,20 @@ std::optional<Path> Atlas::trace(int a, int b, std::string* why) const {
     if (s.norm() > 0) n += s.normalized();
   }
   if (n.norm() < 0.2) return fail(why, "the normals at its ends are opposite"), std::nullopt;
-  n.normalize();
+  if (auto p = trace_on(a, b, n.normalized(), why)) return p;
+  // Where the mean normal's plane section wanders off (across a junction of faces at a right
+  // angle, say), the plane of one face's normal at either end may stay close to the edge.
+  const std::string first = why ? *why : std::string();
+  for (int v : {a, b})
+    for (const Vec3& k : normals_[v])
+      if (std::abs(k.dot((x(b) - x(a)).normalized())) < 0.9)
+        if (auto p = trace_on(a, b, k, nullptr)) return p;
+  if (why) *why = first;
+  return std::nullopt;
+}
+
+std::optional<Path> Atlas::trace_on(int a, int b, const Vec3& n, std::string* why) const {
+  const Vec3 xa = x(a), xb = x(b), ab = xb - xa;
   const Vec3 xc = xa + ab.norm() * n;
   const Vec3 m = ab.cross(xc - xa).normalized();
   auto sign = [&](int v) {

@@ -10,7 +10,9 @@
 // a and b, the path lies on the plane P through x_a and x_b that contains n:
 //   P = { x : orient(x_a, x_b, x_a + n, x) = 0 }.
 // It is traced over the atlas from a to b (the sign of every atlas node against P is an exact
-// orientation predicate; a node on P counts as positive, a symbolic perturbation). Where it
+// orientation predicate; a node on P counts as positive, a symbolic perturbation); where that
+// section leaves the edge's neighbourhood, the planes of the single face normals at a and at b
+// are tried in turn. Where it
 // crosses an atlas edge that lies on CAD edge E, a GS-point sits at the root of
 // (C_E(t) - x_a) . m = 0, m the normal of P, within that atlas edge's t-bracket. Between
 // consecutive sub-nodes the sub-edge is straight in the (u,v) of the CAD face crossed.
@@ -106,6 +108,8 @@ class Atlas {
 
  private:
   std::optional<Path> along_edge(int a, int b) const;
+  /// The path on the plane through a and b that holds the unit vector n.
+  std::optional<Path> trace_on(int a, int b, const Vec3& n, std::string* why) const;
   void link_sides(int first);
   int add_node(const Vec3& x, const NodeClass& c);
   void split_triangles(const std::vector<int>& old, int v, std::pair<int, int> skip,

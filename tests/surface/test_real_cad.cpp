@@ -99,16 +99,19 @@ TEST_CASE("regression: the remesher applies the caller's cell check, and a throw
   CHECK(closed_manifold(b));
 }
 
-TEST_CASE("regression pump_nut: collapses among the slivers of its 0.002 faces, tiling exact",
-          "[surface][remesh][regression]") {
+TEST_CASE(
+    "regression pump_nut: slivers of its 0.002 faces collapse, bent rims cut finer: min >= 0.4, "
+    "tiling exact",
+    "[surface][remesh][regression]") {
   const cad::Model m = cad::load_model(test::cad_path("pump_nut.brep"));
   const surface::RawSurface raw = surface_mesh(m, 8);
   const surface::Spacing h(8);
   surface::RemeshReport rep;
   const surface::BoundaryMesh b = surface::remesh(m, raw, h, {}, &rep);
   for (const auto& s : rep.blocked) INFO(s);
-  // Gmsh's min is 0.00027 (the 0.002 edge); flat triangles may go one collapse at a time.
-  CHECK(rep.min_normalized_edge > 0.1);
+  // Gmsh's min is 0.00027 (the 0.002 edge): flat triangles go one collapse at a time, and
+  // cells along its strongly bent rims are cut finer.
+  CHECK(rep.min_normalized_edge >= 0.4);
   CHECK(closed_manifold(b));
   const auto ours = verification::verify_surface(m, b);
   const auto theirs = verification::verify_surface(m, surface::build_boundary(m, raw));
