@@ -6,6 +6,7 @@
 #include <map>
 #include <stdexcept>
 
+#include "mesh/cad/distance.hpp"
 #include "mesh/surface/remesh.hpp"
 #include "mesh/surface/standard_mesh.hpp"
 #include "tests/support/cad_files.hpp"
@@ -15,10 +16,14 @@ using namespace nefem;
 
 namespace {
 
-surface::RawSurface surface_mesh(const cad::Model& m, double size) {
+surface::RawSurface surface_mesh(const cad::Model& m, const surface::Spacing& h) {
   surface::GmshOptions o;
   o.dim = 2;
-  return surface::gmsh_mesh_raw(m, surface::Spacing(size), o);
+  return surface::gmsh_mesh_raw(m, h, o);
+}
+
+surface::RawSurface surface_mesh(const cad::Model& m, double size) {
+  return surface_mesh(m, surface::Spacing(size));
 }
 
 // Every directed edge once, and its reverse once: a closed, consistently oriented 2-manifold.
@@ -123,4 +128,30 @@ TEST_CASE(
     CHECK(std::abs(ours.face_area[f] - theirs.face_area[f]) <= 1e-12 * A);
   }
   CHECK(ours.area_rel_error <= 1e-12);
+}
+
+TEST_CASE(
+    "regression plate-cylinders in a farfield box: the rim edge whose mean-normal plane "
+    "wanders off goes, on a single face normal's plane",
+    "[surface][remesh][regression]") {
+  const cad::Model body = cad::load_model("builtin:plate-cylinders");
+  const cad::Model m = cad::make_farfield(body, cad::parse_farfield("box:10"));
+  const cad::DistanceField distance(body, 0.2);
+  surface::Growth g;
+  g.size = 0.4;
+  g.far = m.bbox().max_extent() / 10;
+  g.distance = [&distance](const Vec3& x) { return distance(x); };
+  surface::Spacing h(g.far);
+  h.set_growth(g);
+  const surface::RawSurface graded = surface_mesh(m, h);
+  surface::RemeshReport rep;
+  const surface::BoundaryMesh b = surface::remesh(m, graded, h, {}, &rep);
+  for (const auto& s : rep.blocked) INFO(s);
+  CHECK(rep.blocked.empty());
+  CHECK(rep.min_normalized_edge >= 0.5);
+  CHECK(closed_manifold(b));
+  const auto report = verification::verify_surface(m, b);
+  INFO(report.problem);
+  CHECK(report.valid());
+  CHECK(report.area_rel_error <= 1e-12);
 }
