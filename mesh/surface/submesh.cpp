@@ -44,6 +44,10 @@ Vec2 side_point(const cad::Model& m, const CellSideSpec& s, const Vec2& a, const
   return a + r * (b - a);
 }
 
+// How far apart (relative) the ends of two CAD-edge sides at one cell corner may be: well below
+// the quadrature's bound on a corner missing its side's end (1e-7).
+constexpr double kCornerUv = 1e-8;
+
 class SubMeshBuilder {
  public:
   SubMeshBuilder(const Atlas& atlas, std::string* why,
@@ -214,7 +218,15 @@ class SubMeshBuilder {
       s.use = u;
       s.t0 = t;
       traversed_.insert({e, u});
-      if (best >= 0) {
+      const int v = dir > 0 ? edge.v1 : edge.v0;
+      // A corner of the triangle at the end vertex of e whose path leaves on another face: the
+      // whole wedge of f at the vertex is inside the triangle, so f's region goes on along the
+      // next edge of f's loop there, as at a swallowed corner (but the vertex is a corner).
+      const bool corner_at_end =
+          best >= 0 && pieces_[best].face != f && pieces_[best].start.kind == SubNode::Kind::Node &&
+          a_.cls(pieces_[best].start.id).on == NodeOn::Vertex &&
+          a_.cls(pieces_[best].start.id).entity == v && std::abs(best_t - t_end) <= eps;
+      if (best >= 0 && !corner_at_end) {
         s.t1 = best_t;
         r.uv.push_back(uv);
         r.sides.push_back(s);
@@ -225,12 +237,12 @@ class SubMeshBuilder {
                  std::nullopt;
         return best;
       }
-      // The edge ends inside the triangle: its vertex is a CAD corner the triangle swallows.
+      // The edge ends inside the triangle (its vertex is a CAD corner the triangle swallows) or
+      // at a corner of the triangle whose path leaves f.
       s.t1 = t_end;
       r.uv.push_back(uv);
       r.sides.push_back(s);
-      const int v = dir > 0 ? edge.v1 : edge.v0;
-      swallowed_.insert(v);
+      if (!corner_at_end) swallowed_.insert(v);
       uv = use.pcurve->eval(t_end);
       const cad::Loop& loop = m_.face(f).loops[use.loop];
       int i = 0;
@@ -247,24 +259,51 @@ class SubMeshBuilder {
     return fail(why_, "too many CAD edges inside one triangle"), std::nullopt;
   }
 
-  // Cuts a region into cells by straight diagonals (ear clipping in (u,v)).
+  // Splits CAD-edge side k of a region at its parameter midpoint (a new corner on the pcurve).
+  void split_side(Region& r, int k) const {
+    CellSideSpec a = r.sides[k], b = r.sides[k];
+    const double tm = 0.5 * (a.t0 + a.t1);
+    a.t1 = tm;
+    b.t0 = tm;
+    r.sides[k] = a;
+    r.sides.insert(r.sides.begin() + k + 1, b);
+    r.uv.insert(r.uv.begin() + k + 1, m_.edge(a.edge).uses[a.use].pcurve->eval(tm));
+  }
+
+  // Cuts a region into cells. Where a cell would be inverted because a CAD-edge side bends
+  // too much for one cell, every CAD-edge side is halved (new corners on the pcurves, so the
+  // tiling stays exact) and the region is cut again, up to three times.
   bool cells_of(Region& r, SubMesh& out) {
-    const auto& g = *m_.face(r.face).geometry;
-    const int sigma = g.reversed() ? -1 : 1;
     // Fewer than three corners (a lens between a path and a CAD edge): split a curved side.
     while (r.uv.size() < 3) {
       int k = -1;
       for (int i = 0; i < (int)r.sides.size(); ++i)
         if (r.sides[i].kind == SideKind::CadEdge) k = i;
       if (k < 0) return fail(why_, "a region has fewer than three corners");
-      CellSideSpec a = r.sides[k], b = r.sides[k];
-      const double tm = 0.5 * (a.t0 + a.t1);
-      a.t1 = tm;
-      b.t0 = tm;
-      r.sides[k] = a;
-      r.sides.insert(r.sides.begin() + k + 1, b);
-      r.uv.insert(r.uv.begin() + k + 1, m_.edge(a.edge).uses[a.use].pcurve->eval(tm));
+      split_side(r, k);
     }
+    if (!snap_corners(r)) return false;
+    for (int level = 0;; ++level) {
+      SubMesh cut;
+      bool inverted = false;
+      if (clip(r, cut, inverted)) {
+        out.cells.insert(out.cells.end(), cut.cells.begin(), cut.cells.end());
+        out.corner_normals.insert(out.corner_normals.end(), cut.corner_normals.begin(),
+                                  cut.corner_normals.end());
+        return true;
+      }
+      bool curved = false;
+      for (int k = static_cast<int>(r.sides.size()) - 1; k >= 0; --k)
+        if (r.sides[k].kind == SideKind::CadEdge) split_side(r, k), curved = true;
+      if (!inverted || !curved || level == 3) return false;
+    }
+  }
+
+  // Cuts a region into cells by straight diagonals (ear clipping in (u,v)); `inverted` tells
+  // whether it failed on an inverted cell.
+  bool clip(const Region& r, SubMesh& out, bool& inverted) {
+    const auto& g = *m_.face(r.face).geometry;
+    const int sigma = g.reversed() ? -1 : 1;
     struct C {
       Vec2 uv;
       Vec3 x;
@@ -304,7 +343,8 @@ class SubMeshBuilder {
       CellSideSpec diag;  // straight in (u,v)
       cell.sides = {poly[ip].next, poly[best].next, m == 3 ? poly[in].next : diag};
       if (!valid(cell, sigma))
-        return fail(why_, "an inverted cell on face " + std::to_string(r.face));
+        return inverted = true, fail(why_, "an inverted cell on face " + std::to_string(r.face));
+      if (check_ && !accepts(check_, cell, why_)) return false;
       out.cells.push_back(cell);
       for (const Vec2& uv : cell.uv) {
         const Vec3 nrm = a_.normal(r.face, uv);
@@ -313,6 +353,34 @@ class SubMeshBuilder {
       if (m == 3) break;
       poly[ip].next = diag;
       poly.erase(poly.begin() + best);
+    }
+    return true;
+  }
+
+  // A corner of a region at the end of a CAD-edge side is that pcurve's end: in real files the
+  // pcurves of the edges at a CAD vertex, and the (u,v) a path starts from, miss each other by
+  // the edges' gaps. Two CAD-edge sides whose ends miss each other at one corner cannot make a
+  // cell (its corner would miss one of its sides).
+  bool snap_corners(Region& r) const {
+    const int n = static_cast<int>(r.uv.size());
+    auto end_of = [&](const CellSideSpec& s, bool start) {
+      return m_.edge(s.edge).uses[s.use].pcurve->eval(start ? s.t0 : s.t1);
+    };
+    for (int k = 0; k < n; ++k) {
+      const CellSideSpec& out = r.sides[k];
+      const CellSideSpec& in = r.sides[(k + n - 1) % n];
+      const bool o = out.kind == SideKind::CadEdge, i = in.kind == SideKind::CadEdge;
+      if (o && i) {
+        const Vec2 a = end_of(in, false), b = end_of(out, true);
+        if ((a - b).cwiseAbs().maxCoeff() > kCornerUv * (1 + a.norm()))
+          return fail(why_, "the pcurves of CAD edges " + std::to_string(in.edge) + " and " +
+                                std::to_string(out.edge) + " miss each other on face " +
+                                std::to_string(r.face) + " at a corner inside the triangle");
+      }
+      if (o)
+        r.uv[k] = end_of(out, true);
+      else if (i)
+        r.uv[k] = end_of(in, false);
     }
     return true;
   }
@@ -344,6 +412,17 @@ class SubMeshBuilder {
 };
 
 }  // namespace
+
+bool accepts(const std::function<bool(const CellSpec&)>& check, const CellSpec& cell,
+             std::string* why) {
+  try {
+    if (check(cell)) return true;
+    return fail(why, "a cell on face " + std::to_string(cell.face) + " fails the cell check");
+  } catch (const std::exception& e) {
+    return fail(why, "a cell on face " + std::to_string(cell.face) +
+                         " is refused by the cell check: " + e.what());
+  }
+}
 
 std::optional<SubMesh> build_submesh(const Atlas& atlas, const std::array<Path, 3>& p,
                                      std::string* why,

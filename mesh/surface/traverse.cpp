@@ -67,7 +67,11 @@ Atlas::Atlas(const cad::Model& model, const RawSurface& raw)
                     m_.name() + ": atlas: node " + std::to_string(t.v[k]) +
                         " has no (u,v) on face " + std::to_string(t.face));
     }
-    const auto pick = pick_compact(cand);
+    std::array<int, 3> side_edge{-1, -1, -1};
+    for (int k = 0; k < 3; ++k)
+      if (auto s = segment_edge_.find(edge_key(t.v[k], t.v[(k + 1) % 3])); s != segment_edge_.end())
+        side_edge[k] = s->second;
+    const auto pick = pick_for_triangle(cand, side_edge);
     for (int k = 0; k < 3; ++k) {
       t.uv[k] = cand[k][pick[k]].uv;
       if (cand[k][pick[k]].pole) t.pole = true, pole_[t.v[k]] = true;
@@ -284,7 +288,6 @@ std::optional<Path> Atlas::trace(int a, int b, std::string* why) const {
   if (pole_[a] || pole_[b])
     return fail(why, "an end is a singular point of its face"), std::nullopt;
   if (auto p = along_edge(a, b)) return p;
-  const Vec3 xa = x(a), xb = x(b), ab = xb - xa;
   Vec3 n = Vec3::Zero();
   for (int v : {a, b}) {
     Vec3 s = Vec3::Zero();
@@ -292,7 +295,20 @@ std::optional<Path> Atlas::trace(int a, int b, std::string* why) const {
     if (s.norm() > 0) n += s.normalized();
   }
   if (n.norm() < 0.2) return fail(why, "the normals at its ends are opposite"), std::nullopt;
-  n.normalize();
+  if (auto p = trace_on(a, b, n.normalized(), why)) return p;
+  // Where the mean normal's plane section wanders off (across a junction of faces at a right
+  // angle, say), the plane of one face's normal at either end may stay close to the edge.
+  const std::string first = why ? *why : std::string();
+  for (int v : {a, b})
+    for (const Vec3& k : normals_[v])
+      if (std::abs(k.dot((x(b) - x(a)).normalized())) < 0.9)
+        if (auto p = trace_on(a, b, k, nullptr)) return p;
+  if (why) *why = first;
+  return std::nullopt;
+}
+
+std::optional<Path> Atlas::trace_on(int a, int b, const Vec3& n, std::string* why) const {
+  const Vec3 xa = x(a), xb = x(b), ab = xb - xa;
   const Vec3 xc = xa + ab.norm() * n;
   const Vec3 m = ab.cross(xc - xa).normalized();
   auto sign = [&](int v) {
@@ -313,7 +329,7 @@ std::optional<Path> Atlas::trace(int a, int b, std::string* why) const {
   path.nodes.push_back(SubNode{SubNode::Kind::Node, a, -1, 0, xa});
   // Start: a triangle at a that holds b, or the one the plane leaves toward b.
   int cur = -1, exit_side = -1;
-  double best = 0.2;
+  double best = 0;  // any crossing ahead of a (cornered stars: b lies round a bend)
   for (int ti : fan_[a]) {
     const Tri& t = tris_[ti];
     const int k = corner(t, a);
