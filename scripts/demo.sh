@@ -12,7 +12,7 @@ MESH="$OUT/plate-cylinders.nefem.h5"
 echo "[demo] 1/6 B-rep summary of $MODEL (the paper's Table 1)" >&2
 "$NEFEM" info "$MODEL" --json > "$OUT/info.json"
 echo "[demo] 2/6 mesh the flow domain in a farfield box (K = 10), h = 0.4 on the body" >&2
-"$NEFEM" mesh "$MODEL" --farfield box:10 --size 0.4 --baseline --order 4 -o "$MESH" --json > "$OUT/mesh.json"
+"$NEFEM" mesh "$MODEL" --method nefem --farfield box:10 --size 0.4 --baseline --order 4 -o "$MESH" --json > "$OUT/mesh.json"
 echo "[demo] 3/6 verify: volume, area, flux, Jacobians, conformity" >&2
 "$NEFEM" verify "$MESH" --json > "$OUT/verify.json"
 echo "[demo] 4/6 pictures (VTK)" >&2
@@ -30,7 +30,7 @@ echo "[demo] 6/6 report" >&2
   echo
   echo '```'
   echo "build/bin/nefem info $MODEL"
-  echo "build/bin/nefem mesh $MODEL --farfield box:10 --size 0.4 --baseline --order 4 -o $MESH"
+  echo "build/bin/nefem mesh $MODEL --method nefem --farfield box:10 --size 0.4 --baseline --order 4 -o $MESH"
   echo "build/bin/nefem verify $MESH"
   echo "build/bin/nefem render $MESH --view surface|clip|layer|compare -o F.png"
   echo "build/bin/nefem study $STUDY --plot $OUT/convergence.png"
@@ -82,8 +82,19 @@ echo "[demo] 6/6 report" >&2
   echo
   echo "![convergence plot](convergence.png)"
   echo
-  echo "The NEFEM remesher (traversing elements) is not in yet: this mesh is the standard Gmsh mesh"
-  echo "with exact curved boundary elements, so its min normalised edge is the FEM figure."
+  echo "This mesh is nefem's (--method nefem): the NEFEM remesher's traversing elements, a layer of"
+  echo "tets grown from them, TetGen inside. Its figures against Gmsh's standard volume mesh of the"
+  echo "same CAD and spacing (--baseline):"
+  echo
+  python3 - "$OUT/mesh.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+v, b = j["volume"], j["baseline"]
+print("| | tets | min normalised edge |")
+print("|---|---|---|")
+print(f"| Gmsh standard | {b['tets']} | {b['min_normalized_edge']:.4f} |")
+print(f"| nefem | {v['tets']} ({v['layer_tets']} layer, {v['curved_tets']} curved) | {v['min_normalized_edge']:.4f} (x{j['increase_factor']:.2f}) |")
+PY
 } > "$OUT/REPORT.md.tmp"
 mv "$OUT/REPORT.md.tmp" "$OUT/REPORT.md"
 rm -f "$OUT/report.md" "$OUT/curved.png"  # the names of earlier demos

@@ -403,10 +403,11 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
         for (const auto& x : plc)
           for (int v : t->v)
             if (std::find(x.v.begin(), x.v.end(), v) != x.v.end()) removed = remove(x) || removed;
-      if (!removed)
+      if (!removed) {
         throw Error(ErrorKind::MeshingFailure,
                     model.name() + ": the NEFEM surface is not a closed manifold (" +
                         check.problem + "); nothing written");
+      }
       ++rep.repairs;
       --round;  // a topological repair does not count against max_repairs
       continue;

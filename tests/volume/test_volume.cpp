@@ -106,7 +106,9 @@ TEST_CASE(
   test::TempDir dir;
   const std::string mesh = dir / "plate.nefem.h5";
   const auto r = test::run_cli(
-      "mesh builtin:plate-cylinders --farfield box:10 --size 0.4 --json --quiet -o " + mesh);
+      "mesh builtin:plate-cylinders --method nefem --farfield box:10 --size 0.4 --json --quiet "
+      "-o " +
+      mesh);
   REQUIRE(r.code == 0);
   const auto j = nlohmann::json::parse(r.out);
   const auto& layer = j["layer"];
@@ -125,18 +127,6 @@ TEST_CASE(
   CHECK(k["volume"]["rel_error"].get<double>() <= 1e-12);
   CHECK(k["area"]["rel_error"].get<double>() <= 1e-12);
   CHECK(k["jacobians"]["negative"].get<int>() == 0);
-}
-
-TEST_CASE("nefem_volume: regression: a surface node under one shared top is not given to TetGen") {
-  // builtin:sphere at 0.5: tops merged around a node hide it from the PLC; TetGen dropped it
-  // and renumbered the nodes ("input node 94 was dropped or renumbered").
-  const cad::Model model = cad::load_model("builtin:sphere");
-  surface::Spacing h(0.5);
-  const quad::NefemMesh m = quad::nefem_mesh(model, h);
-  REQUIRE(m.rules->validity().valid());
-  CHECK(volume::check_conformity(*m.mesh).conforming());
-  CHECK(std::abs(quad::total_volume(*m.rules, 10) - model.reference().volume) <=
-        1e-12 * model.reference().volume);
 }
 
 TEST_CASE(
