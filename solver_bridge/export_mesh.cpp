@@ -147,10 +147,16 @@ Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh,
     auto it = curves.find(key);
     if (it == curves.end()) {
       const auto spec = mesh.boundary.edges.find(key);
-      if (spec == mesh.boundary.edges.end())
+      const auto chain = mesh.boundary.chains.find(key);  // a traversing edge
+      if (spec != mesh.boundary.edges.end())
+        it =
+            curves.emplace(key, std::make_shared<const quad::EdgeCurve>(model, spec->second)).first;
+      else if (chain != mesh.boundary.chains.end())
+        it = curves.emplace(key, std::make_shared<const quad::EdgeCurve>(model, chain->second))
+                 .first;
+      else
         throw_bad_input("bridge: curved edge (" + std::to_string(a) + ", " + std::to_string(b) +
                         ") has no curve");
-      it = curves.emplace(key, std::make_shared<const quad::EdgeCurve>(model, spec->second)).first;
     }
     return it->second;
   };
@@ -209,7 +215,7 @@ Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh,
   // face to the chord's midpoint (seeded at the (u,v) midpoint), or, along a CAD edge, the
   // curve's middle. The (u,v) midpoint itself is no good near a pole of the parametrisation,
   // where a line straight in (u,v) bulges far from the chord.
-  out.boundary_edges.reserve(mesh.boundary.edges.size());
+  out.boundary_edges.reserve(mesh.boundary.edges.size() + mesh.boundary.chains.size());
   for (const auto& [key, spec] : mesh.boundary.edges) {
     const auto it = curves.find(key);
     Vec3 mid =
@@ -220,6 +226,13 @@ Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh,
           model.face(spec.face).geometry->project(chord, 0.5 * (spec.uv0 + spec.uv1));
       if (pr.distance <= (mid - chord).norm()) mid = pr.x;
     }
+    out.boundary_edges.push_back(BoundaryEdge{{key.first, key.second}, point(mid)});
+  }
+  // A traversing edge's P2 node: the middle of its piecewise curve (on the B-rep).
+  for (const auto& [key, chain] : mesh.boundary.chains) {
+    const auto it = curves.find(key);
+    const Vec3 mid =
+        it != curves.end() ? it->second->eval(0.5).x : quad::EdgeCurve(model, chain).eval(0.5).x;
     out.boundary_edges.push_back(BoundaryEdge{{key.first, key.second}, point(mid)});
   }
 

@@ -247,6 +247,16 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
             if (!q) continue;
             p = *q;
           }
+          // A projected top can land next to a corner of its triangle (a box corner's octant):
+          // move it further in along n while it still sees the face.
+          const auto nearest = [&](const Vec3& y) {
+            return std::min({(y - x[t[0]]).norm(), (y - x[t[1]]).norm(), (y - x[t[2]]).norm()});
+          };
+          for (int k = 0; k < 8 && nearest(p) < opt.min_top_distance * d0; ++k) {
+            const Vec3 further = p - 0.25 * d0 * n;
+            if (quality(f, further) < opt.min_apex_quality) break;
+            p = further;
+          }
           if (orient(x[t[0]], x[t[1]], x[t[2]], p) >= 0) continue;
           if (quality(f, p) < opt.min_apex_quality) continue;
           grown.push_back(Grown{f, static_cast<int>(nodes.size()), c, n, d, p});

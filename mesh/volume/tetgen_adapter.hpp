@@ -34,8 +34,8 @@ struct Plc {
 };
 
 struct TetgenOptions {
-  double radius_edge = 1.6;  ///< -q: max radius-edge ratio of new tets (TetGen's default 2.0)
-  double min_dihedral = 12;  ///< -q: min dihedral angle of new tets, degrees
+  double radius_edge = 2.0;  ///< -q: max radius-edge ratio of new tets (TetGen's default 2.0)
+  double min_dihedral = 0;   ///< -q: min dihedral angle of new tets, degrees
   long max_steiner = -1;     ///< -S: cap on inserted interior points (-1: none)
   double epsilon = 1e-10;    ///< -T: coplanarity tolerance, relative
 };
