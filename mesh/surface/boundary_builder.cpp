@@ -13,10 +13,6 @@ namespace {
 
 using Candidate = UvCandidate;
 
-double cross2(const Vec2& a, const Vec2& b) {
-  return a.x() * b.y() - a.y() * b.x();
-}
-
 class Builder {
  public:
   Builder(const cad::Model& m, const RawSurface& raw) : m_(m), raw_(raw) {
@@ -44,7 +40,6 @@ class Builder {
 
   void add_triangle(const RawSurface::Triangle& tri) {
     const int f = tri.face;
-    const auto& g = *m_.face(f).geometry;
     std::array<std::vector<Candidate>, 3> cand;
     for (int k = 0; k < 3; ++k) {
       cand[k] = candidates(tri.v[k], f);
@@ -72,27 +67,13 @@ class Builder {
         std::rotate(c.begin(), c.begin() + 1, c.end());
       }
     }
-    auto uv_of = [&](int k, const Vec2& toward) {
-      if (!c[k].pole) return c[k].uv;
-      // The pole's (u,v) is a segment: take the point of its degenerate pcurve nearest `toward`
-      // along the segment (the iso-line through the other corner).
-      const cad::EdgeUse& use = m_.edge(c[k].edge).uses[c[k].use];
-      const Vec2 p0 = use.pcurve->eval(use.range.lo), p1 = use.pcurve->eval(use.range.hi);
-      const Vec2 d = p1 - p0;
-      const double s =
-          std::clamp((toward - p0).dot(d) / std::max(d.squaredNorm(), 1e-300), 0.0, 1.0);
-      return Vec2(p0 + s * d);
-    };
-    const double sigma = g.reversed() ? -1.0 : 1.0;
-    // Orientation: the cell (or the pole quad) must be positive in sigma * (u,v).
-    {
-      const Vec2 a = uv_of(0, c[1].uv), b = c[1].uv, cc = c[2].uv, d = uv_of(0, c[2].uv);
-      double area2 = cross2(b - a, cc - a);
-      if (poles == 1) area2 += cross2(cc - a, d - a);
-      if (sigma * area2 < 0) {
-        std::swap(v[1], v[2]);
-        std::swap(c[1], c[2]);
-      }
+    auto uv_of = [&](int k, const Vec2& toward) { return corner_uv(m_, c[k], toward); };
+    // Orientation: the cell (or the pole quad) must be positive in sigma * (u,v). This agrees with
+    // Gmsh's own orientation only where no triangle is inverted in (u,v) (gmsh_mesh_raw mends
+    // those in a surface mesh).
+    if (oriented_uv_area(m_, f, c) < 0) {
+      std::swap(v[1], v[2]);
+      std::swap(c[1], c[2]);
     }
     BoundaryFace face;
     face.nodes = v;

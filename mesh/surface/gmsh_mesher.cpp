@@ -5,11 +5,14 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <mutex>
+#include <optional>
 #include <unordered_map>
 
 #include "core/error.hpp"
 #include "mesh/surface/standard_mesh.hpp"
+#include "mesh/surface/uv_candidates.hpp"
 
 namespace nefem::surface {
 namespace {
@@ -179,6 +182,100 @@ EntityMap map_entities(const cad::Model& m) {
   return map;
 }
 
+// Gmsh's triangles are valid in 3D, but one with a long side near a pole can be inverted in the
+// face's (u,v): the straight side in (u,v) bends to the other side of its third corner than the
+// 3D chord does. Its cell (straight in (u,v)) would be inverted, and build_boundary, orienting it
+// by its (u,v) area, would turn it against its neighbours: the surface would not be consistently
+// oriented. Gmsh orients the triangles of a face alike, so such a triangle has the sign opposite
+// to most of its face's; it is mended by flipping one of its sides that lies on no CAD edge, into
+// two triangles positive in (u,v) whose straight normals keep the old pair's side. What no flip
+// mends is a MeshingFailure. For a surface mesh only (tets would lose their faces).
+void mend_uv_inversions(const cad::Model& m, RawSurface& raw) {
+  std::map<std::pair<int, int>, int> segment;
+  for (const auto& s : raw.segments) segment[edge_key(s.v[0], s.v[1])] = s.edge;
+  const auto area = [&](const std::array<int, 3>& v, int f) -> std::optional<double> {
+    std::array<std::vector<UvCandidate>, 3> cand;
+    std::array<int, 3> side{-1, -1, -1};
+    for (int k = 0; k < 3; ++k) {
+      cand[k] = uv_candidates(m, raw.classes[v[k]], f);
+      if (cand[k].empty()) return std::nullopt;
+      if (auto s = segment.find(edge_key(v[k], v[(k + 1) % 3])); s != segment.end())
+        side[k] = s->second;
+    }
+    const auto pick = pick_for_triangle(cand, side);
+    const std::array<UvCandidate, 3> c{cand[0][pick[0]], cand[1][pick[1]], cand[2][pick[2]]};
+    if (c[0].pole + c[1].pole + c[2].pole > 1) return std::nullopt;  // build_boundary refuses it
+    return oriented_uv_area(m, f, c);
+  };
+  const auto normal = [&](const std::array<int, 3>& v) {
+    return Vec3((raw.nodes[v[1]] - raw.nodes[v[0]]).cross(raw.nodes[v[2]] - raw.nodes[v[0]]));
+  };
+  const auto quality = [&](const std::array<int, 3>& v) {
+    const Vec3 &a = raw.nodes[v[0]], &b = raw.nodes[v[1]], &c = raw.nodes[v[2]];
+    const double l = (b - a).squaredNorm() + (c - b).squaredNorm() + (a - c).squaredNorm();
+    return l > 0 ? (b - a).cross(c - a).norm() / l : 0.0;
+  };
+  auto& tris = raw.triangles;
+  std::vector<double> a(tris.size(), 0.0);   // 0: not measured
+  std::map<int, double> vote;                // per face: the sum of the signs
+  std::map<std::pair<int, int>, int> owner;  // directed side -> triangle
+  for (std::size_t i = 0; i < tris.size(); ++i) {
+    if (const auto ai = area(tris[i].v, tris[i].face)) a[i] = *ai;
+    vote[tris[i].face] += (a[i] > 0) - (a[i] < 0);
+    for (int k = 0; k < 3; ++k) owner[{tris[i].v[k], tris[i].v[(k + 1) % 3]}] = int(i);
+  }
+  const auto inverted = [&](std::size_t i) { return a[i] * vote[tris[i].face] < 0; };
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (std::size_t i = 0; i < tris.size(); ++i) {
+      if (!inverted(i)) continue;
+      const int f = tris[i].face;
+      const double s = vote[f] > 0 ? 1.0 : -1.0;
+      struct Flip {
+        int j;
+        std::array<int, 3> t1, t2;
+        double a1, a2, q;
+      };
+      std::optional<Flip> best;
+      for (int k = 0; k < 3; ++k) {
+        const int p = tris[i].v[k], q = tris[i].v[(k + 1) % 3], c = tris[i].v[(k + 2) % 3];
+        if (segment.count(edge_key(p, q))) continue;
+        const auto it = owner.find({q, p});
+        if (it == owner.end() || tris[it->second].face != f) continue;
+        const int j = it->second;
+        int d = -1;
+        for (int w : tris[j].v)
+          if (w != p && w != q) d = w;
+        if (d < 0 || d == c || owner.count({c, d}) || owner.count({d, c})) continue;
+        const std::array<int, 3> t1{p, d, c}, t2{q, c, d};  // (p, q, c), (q, p, d) flipped
+        const auto a1 = area(t1, f), a2 = area(t2, f);
+        if (!a1 || !a2 || !(s * *a1 > 0) || !(s * *a2 > 0)) continue;
+        const Vec3 n = normal(tris[i].v) + normal(tris[j].v);
+        if (!(normal(t1).dot(n) > 0) || !(normal(t2).dot(n) > 0)) continue;
+        const double score = std::min(quality(t1), quality(t2));
+        if (!best || score > best->q) best = Flip{j, t1, t2, *a1, *a2, score};
+      }
+      if (!best) continue;
+      for (int t : {int(i), best->j})
+        for (int k = 0; k < 3; ++k) owner.erase({tris[t].v[k], tris[t].v[(k + 1) % 3]});
+      tris[i].v = best->t1;
+      tris[best->j].v = best->t2;
+      a[i] = best->a1;
+      a[best->j] = best->a2;
+      for (int t : {int(i), best->j})
+        for (int k = 0; k < 3; ++k) owner[{tris[t].v[k], tris[t].v[(k + 1) % 3]}] = t;
+      changed = true;
+    }
+  }
+  for (std::size_t i = 0; i < tris.size(); ++i)
+    if (inverted(i))
+      fail(m, "triangle (" + std::to_string(tris[i].v[0]) + ", " + std::to_string(tris[i].v[1]) +
+                  ", " + std::to_string(tris[i].v[2]) + ") on face " +
+                  std::to_string(tris[i].face) +
+                  " is inverted in the face's (u,v) and no flip of its sides mends it; try "
+                  "another --size");
+}
+
 }  // namespace
 
 RawSurface gmsh_mesh_raw(const cad::Model& m, const Spacing& h, const GmshOptions& opt) {
@@ -306,6 +403,7 @@ RawSurface gmsh_mesh_raw(const cad::Model& m, const Spacing& h, const GmshOption
   std::sort(raw.segments.begin(), raw.segments.end(), [](const auto& a, const auto& b) {
     return std::tie(a.edge, a.v) < std::tie(b.edge, b.v);
   });
+  if (opt.dim == 2) mend_uv_inversions(m, raw);
   return raw;
 }
 

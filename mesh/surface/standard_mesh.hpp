@@ -46,6 +46,9 @@ struct GmshOptions {
 /// Meshes `model` with Gmsh on its own OpenCASCADE shape, with h(x) as the size field, and
 /// classifies every node on the B-rep. The map from Gmsh's entities to the model's faces,
 /// edges and vertices is built by geometry and checked; a break throws MeshingFailure.
+/// A surface mesh (dim 2) has every triangle run the same way in its face's (u,v) as the other
+/// triangles of that face: Gmsh's triangles valid in 3D but inverted in (u,v) (a long side near a
+/// pole) are mended by a flip, and one that no flip mends throws MeshingFailure.
 RawSurface gmsh_mesh_raw(const cad::Model& model, const Spacing& h,
                          const GmshOptions& options = {});
 

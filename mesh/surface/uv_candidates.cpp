@@ -82,6 +82,26 @@ std::array<int, 3> pick_for_triangle(const std::array<std::vector<UvCandidate>, 
   return pick;
 }
 
+Vec2 corner_uv(const cad::Model& m, const UvCandidate& c, const Vec2& toward) {
+  if (!c.pole) return c.uv;
+  const cad::EdgeUse& use = m.edge(c.edge).uses[c.use];
+  const Vec2 p0 = use.pcurve->eval(use.range.lo), p1 = use.pcurve->eval(use.range.hi);
+  const Vec2 d = p1 - p0;
+  const double s = std::clamp((toward - p0).dot(d) / std::max(d.squaredNorm(), 1e-300), 0.0, 1.0);
+  return Vec2(p0 + s * d);
+}
+
+double oriented_uv_area(const cad::Model& m, int f, std::array<UvCandidate, 3> c) {
+  auto cross2 = [](const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); };
+  const bool pole = c[0].pole || c[1].pole || c[2].pole;
+  while (pole && !c[0].pole) std::rotate(c.begin(), c.begin() + 1, c.end());
+  const Vec2 a = corner_uv(m, c[0], c[1].uv), b = c[1].uv, cc = c[2].uv,
+             d = corner_uv(m, c[0], c[2].uv);
+  double area2 = cross2(b - a, cc - a);
+  if (pole) area2 += cross2(cc - a, d - a);
+  return m.face(f).geometry->reversed() ? -area2 : area2;
+}
+
 double edge_parameter(const cad::Model& m, const NodeClass& c, int e, double near) {
   if (c.on == NodeOn::Edge && c.entity == e) return c.t;
   const cad::Edge& edge = m.edge(e);

@@ -36,6 +36,15 @@ std::array<int, 3> pick_compact(const std::array<std::vector<UvCandidate>, 3>& c
 std::array<int, 3> pick_for_triangle(const std::array<std::vector<UvCandidate>, 3>& c,
                                      const std::array<int, 3>& side_edge);
 
+/// A corner's (u,v): candidate c's, or for a pole candidate the point of its degenerate pcurve's
+/// segment nearest `toward` (the iso-line through a neighbouring corner).
+Vec2 corner_uv(const cad::Model& m, const UvCandidate& c, const Vec2& toward);
+
+/// sigma * twice the (u,v) area of a triangle on face f whose corners, in this order, take the
+/// candidates c (sigma = -1 on a reversed face); a pole corner adds the quad along its segment.
+/// Positive when the triangle runs counter-clockwise on the face as it is oriented in the shell.
+double oriented_uv_area(const cad::Model& m, int f, std::array<UvCandidate, 3> c);
+
 /// The parameter of a node classified `c` along CAD edge e: its own t on e, or the end of e at
 /// its vertex (the end nearer `near` when e is closed).
 double edge_parameter(const cad::Model& m, const NodeClass& c, int e, double near);
