@@ -9,6 +9,7 @@
 #include <set>
 #include <tuple>
 
+#include "core/error.hpp"
 #include "mesh/surface/traverse.hpp"
 
 namespace nefem::surface {
@@ -67,6 +68,16 @@ class Remesher {
       sub_.push_back(std::move(s));
       for (int v : f.nodes) node_tris_[v].push_back(i);
     }
+    // Every operation keeps the orientation: it must hold in the standard mesh already.
+    std::set<std::pair<int, int>> directed;
+    for (const Tri& t : tris_)
+      for (int k = 0; k < 3; ++k)
+        if (!directed.insert({t[k], t[(k + 1) % 3]}).second)
+          throw Error(ErrorKind::MeshingFailure,
+                      m.name() + ": remesh: the standard surface is not consistently oriented " +
+                          "(its edge (" + std::to_string(t[k]) + ", " +
+                          std::to_string(t[(k + 1) % 3]) +
+                          ") is used twice in the same direction)");
   }
 
   BoundaryMesh run(RemeshReport& rep) {

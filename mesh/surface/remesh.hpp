@@ -52,7 +52,9 @@ struct RemeshReport {
 };
 
 /// Remeshes the standard surface `raw` of `model` to the spacing h. The result's faces carry
-/// their cells; traversing edges are in `chains` with their GS-points.
+/// their cells; traversing edges are in `chains` with their GS-points. Every operation keeps the
+/// orientation, so a standard surface that is not consistently oriented is refused
+/// (Error(MeshingFailure)).
 BoundaryMesh remesh(const cad::Model& model, const RawSurface& raw, const Spacing& h,
                     const RemeshOptions& options = {}, RemeshReport* report = nullptr);
 
