@@ -1,10 +1,9 @@
 // nefem mesh MODEL --size H [--spacing F] [--farfield box:K|sphere:K] [--growth G] [--order Q]
 //            [--baseline] [--stage surface|volume] [--method nefem|standard] -o OUT.nefem.h5
 //            [--msh FILE] [--json]
-// --method nefem: Gmsh's standard surface -> NEFEM remesher -> grown layer + TetGen interior
-// (quadrature/nefem_mesh.hpp). --method standard (the default until the NEFEM path meshes every
-// model of the test suite): Gmsh's standard volume mesh with every boundary tet curved
-// (quadrature/curved_mesh.hpp), the baseline of the paper's tables.
+// --method nefem (default): Gmsh's standard surface -> NEFEM remesher -> grown layer + TetGen
+// interior (quadrature/nefem_mesh.hpp). --method standard: Gmsh's standard volume mesh with
+// every boundary tet curved (quadrature/curved_mesh.hpp), the baseline of the paper's tables.
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -32,7 +31,7 @@ namespace nefem::app {
 namespace {
 
 struct MeshOptions {
-  std::string model, spacing_file, farfield, stage = "volume", method = "standard", output;
+  std::string model, spacing_file, farfield, stage = "volume", method = "nefem", output;
   double size = 0, growth = 0.2;
   int order = 0;
   bool baseline = false, json = false, quiet = false;
