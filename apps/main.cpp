@@ -34,5 +34,12 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::cerr << "nefem: internal error: " << e.what() << "\n";
     return 1;
+  } catch (const std::string& e) {  // some third-party code throws strings
+    std::cerr << "nefem: internal error: " << e << "\n";
+    return 1;
+  } catch (...) {
+    std::cerr
+        << "nefem: internal error: an unknown exception; please report it with the command line\n";
+    return 1;
   }
 }
