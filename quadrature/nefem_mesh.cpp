@@ -64,10 +64,12 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
   for (int pass = 0;; ++pass) {
     auto t = std::chrono::steady_clock::now();
     const surface::RawSurface raw = surface::gmsh_mesh_raw(model, h, options.gmsh);
-    std::vector<std::array<int, 3>> tris;
-    for (const auto& tr : raw.triangles) tris.push_back(tr.v);
-    out.fem_surface = volume::normalized_edge_lengths(raw.nodes, tris, h);
-    out.fem_triangles = static_cast<int>(tris.size());
+    if (pass == 0) {  // the FEM figure: Gmsh's mesh of the spacing as given
+      std::vector<std::array<int, 3>> tris;
+      for (const auto& tr : raw.triangles) tris.push_back(tr.v);
+      out.fem_surface = volume::normalized_edge_lengths(raw.nodes, tris, h);
+      out.fem_triangles = static_cast<int>(tris.size());
+    }
     out.surface_seconds = seconds_since(t);
     t = std::chrono::steady_clock::now();
     surface::BoundaryMesh surface = surface::remesh(model, raw, h, ropt, &out.remesh);

@@ -39,7 +39,7 @@ struct NefemMeshOptions {
 struct NefemMesh {
   std::unique_ptr<volume::VolumeMesh> mesh;  ///< a stable address: `rules` points into it
   std::unique_ptr<ElementRules> rules;
-  volume::EdgeLengthStats fem_surface;  ///< Gmsh's standard surface mesh, last pass
+  volume::EdgeLengthStats fem_surface;  ///< Gmsh's standard surface mesh, first pass
   int fem_triangles = 0;
   surface::RemeshReport remesh;
   volume::NefemVolumeReport volume;
