@@ -91,6 +91,11 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
         return visible_apex(cells_of(f), p, margin, check);
       };
     std::set<int> extra;
+    std::map<std::pair<int, int>, std::vector<int>> faces_at;  // boundary edge -> its faces
+    for (std::size_t f = 0; f < surface.faces.size(); ++f)
+      for (int k = 0; k < 3; ++k)
+        faces_at[surface::edge_key(surface.faces[f].nodes[k], surface.faces[f].nodes[(k + 1) % 3])]
+            .push_back(int(f));
     for (int round = 0;; ++round) {
       out.rules.reset();  // it points into the mesh it replaces
       out.mesh = std::make_unique<volume::VolumeMesh>(
@@ -101,12 +106,6 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
       if (out.rules->validity().invalid_tets == 0 || round >= options.local_rounds) break;
       // Grow the layer over the boundary faces that share an edge with an invalid tet.
       const std::size_t before = extra.size();
-      std::map<std::pair<int, int>, std::vector<int>> faces_at;
-      for (std::size_t f = 0; f < surface.faces.size(); ++f)
-        for (int k = 0; k < 3; ++k)
-          faces_at[surface::edge_key(surface.faces[f].nodes[k],
-                                     surface.faces[f].nodes[(k + 1) % 3])]
-              .push_back(int(f));
       for (int tet = 0; tet < out.rules->num_tets(); ++tet) {
         if (out.rules->valid(tet)) continue;
         const auto& v = out.mesh->tets[tet];

@@ -1,7 +1,5 @@
 #include "mesh/volume/nefem_volume.hpp"
 
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -16,15 +14,6 @@
 
 namespace nefem::volume {
 namespace {
-
-using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-
-// Exact sign of (b-a) x (c-a) . (d-a).
-int orient(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
-  const auto p = [](const Vec3& x) { return Kernel::Point_3(x.x(), x.y(), x.z()); };
-  const auto o = CGAL::orientation(p(a), p(b), p(c), p(d));
-  return o == CGAL::POSITIVE ? 1 : (o == CGAL::NEGATIVE ? -1 : 0);
-}
 
 Vec3 unit_normal(const Vec3& a, const Vec3& b, const Vec3& c) {
   return (b - a).cross(c - a).normalized();
@@ -121,7 +110,7 @@ void merge_tops(const surface::BoundaryMesh& surface, const surface::Spacing& h,
       ok = ok && (grown[m].placed - p).norm() < opt.merge_below * h(p);
     for (int m : members) {
       const auto& t = surface.faces[grown[m].face].nodes;
-      ok = ok && orient(nodes[t[0]], nodes[t[1]], nodes[t[2]], p) < 0 &&
+      ok = ok && orientation(nodes[t[0]], nodes[t[1]], nodes[t[2]], p) < 0 &&
            quality(grown[m].face, p) >= opt.min_apex_quality;
     }
     if (!ok) continue;
@@ -201,7 +190,7 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
       const double cosine = std::clamp(
           unit_normal(x[t1[0]], x[t1[1]], x[t1[2]]).dot(unit_normal(x[t2[0]], x[t2[1]], x[t2[2]])),
           -1.0, 1.0);
-      const int side = orient(x[t1[0]], x[t1[1]], x[t1[2]], x[d]);
+      const int side = orientation(x[t1[0]], x[t1[1]], x[t1[2]], x[d]);
       const double theta =
           side < 0 ? std::numbers::pi - std::acos(cosine) : std::numbers::pi + std::acos(cosine);
       if (theta < opt.close_angle) candidates.emplace_back(theta, fs[0], fs[1]);
@@ -223,7 +212,7 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
       std::sort(s1.begin(), s1.end());
       std::sort(s2.begin(), s2.end());
       if (surface_triangles.count(s1) || surface_triangles.count(s2)) continue;
-      if (orient(x[a], x[b], x[c], x[d]) >= 0) continue;  // d must lie inside T1
+      if (orientation(x[a], x[b], x[c], x[d]) >= 0) continue;  // d must lie inside T1
       if (quality(f1, x[d]) < opt.min_apex_quality || quality(f2, x[c]) < opt.min_apex_quality)
         continue;
       closing.push_back(Closing{f1, f2, {a, b, c, d}});
@@ -257,7 +246,7 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
             if (quality(f, further) < opt.min_apex_quality) break;
             p = further;
           }
-          if (orient(x[t[0]], x[t[1]], x[t[2]], p) >= 0) continue;
+          if (orientation(x[t[0]], x[t[1]], x[t[2]], p) >= 0) continue;
           if (quality(f, p) < opt.min_apex_quality) continue;
           grown.push_back(Grown{f, static_cast<int>(nodes.size()), c, n, d, p});
           nodes.push_back(p);
@@ -295,8 +284,8 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
           if (v != e.first && v != e.second) return nodes[v];
         return Vec3(Vec3::Zero());
       };
-      const int s1 = orient(a, b, p1, p2), c1 = orient(a, b, p1, third(i));
-      const int s2 = orient(a, b, p2, p1), c2 = orient(a, b, p2, third(j));
+      const int s1 = orientation(a, b, p1, p2), c1 = orientation(a, b, p1, third(i));
+      const int s2 = orientation(a, b, p2, p1), c2 = orientation(a, b, p2, third(j));
       if (s1 == 0 || s2 == 0 || s1 == c1 || s2 == c2) continue;
       gaps.push_back(Gap{i, j, e.first, e.second});
     }
@@ -450,7 +439,6 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
     }
   for (auto& g : grown)
     if (g.alive) g.top = id[g.top];
-  nodes = p.nodes;
   for (const auto& t : plc) p.triangles.push_back({id[t.v[0]], id[t.v[1]], id[t.v[2]]});
   for (const auto& y : p.nodes) p.sizes.push_back(h(y));
   // TetGen gets the nodes the PLC uses (a surface node whose whole star is under tets with one
@@ -468,7 +456,9 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
       q.sizes.push_back(p.sizes[i]);
     }
   for (const auto& t : p.triangles) q.triangles.push_back({to_q[t[0]], to_q[t[1]], to_q[t[2]]});
-  const TetgenResult tg = tetgen_mesh(q, tetgen);
+  TetgenOptions checked = tetgen;
+  checked.check_input = false;  // the repair loop above has just checked this PLC
+  const TetgenResult tg = tetgen_mesh(q, checked);
   const int nq = static_cast<int>(q.nodes.size()), np = static_cast<int>(p.nodes.size());
   const auto back = [&](int v) { return v < nq ? from_q[v] : np + (v - nq); };
   rep.interior_seconds = tg.seconds;
@@ -484,8 +474,8 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
   vm.boundary.classes.resize(vm.boundary.nodes.size());  // tops and interior nodes: NodeOn::Volume
   for (const auto& t : tg.tets) vm.tets.push_back({back(t[0]), back(t[1]), back(t[2]), back(t[3])});
   const auto add_tet = [&](std::array<int, 4> t) {
-    if (orient(vm.boundary.nodes[t[0]], vm.boundary.nodes[t[1]], vm.boundary.nodes[t[2]],
-               vm.boundary.nodes[t[3]]) < 0)
+    if (orientation(vm.boundary.nodes[t[0]], vm.boundary.nodes[t[1]], vm.boundary.nodes[t[2]],
+                    vm.boundary.nodes[t[3]]) < 0)
       std::swap(t[2], t[3]);
     rep.layer.push_back(static_cast<int>(vm.tets.size()));
     vm.tets.push_back(t);

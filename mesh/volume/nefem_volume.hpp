@@ -70,9 +70,9 @@ struct LayerOptions {
   /// A top near p that sees face f's cells with a margin (a length), or nothing (quadrature's
   /// visible_apex). Empty: p itself.
   std::function<std::optional<Vec3>(int face, const Vec3& p, double margin)> place_apex;
-  double margin = 0.05;      ///< of the placement, times d
-  double min_top_distance = 0.8;                    ///< top to its triangle's corners, times d
-  double merge_below = 0.6;  ///< merge neighbouring tops closer than this h
+  double margin = 0.05;           ///< of the placement, times d
+  double min_top_distance = 0.8;  ///< top to its triangle's corners, times d
+  double merge_below = 0.6;       ///< merge neighbouring tops closer than this h
 };
 
 struct NefemVolumeReport {

@@ -9,6 +9,14 @@
 
 namespace nefem::volume {
 
+int orientation(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
+  using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+  const auto p = [](const Vec3& x) { return Kernel::Point_3(x.x(), x.y(), x.z()); };
+  // CGAL's orientation is the sign of det(b-a, c-a, d-a).
+  const auto o = CGAL::orientation(p(a), p(b), p(c), p(d));
+  return o == CGAL::POSITIVE ? 1 : (o == CGAL::NEGATIVE ? -1 : 0);
+}
+
 PlcReport check_plc(const std::vector<Vec3>& nodes,
                     const std::vector<std::array<int, 3>>& triangles, std::size_t limit) {
   using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;

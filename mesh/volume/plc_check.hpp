@@ -23,6 +23,10 @@ struct PlcReport {
   bool valid() const { return manifold && intersections.empty(); }
 };
 
+/// The exact sign (+1, 0, -1) of (b-a) x (c-a) . (d-a): +1 when (a, b, c, d) is a positively
+/// oriented tet, i.e. d lies on the side of (a, b, c) its normal (b-a) x (c-a) points to.
+int orientation(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d);
+
 /// Triangle indices in the report are those of `triangles`.
 PlcReport check_plc(const std::vector<Vec3>& nodes,
                     const std::vector<std::array<int, 3>>& triangles, std::size_t limit = 16);

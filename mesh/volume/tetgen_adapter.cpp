@@ -5,7 +5,6 @@
 #include <tetgen.h>
 #include <unistd.h>
 
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -17,8 +16,6 @@
 
 namespace nefem::volume {
 namespace {
-
-using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 
 // Sends stdout to stderr for its lifetime (TetGen prints on stdout).
 class StdoutToStderr {
@@ -79,14 +76,6 @@ std::string tetgen_failure(int code) {
   }
 }
 
-int orient(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
-  // The exact sign of (b-a) x (c-a) . (d-a) (CGAL's orientation is the sign of det(b-a, c-a, d-a)).
-  const auto o =
-      CGAL::orientation(Kernel::Point_3(a.x(), a.y(), a.z()), Kernel::Point_3(b.x(), b.y(), b.z()),
-                        Kernel::Point_3(c.x(), c.y(), c.z()), Kernel::Point_3(d.x(), d.y(), d.z()));
-  return o == CGAL::POSITIVE ? 1 : (o == CGAL::NEGATIVE ? -1 : 0);
-}
-
 }  // namespace
 
 TetgenResult tetgen_mesh(const Plc& plc, const TetgenOptions& options) {
@@ -104,7 +93,8 @@ TetgenResult tetgen_mesh(const Plc& plc, const TetgenOptions& options) {
 
   // TetGen 1.5's own failure path can crash (its clean-up frees twice after a detected
   // self-intersection), so it is never given a PLC that fails the exact check.
-  const PlcReport check = check_plc(plc.nodes, plc.triangles, 1);
+  const PlcReport check =
+      options.check_input ? check_plc(plc.nodes, plc.triangles, 1) : PlcReport{};
   if (!check.manifold)
     throw Error(ErrorKind::MeshingFailure,
                 "tetgen: the surface is not a closed manifold: " + check.problem);
@@ -205,7 +195,7 @@ TetgenResult tetgen_mesh(const Plc& plc, const TetgenOptions& options) {
       const auto it = facet_of.find(key);
       if (it == facet_of.end()) continue;
       const auto& f = plc.triangles[it->second];
-      const int s = orient(r.nodes[f[0]], r.nodes[f[1]], r.nodes[f[2]], r.nodes[v[i]]);
+      const int s = orientation(r.nodes[f[0]], r.nodes[f[1]], r.nodes[f[2]], r.nodes[v[i]]);
       votes[region[t]] += s < 0 ? 1 : (s > 0 ? -1 : 0);
     }
   }
@@ -215,7 +205,7 @@ TetgenResult tetgen_mesh(const Plc& plc, const TetgenOptions& options) {
     if (!(votes[region[t]] > 0)) continue;
     const int* v = out.tetrahedronlist + corners * t;
     std::array<int, 4> tet{v[0], v[1], v[2], v[3]};
-    if (orient(r.nodes[tet[0]], r.nodes[tet[1]], r.nodes[tet[2]], r.nodes[tet[3]]) < 0)
+    if (orientation(r.nodes[tet[0]], r.nodes[tet[1]], r.nodes[tet[2]], r.nodes[tet[3]]) < 0)
       std::swap(tet[2], tet[3]);
     r.tets.push_back(tet);
   }

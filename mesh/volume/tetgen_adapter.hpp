@@ -38,6 +38,9 @@ struct TetgenOptions {
   double min_dihedral = 0;   ///< -q: min dihedral angle of new tets, degrees
   long max_steiner = -1;     ///< -S: cap on inserted interior points (-1: none)
   double epsilon = 1e-10;    ///< -T: coplanarity tolerance, relative
+  /// Check the PLC exactly first (plc_check.hpp). Only a caller that has just run check_plc on
+  /// these very triangles may skip it.
+  bool check_input = true;
 };
 
 struct TetgenResult {
