@@ -17,6 +17,7 @@ struct InfoOptions {
   std::string model;
   std::string farfield;
   bool allow_open = false;
+  bool heal = false;
   bool nurbs = false;
   bool json = false;
 };
@@ -38,6 +39,8 @@ nlohmann::json to_json(const cad::ModelSummary& s) {
   j["area"] = s.area;
   j["max_edge_gap"] = s.max_edge_gap;
   j["closed"] = s.closed;
+  j["healed_edges"] = s.healed_edges;
+  j["max_gap_healed"] = s.max_gap_healed;
   j["reference"] = s.closed_form ? "closed form" : "BRepGProp eps 1e-12";
   j["size"] = s.size;
   j["bbox"] = {{"min", {s.bbox.lo.x(), s.bbox.lo.y(), s.bbox.lo.z()}},
@@ -60,6 +63,8 @@ void print_table(const cad::ModelSummary& s) {
     std::printf("  %-22s %s\n", "volume", "- (open)");
   std::printf("  %-22s %.15g\n", "area", s.area);
   std::printf("  %-22s %.3g (largest distance between an edge and its pcurves)\n", "max edge gap", s.max_edge_gap);
+  if (s.healed_edges > 0)
+    std::printf("  %-22s %d (largest gap closed %.3g)\n", "healed edges", s.healed_edges, s.max_gap_healed);
   std::printf("  %-22s %s\n", "closed", s.closed ? "yes" : "no");
   std::printf("  %-22s %s\n", "reference figures", s.closed_form ? "closed form" : "BRepGProp eps 1e-12");
   std::printf("  %-22s %.6g (bounding-box diagonal, model units)\n", "size", s.size);
@@ -74,12 +79,14 @@ void register_info(CLI::App& app, Commands& cmds) {
       ->required();
   sub->add_option("--farfield", opt->farfield, "flow domain inside box:K or sphere:K");
   sub->add_flag("--allow-open", opt->allow_open, "summarise an open shell (no volume)");
+  sub->add_flag("--heal", opt->heal, "close the slits where faces disagree on an edge (see `nefem mesh --help`)");
   sub->add_flag("--nurbs", opt->nurbs, "convert every face and edge to NURBS first");
   sub->add_flag("--json", opt->json, "print one JSON object on stdout");
   sub->callback([opt, &cmds] {
     cmds.run = [opt] {
       cad::LoadOptions lo;
       lo.allow_open = opt->allow_open && opt->farfield.empty();
+      lo.heal_gaps = opt->heal;
       lo.convert_to_nurbs = opt->nurbs;
       std::optional<cad::FarfieldSpec> ff;
       if (!opt->farfield.empty()) ff = cad::parse_farfield(opt->farfield);

@@ -35,6 +35,7 @@ struct MeshOptions {
   double size = 0, growth = 0.2;
   int order = 0;
   bool baseline = false, json = false, quiet = false;
+  bool heal = false;
   std::string command_line;
   std::string msh_file;  // --msh FILE: also a Gmsh 4.1 export
 };
@@ -115,6 +116,7 @@ void write_outputs(const MeshOptions& o, const cad::Model& model, const surface:
   const surface::Spacing* h = &spacing;
   file.brep_text = cad::brep_text(model);
   file.brep_counts = io::counts_of(model);
+  file.heal_gaps = model.heal_gaps();
   file.ref_volume = model.reference().volume;
   file.ref_area = model.reference().area;
   file.closed_form = model.reference().closed_form;
@@ -160,7 +162,9 @@ int run_mesh(const MeshOptions& o) {
       o.spacing_file.empty()
           ? std::make_unique<surface::Spacing>(o.size)
           : std::make_unique<surface::Spacing>(surface::Spacing::from_json_file(o.spacing_file));
-  const LoadedModel lm = load(o.model, o.farfield);
+  cad::LoadOptions lo;
+  lo.heal_gaps = o.heal;
+  const LoadedModel lm = load(o.model, o.farfield, lo);
   const cad::Model& model = lm.model();
   timings["cad"] = progress.lap();
   progress.say("cad", model.name() + ": " + std::to_string(model.num_faces()) + " faces, " +
@@ -439,6 +443,9 @@ void register_mesh(CLI::App& app, Commands& cmds) {
   sub->add_option("--growth", o->growth, "farfield growth rate g of h = H + g d (default 0.2)");
   sub->add_option("--order", o->order, "also store element and face rules of order Q in the file");
   sub->add_flag("--baseline", o->baseline, "report the standard Gmsh mesh's figures too");
+  sub->add_flag("--heal", o->heal,
+                "close the slits of a B-rep whose faces disagree on an edge: where one face's trace "
+                "lies on the other's surface, it becomes the edge of both (off: the file as it is)");
   sub->add_option("--stage", o->stage, "surface or volume (default volume)");
   sub->add_option(
       "--method", o->method,

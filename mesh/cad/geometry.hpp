@@ -113,6 +113,8 @@ class PCurve {
   /// Parameter values where p is less smooth than C^infinity (the interior knots of a 2D
   /// B-spline), sorted and distinct; they may lie outside the edge's range. Default: none.
   virtual std::vector<double> breaks() const { return {}; }
+  /// p is a straight line in (u,v) with p' constant (p(t) = a + t b): a side on it is the chord.
+  virtual bool is_line() const { return false; }
 };
 
 }  // namespace nefem::cad

@@ -76,6 +76,13 @@ struct ReferenceFigures {
 
 enum class ModelSource { File, Builtin, Farfield };
 
+/// An edge closed by LoadOptions::heal_gaps (mesh/cad/heal.hpp): the trace of face `kept` was
+/// taken as the edge, the pcurve on face `moved` was replaced by its projection.
+struct HealedEdge {
+  int edge = -1, kept = -1, moved = -1;
+  double gap_before = 0, gap_after = 0;  ///< Edge::gap before and after
+};
+
 class Model {
  public:
   struct Impl;  // adapter state (OpenCASCADE shape); opaque to users
@@ -119,6 +126,10 @@ class Model {
   double max_curve_length() const;
   /// Largest measured edge gap of the model (see Edge::gap).
   double max_edge_gap() const;
+  /// Edges closed by LoadOptions::heal_gaps, in edge order (empty when healing was off).
+  const std::vector<HealedEdge>& healed_edges() const { return healed_; }
+  /// Whether the model was loaded with LoadOptions::heal_gaps (a farfield domain inherits it).
+  bool heal_gaps() const { return heal_gaps_; }
 
   /// The adapter's native shape (a const TopoDS_Shape*) for meshers that take it, e.g.
   /// gmsh::model::occ::importShapesNativePointer. Never null.
@@ -140,6 +151,8 @@ class Model {
   ReferenceFigures reference_;
   Box3 bbox_;
   Tolerances tol_;
+  std::vector<HealedEdge> healed_;
+  bool heal_gaps_ = false;
   std::unique_ptr<Impl> impl_;
 };
 
@@ -162,6 +175,12 @@ struct LoadOptions {
   double sew_rel_tolerance = 1e-6;
   /// Accept an open shell (no volume); otherwise loading one is a BadInput error.
   bool allow_open = false;
+  /// Close the slits between faces that disagree on a shared edge (mesh/cad/heal.hpp): where one
+  /// face's trace of the edge lies on the other face's surface (to 1e-12 of the model size) and
+  /// the two traces are further apart than the model tolerance, that trace becomes the edge.
+  /// Off by default: it moves the other face's boundary by up to the file's gap, so the file's
+  /// own figures (BRepGProp, kept as the reference) no longer describe the model exactly.
+  bool heal_gaps = false;
 };
 
 /// Loads a model from "builtin:NAME" or a .step/.stp/.iges/.igs/.brep/.brp file. Loose faces

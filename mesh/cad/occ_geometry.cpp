@@ -240,6 +240,10 @@ double OccCurve::invert(const Vec3& x, const std::optional<double>& guess) const
 }
 
 // ------------------------------------------------------------------------------------------
+OccPCurve::OccPCurve(Handle(Geom2d_Curve) c) : curve_(std::move(c)) {
+  line_ = Geom2dAdaptor_Curve(curve_).GetType() == GeomAbs_Line;
+}
+
 Vec2 OccPCurve::eval(double t) const {
   const gp_Pnt2d p = curve_->Value(t);
   return {p.X(), p.Y()};

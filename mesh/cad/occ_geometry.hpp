@@ -65,13 +65,15 @@ class OccCurve final : public CurveGeometry {
 
 class OccPCurve final : public PCurve {
  public:
-  explicit OccPCurve(Handle(Geom2d_Curve) c) : curve_(std::move(c)) {}
+  explicit OccPCurve(Handle(Geom2d_Curve) c);
   Vec2 eval(double t) const override;
   Vec2 deriv(double t) const override;
   std::vector<double> breaks() const override;
+  bool is_line() const override { return line_; }
 
  private:
   Handle(Geom2d_Curve) curve_;
+  bool line_ = false;
 };
 
 }  // namespace nefem::cad

@@ -40,6 +40,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "mesh/cad/heal.hpp"
 #include "mesh/cad/occ_adapter.hpp"
 #include "mesh/cad/occ_geometry.hpp"
 
@@ -135,7 +136,7 @@ void quiet_occt_messages() {
 class ModelBuilder {
  public:
   static Model build(const TopoDS_Shape& shape, const std::string& name, ModelSource source,
-                     const std::optional<ReferenceFigures>& closed_form) {
+                     const std::optional<ReferenceFigures>& closed_form, bool heal_gaps) {
     Model m;
     m.name_ = name;
     m.source_ = source;
@@ -228,18 +229,10 @@ class ModelBuilder {
       }
     }
     m.num_surfaces_ = static_cast<int>(surface_ids.size());
-    for (Edge& edge : m.edges_) {
-      if (edge.degenerate) continue;
-      const Interval r = edge.geometry->bounds();
-      for (const EdgeUse& use : edge.uses) {
-        if (!use.pcurve) continue;
-        const FaceGeometry& g = *m.faces_[use.face].geometry;
-        for (int k = 0; k <= 16; ++k) {
-          const double t = r.lo + r.length() * k / 16.0;
-          edge.gap = std::max(edge.gap, (g.eval(use.pcurve->eval(t)).x - edge.geometry->eval(t).x).norm());
-        }
-      }
-    }
+    for (Edge& edge : m.edges_) edge.gap = measure_gap(m.faces_, edge);
+    m.heal_gaps_ = heal_gaps;
+    if (heal_gaps)
+      m.healed_ = heal_by_traces(m.faces_, m.edges_, m.vertices_, m.tol_.length(), 1e-12 * m.tol_.size);
 
     // Closed: at least one solid, no free edges, positive volume.
     m.reference_ = integrate_figures(m);
@@ -251,7 +244,7 @@ class ModelBuilder {
 
 Model build_model(const TopoDS_Shape& shape, const std::string& name, ModelSource source,
                   const std::optional<ReferenceFigures>& closed_form, const LoadOptions& options) {
-  Model m = ModelBuilder::build(shape, name, source, closed_form);
+  Model m = ModelBuilder::build(shape, name, source, closed_form, options.heal_gaps);
   if (!m.closed() && !options.allow_open) {
     const auto fe = m.free_edges();
     std::string what = m.num_solids() == 0 ? "an open shell" : "a solid that is not closed";
@@ -477,7 +470,9 @@ Model make_farfield(const Model& body, const FarfieldSpec& spec) {
   TopoDS_Shape domain = make_solids(cut.Shape(), 0);
   // Outer boundary in closed form minus the body's reference figures: more accurate than
   // integrating over the big cut solid. Exact when the body's figures are exact.
-  return build_model(domain, body.name() + " in farfield", ModelSource::Farfield, ref, {});
+  LoadOptions lo;
+  lo.heal_gaps = body.heal_gaps();
+  return build_model(domain, body.name() + " in farfield", ModelSource::Farfield, ref, lo);
 }
 
 }  // namespace nefem::cad

@@ -1,5 +1,7 @@
 #include "mesh/cad/summary.hpp"
 
+#include <algorithm>
+
 namespace nefem::cad {
 
 ModelSummary summarize(const Model& m) {
@@ -16,6 +18,8 @@ ModelSummary summarize(const Model& m) {
   s.min_curve_length = m.min_curve_length();
   s.max_curve_length = m.max_curve_length();
   s.max_edge_gap = m.max_edge_gap();
+  s.healed_edges = static_cast<int>(m.healed_edges().size());
+  for (const HealedEdge& h : m.healed_edges()) s.max_gap_healed = std::max(s.max_gap_healed, h.gap_before);
   s.volume = m.reference().volume;
   s.area = m.reference().area;
   s.closed = m.closed();

@@ -15,6 +15,8 @@ struct ModelSummary {
   int distinct_curves = 0;  ///< distinct underlying 3D curves
   double min_curve_length = 0, max_curve_length = 0;
   double max_edge_gap = 0;  ///< largest measured distance between an edge and its pcurves' images
+  int healed_edges = 0;     ///< edges closed by LoadOptions::heal_gaps
+  double max_gap_healed = 0;  ///< the largest of their gaps before healing
   double volume = 0, area = 0;
   bool closed = false, closed_form = false;
   Box3 bbox;

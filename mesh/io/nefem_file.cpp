@@ -380,6 +380,7 @@ void write_content(const NefemFile& f, hid_t file, Writer& w) {
     w.attr(g, "n_edges", f.brep_counts.edges);
     w.attr(g, "n_vertices", f.brep_counts.vertices);
     w.attr(g, "brep_fnv1a64", fnv1a64_hex(f.brep_text));
+    w.attr(g, "heal_gaps", static_cast<std::int8_t>(f.heal_gaps ? 1 : 0));
     w.text(g, "brep", f.brep_text);
   }
   {
@@ -728,6 +729,11 @@ NefemFile read_content(const Reader& r, hid_t file, const std::string& path) {
     f.brep_text = r.text("/cad/brep");
     if (r.attr_string(g, "/cad", "brep_fnv1a64") != fnv1a64_hex(f.brep_text))
       r.fail("dataset /cad/brep does not match its checksum /cad@brep_fnv1a64");
+    if (H5Aexists(g, "heal_gaps") > 0) {  // absent in files before it: not healed
+      const long long h = r.attr_int(g, "/cad", "heal_gaps");
+      if (h != 0 && h != 1) r.fail("attribute /cad@heal_gaps = " + S(h) + " is not 0 or 1");
+      f.heal_gaps = h == 1;
+    }
   }
   {
     Hid g = r.group("/reference");
@@ -1020,7 +1026,9 @@ NefemFile read(const std::string& path) {
 
 cad::Model load_model(const NefemFile& f, const std::string& where) {
   const cad::ReferenceFigures ref{f.ref_volume, f.ref_area, f.closed_form};
-  cad::Model m = cad::load_brep_text(f.brep_text, where, {}, ref);
+  cad::LoadOptions lo;
+  lo.heal_gaps = f.heal_gaps;
+  cad::Model m = cad::load_brep_text(f.brep_text, where, lo, ref);
   const BrepCounts got = counts_of(m);
   if (!(got == f.brep_counts))
     throw Error(ErrorKind::BadInput, where + ": the embedded B-rep has " + S(got.faces) +

@@ -61,6 +61,7 @@ struct NefemFile {
   std::vector<std::int8_t> tet_kinds; ///< one volume::TetKind code per tet (0 straight, 1 face-cone, 2 split)
   std::string brep_text;              ///< cad::brep_text(model)
   BrepCounts brep_counts;             ///< counts_of(model)
+  bool heal_gaps = false;             ///< the model was loaded with cad::LoadOptions::heal_gaps
   double ref_volume = 0, ref_area = 0;
   bool closed_form = false;
   double size_h = 0;                  ///< background spacing H > 0

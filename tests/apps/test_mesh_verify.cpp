@@ -1,6 +1,7 @@
 // apps: `nefem mesh` then `nefem verify` end to end, and their errors.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -81,4 +82,30 @@ TEST_CASE("mesh and verify reject bad usage and bad input with one clear line", 
   }
   CHECK_FALSE(fs::exists(tmp("x.nefem.h5")));
   fs::remove(corrupt);
+}
+
+TEST_CASE("plate_six_holes.stp --heal: the divergence theorem to 1e-12 once the file's slits are closed",
+          "[cli][mesh][verify][heal]") {
+  // Regression: the file's hole curves lie 5.1e-5 off its cylinders, so its faces do not meet and
+  // the flux identity stopped at 5e-10 whatever the order. Healed, the B-rep is the drawing's.
+  const std::string plain = tmp("p6.nefem.h5"), healed = tmp("p6_heal.nefem.h5");
+  REQUIRE(run_cli("mesh " + nefem::test::cad_path("plate_six_holes.stp") + " --size 18 -o " + plain + " --quiet").code == 0);
+  const auto m = run_cli("mesh " + nefem::test::cad_path("plate_six_holes.stp") + " --size 18 --heal -o " + healed + " --quiet");
+  INFO(m.err);
+  REQUIRE(m.code == 0);
+  const auto flux = [](const std::string& f) {
+    const auto v = run_cli("verify " + f + " --order 12 --json --quiet");
+    INFO(v.err);
+    REQUIRE(v.code == 0);
+    return nlohmann::json::parse(v.out);
+  };
+  const auto jp = flux(plain), jh = flux(healed);
+  CHECK(jp["flux"]["rel_error"].get<double>() > 1e-10);  // the slits, as the file has them
+  CHECK(jh["flux"]["rel_error"].get<double>() <= 1e-12);
+  CHECK(jh["jacobians"]["negative"] == 0);
+  // The healed model is the drawing: 180 x 150 x 20 with six r = 5 holes, in closed form.
+  const double volume = 540000 - 3000 * M_PI, area = 67200 + 900 * M_PI;
+  CHECK(std::abs(jh["volume"]["nefem"].get<double>() - volume) <= 1e-12 * volume);
+  CHECK(std::abs(jh["area"]["nefem"].get<double>() - area) <= 1e-12 * area);
+  for (const auto& p : {plain, healed, tmp("p6.xdmf"), tmp("p6_heal.xdmf")}) fs::remove(p);
 }

@@ -1,0 +1,36 @@
+// nefem — closing the slits of a B-rep whose two faces disagree on a shared edge (mesh/cad only).
+//
+// An edge e bounds faces f0 and f1 with pcurves p0, p1. Ideally S0(p0(t)) = S1(p1(t)) = C(t);
+// real files often miss by far more than nefem's tolerance (plate_six_holes.stp: the plate's hole
+// curves are B-spline approximations 5e-5 off the cylinders, which are exact), so the faces do
+// not meet and no quadrature of the B-rep can satisfy the divergence theorem to round-off.
+//
+// Healing by traces: when one face's trace T_k(t) = S_k(p_k(t)) lies on the other face's surface
+// (distance <= on_surface) but not the other way round, T_k is the edge: the other face's pcurve
+// becomes the projection of T_k onto its surface, and the edge's 3D curve becomes T_k:
+//   p_j'(t) := argmin_(u,v) |S_j(u,v) - T_k(t)|   (Newton seeded by the old p_j(t)),
+//   C'(t)   := T_k(t),
+// both exact to round-off wherever T_k lies on S_j. Derivatives follow from the chain rule:
+//   dT_k/dt = S_k,u p_k,u' + S_k,v p_k,v',   dp_j/dt = (J^T J)^-1 J^T dT_k/dt,  J = [S_j,u S_j,v].
+// Vertices at the ends of a healed edge move to T_k's end points. Edges whose traces both leave
+// the other surface (two approximated B-spline faces) are left as they are.
+#pragma once
+
+#include <vector>
+
+#include "mesh/cad/model.hpp"
+
+namespace nefem::cad {
+
+/// Heals every edge with two uses on two faces whose gap exceeds `gap_tol`, by the rule above.
+/// Returns what it did, in edge order. `on_surface` is the distance up to which a trace counts
+/// as lying on a surface (nefem: 1e-12 of the model size).
+std::vector<HealedEdge> heal_by_traces(std::vector<Face>& faces, std::vector<Edge>& edges,
+                                       std::vector<Vertex>& vertices, double gap_tol,
+                                       double on_surface);
+
+/// The measured gap of an edge: the largest distance between C(t) and S_f(p_f(t)) over its uses,
+/// at 17 samples each (Edge::gap).
+double measure_gap(const std::vector<Face>& faces, const Edge& edge);
+
+}  // namespace nefem::cad

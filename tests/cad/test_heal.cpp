@@ -1,0 +1,79 @@
+// mesh/cad/heal: closing the slits between faces that disagree on a shared edge.
+#include <catch2/catch.hpp>
+
+#include "mesh/cad/model.hpp"
+#include "tests/support/cad_files.hpp"
+
+using namespace nefem;
+
+namespace {
+/// Largest distance between the two faces' traces S_f(p_f(t)) of a two-use edge.
+double trace_gap(const cad::Model& m, int e, int samples = 64) {
+  const cad::Edge& E = m.edge(e);
+  double d = 0;
+  for (int k = 0; k <= samples; ++k) {
+    const double t = E.uses[0].range.lo + E.uses[0].range.length() * k / samples;
+    const Vec3 a = m.face(E.uses[0].face).geometry->eval(E.uses[0].pcurve->eval(t)).x;
+    const Vec3 b = m.face(E.uses[1].face).geometry->eval(E.uses[1].pcurve->eval(t)).x;
+    d = std::max(d, (a - b).norm());
+  }
+  return d;
+}
+}  // namespace
+
+TEST_CASE(
+    "plate_six_holes.stp: the plate's hole curves miss the cylinders; healing closes the 12 slits",
+    "[cad][heal]") {
+  const std::string path = test::cad_path("plate_six_holes.stp");
+  const cad::Model file = cad::load_model(path);
+  CHECK(file.healed_edges().empty());
+  CHECK(file.max_edge_gap() > 4e-5);  // the file's own slit, measured: 5.1e-5
+
+  cad::LoadOptions lo;
+  lo.heal_gaps = true;
+  const cad::Model m = cad::load_model(path, lo);
+  const double L = m.tolerances().size;
+  REQUIRE(m.healed_edges().size() == 12);
+  CHECK(m.closed());
+  CHECK(m.max_edge_gap() <= 1e-12 * L);
+  for (const cad::HealedEdge& h : m.healed_edges()) {
+    INFO("edge " << h.edge);
+    const cad::Edge& E = m.edge(h.edge);
+    CHECK(trace_gap(file, h.edge) > 4e-5);
+    CHECK(trace_gap(m, h.edge) <= 1e-12 * L);
+    // The cylinders are exact, the plate's curves approximate: the cylinder's trace is kept.
+    CHECK(m.face(h.kept).geometry->kind() == cad::SurfaceKind::Cylinder);
+    CHECK(m.face(h.moved).geometry->kind() == cad::SurfaceKind::Plane);
+    CHECK(h.gap_before > 4e-5);
+    CHECK(h.gap_after == E.gap);
+    // The vertices sit at the healed curve's ends.
+    const cad::Interval r = E.geometry->bounds();
+    CHECK((m.vertex(E.v0).x - E.geometry->eval(r.lo).x).norm() <= 1e-12 * L);
+    CHECK((m.vertex(E.v1).x - E.geometry->eval(r.hi).x).norm() <= 1e-12 * L);
+    // Derivatives of the new curve and pcurve agree with central differences.
+    for (double s : {0.2, 0.5, 0.8}) {
+      const double t = r.lo + s * r.length(), dt = 1e-6 * r.length();
+      const Vec3 fd = (E.geometry->eval(t + dt).x - E.geometry->eval(t - dt).x) / (2 * dt);
+      CHECK((E.geometry->eval(t).dt - fd).norm() <= 1e-6 * fd.norm());
+      for (const cad::EdgeUse& u : E.uses) {
+        const Vec2 pd = (u.pcurve->eval(t + dt) - u.pcurve->eval(t - dt)) / (2 * dt);
+        CHECK((u.pcurve->deriv(t) - pd).norm() <= 1e-6 * pd.norm());
+      }
+      // Inversion finds the parameter of a point on the curve.
+      CHECK(std::abs(E.geometry->invert(E.geometry->eval(t).x, t + 0.01 * r.length()) - t) <=
+            1e-9 * r.length());
+    }
+  }
+  // The healed boundary is the exact circle: the closed form 67200 + 900 pi of the drawing, not
+  // the file's BRepGProp figure (which the unhealed model keeps as its reference).
+  CHECK(std::abs(m.edge(m.healed_edges()[0].edge).length - 5 * M_PI) <= 1e-9 * 5 * M_PI);
+}
+
+TEST_CASE("healing leaves a watertight model alone", "[cad][heal]") {
+  cad::LoadOptions lo;
+  lo.heal_gaps = true;
+  for (const char* f : {"cylinder.brep", "torus.brep", "sphere_bspline.brep"}) {
+    INFO(f);
+    CHECK(cad::load_model(test::cad_path(f), lo).healed_edges().empty());
+  }
+}
