@@ -157,6 +157,7 @@ CellSide CellSide::on_pcurve(std::shared_ptr<const cad::PCurve> p, double t0, do
   CellSide s;
   s.kind = SideKind::PCurve;
   s.pcurve = std::move(p);
+  s.linear = s.pcurve && s.pcurve->is_line();
   s.t0 = t0;
   s.t1 = t1;
   return s;
@@ -211,7 +212,7 @@ UvMap SurfaceCell::map_uv(double xi, double eta) const {
   m.jac.col(0) = corners_[1] - corners_[0];
   m.jac.col(1) = corners_[2] - corners_[0];
   for (int k = 0; k < 3; ++k) {
-    if (!sides_[k].curved()) continue;
+    if (!sides_[k].curved() || sides_[k].linear) continue;
     const int a = k, b = next(k);
     const double sig = l[a] + l[b];
     if (!(sig > 0)) continue;  // the corner opposite side k: the term is 0

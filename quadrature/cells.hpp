@@ -90,6 +90,9 @@ struct CellSide {
   std::array<Vec2, 4> control{};                ///< Cubic: Bezier control points b0..b3 (b0, b3 = corners)
   std::shared_ptr<const cad::PCurve> pcurve;   ///< PCurve: g(s) = p(t0 + s (t1 - t0))
   double t0 = 0, t1 = 0;
+  /// A pcurve that is a line in (u,v) (cad::PCurve::is_line): g(s) is its chord, so the edge
+  /// blend adds nothing and map_uv() skips it. The side keeps its kind (and its rules).
+  bool linear = false;
 
   static CellSide straight() { return {}; }
   static CellSide cubic(const Vec2& b0, const Vec2& b1, const Vec2& b2, const Vec2& b3);

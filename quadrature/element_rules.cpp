@@ -228,10 +228,7 @@ SurfaceCell make_cell(const cad::Model& model, const surface::CellSpec& spec, do
         if (uses[s.use].face != spec.face || !uses[s.use].pcurve)
           throw_bad_input(where + ": use " + std::to_string(s.use) + " of edge " +
                           std::to_string(s.edge) + " is not a pcurve on this face");
-        // A pcurve that is a line in (u,v) (planes' straight edges, cylinders' rulings) is the
-        // chord itself: the straight side is the same map, and cheaper.
-        sides[k] = uses[s.use].pcurve->is_line() ? CellSide::straight()
-                                                  : CellSide::on_pcurve(uses[s.use].pcurve, s.t0, s.t1);
+        sides[k] = CellSide::on_pcurve(uses[s.use].pcurve, s.t0, s.t1);
         break;
       }
     }
