@@ -30,6 +30,40 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
 option(NEFEM_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(NEFEM_BUILD_BENCH "Build the benchmarks" ON)
 
+# Sanitizers and fuzzing (README "Sanitizers and fuzzing"). NEFEM_SANITIZE instruments every
+# target (`./run test`'s second build, build-asan: address,undefined); UB is fatal, so a report
+# fails the test that triggered it. NEFEM_FUZZ (clang only; `./run fuzz`, build-fuzz) adds
+# libFuzzer's coverage instrumentation and builds the harnesses of tests/fuzz. Every executable
+# of such a build gets tests/sanitizers/hooks.cpp: the runtime options and the suppressions
+# (tests/sanitizers/lsan.supp), so ctest, the test discovery at build time, the CLI run by tests
+# and mpirun's children all run with the same settings.
+set(NEFEM_SANITIZE "" CACHE STRING "Sanitizers for every target, e.g. address,undefined")
+option(NEFEM_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang; implies address,undefined)" OFF)
+if(NEFEM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "NEFEM_FUZZ needs clang (libFuzzer): configure with "
+      "-DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang (Debian: clang, libclang-rt-14-dev)")
+  endif()
+  if(NOT NEFEM_SANITIZE)
+    set(NEFEM_SANITIZE "address,undefined" CACHE STRING "" FORCE)
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+if(NEFEM_SANITIZE)
+  add_compile_options(-fsanitize=${NEFEM_SANITIZE} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${NEFEM_SANITIZE})
+  add_library(nefem_sanitizer_hooks OBJECT tests/sanitizers/hooks.cpp)
+  target_compile_definitions(nefem_sanitizer_hooks PRIVATE
+    NEFEM_LSAN_SUPPRESSIONS="${PROJECT_SOURCE_DIR}/tests/sanitizers/lsan.supp"
+    NEFEM_UBSAN_SUPPRESSIONS="${PROJECT_SOURCE_DIR}/tests/sanitizers/ubsan.supp")
+endif()
+# Gives an executable the sanitizer hooks (options, suppressions) in a sanitized build.
+function(nefem_sanitizer_hooks target)
+  if(TARGET nefem_sanitizer_hooks)
+    target_sources(${target} PRIVATE $<TARGET_OBJECTS:nefem_sanitizer_hooks>)
+  endif()
+endfunction()
+
 include(GNUInstallDirs)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCASCADE REQUIRED)
@@ -121,6 +155,7 @@ target_link_libraries(nefem_cli PRIVATE nefem nefem_dealii nlohmann_json::nlohma
 target_compile_definitions(nefem_cli PRIVATE NEFEM_VERSION="${PROJECT_VERSION}")
 target_compile_options(nefem_cli PRIVATE -Wall -Wextra)
 set_target_properties(nefem_cli PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+nefem_sanitizer_hooks(nefem_cli)
 
 # ---------------------------------------------------------------------------------------------
 # Install and package export: find_package(nefem) gives nefem::nefem.
@@ -142,6 +177,10 @@ export(EXPORT nefemTargets NAMESPACE nefem:: FILE ${PROJECT_BINARY_DIR}/nefemTar
 if(NEFEM_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+# The fuzz harnesses: libFuzzer executables in a NEFEM_FUZZ build, else corpus replays in ctest.
+if(NEFEM_FUZZ OR NEFEM_BUILD_TESTS)
+  add_subdirectory(tests/fuzz)
 endif()
 if(NEFEM_BUILD_BENCH)
   find_package(benchmark QUIET)

@@ -15,6 +15,7 @@ function(nefem_test_folder name)
   endif()
   add_executable(test_${name} ${srcs} $<TARGET_OBJECTS:nefem_test_main>)
   target_link_libraries(test_${name} PRIVATE nefem Catch2::Catch2 ${ARGN})
+  nefem_sanitizer_hooks(test_${name})
   target_compile_definitions(test_${name} PRIVATE
     NEFEM_CAD_DIR="${NEFEM_CAD_DIR}" NEFEM_CLI="$<TARGET_FILE:nefem_cli>"
     NEFEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

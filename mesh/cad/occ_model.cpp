@@ -419,7 +419,12 @@ Model load_brep_text(const std::string& text, const std::string& name, const Loa
     throw_bad_input(name + ": the embedded B-rep is not readable (" + std::string(f.GetMessageString()) + ")");
   }
   if (shape.IsNull()) throw_bad_input(name + ": the embedded B-rep is empty or corrupt");
-  return build_model(shape, name, ModelSource::File, reference, options);
+  try {  // as load_model: OpenCASCADE's failures while building the model are bad input too
+    return build_model(shape, name, ModelSource::File, reference, options);
+  } catch (const Standard_Failure& f) {
+    throw_bad_input(name + ": OpenCASCADE failed to process the embedded B-rep (" +
+                    std::string(f.GetMessageString()) + "); the file may be corrupt");
+  }
 }
 
 // ------------------------------------------------------------------------------------------

@@ -15,8 +15,11 @@ double source_size(double d, double h, double r, double ratio) {
 }
 
 void check_source(double h, double r, double ratio, const std::string& what) {
-  if (!(h > 0) || !(r > 0) || !(ratio >= 1))
-    throw_bad_input(what + ": need h > 0, radius > 0 and ratio >= 1");
+  if (!(h > 0 && std::isfinite(h)) || !(r > 0 && std::isfinite(r)) ||
+      !(ratio >= 1 && std::isfinite(ratio)))
+    throw_bad_input(what + ": need finite h > 0, radius > 0 and ratio >= 1 (got h " +
+                    std::to_string(h) + ", radius " + std::to_string(r) + ", ratio " +
+                    std::to_string(ratio) + ")");
 }
 
 }  // namespace
@@ -73,20 +76,42 @@ Spacing Spacing::from_json_file(const std::string& path) {
   } catch (const std::exception& e) {
     throw_bad_input(path + ": not valid JSON (" + std::string(e.what()) + ")");
   }
+  // Every error names the file and the source (e.g. "point_sources[2]"), never only the field.
   auto vec = [&](const nlohmann::json& v, const std::string& field) {
-    if (!v.is_array() || v.size() != 3)
-      throw_bad_input(path + ": '" + field + "' must be [x, y, z]");
-    return Vec3(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
+    if (!v.is_array() || v.size() != 3) throw_bad_input(path + ": " + field + " must be [x, y, z]");
+    const Vec3 x(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
+    if (!x.allFinite()) throw_bad_input(path + ": " + field + " must be finite");
+    return x;
   };
   try {
-    if (!j.contains("background")) throw_bad_input(path + ": missing 'background' (the size H)");
-    Spacing s(j.at("background").get<double>());
-    for (const auto& p : j.value("point_sources", nlohmann::json::array()))
-      s.add(PointSource{vec(p.at("centre"), "centre"), p.at("h").get<double>(),
-                        p.at("radius").get<double>(), p.value("ratio", 2.0)});
-    for (const auto& l : j.value("line_sources", nlohmann::json::array()))
-      s.add(LineSource{vec(l.at("a"), "a"), vec(l.at("b"), "b"), l.at("h").get<double>(),
-                       l.at("radius").get<double>(), l.value("ratio", 2.0)});
+    if (!j.is_object() || !j.contains("background"))
+      throw_bad_input(path +
+                      ": missing 'background' (the size H); a spacing file is an object "
+                      "{\"background\": H, \"point_sources\": [...], \"line_sources\": [...]}");
+    const double background = j.at("background").get<double>();
+    if (!(background > 0) || !std::isfinite(background))
+      throw_bad_input(path + ": 'background' must be a positive number (got " +
+                      std::to_string(background) + ")");
+    Spacing s(background);
+    const auto points = j.value("point_sources", nlohmann::json::array());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const nlohmann::json& p = points.at(i);
+      const std::string where = path + ": point_sources[" + std::to_string(i) + "]";
+      const PointSource src{vec(p.at("centre"), where + ".centre"), p.at("h").get<double>(),
+                            p.at("radius").get<double>(), p.value("ratio", 2.0)};
+      check_source(src.h, src.radius, src.ratio, where);
+      s.add(src);
+    }
+    const auto lines = j.value("line_sources", nlohmann::json::array());
+    for (std::size_t i = 0; i < lines.size(); ++i) {
+      const nlohmann::json& l = lines.at(i);
+      const std::string where = path + ": line_sources[" + std::to_string(i) + "]";
+      const LineSource src{vec(l.at("a"), where + ".a"), vec(l.at("b"), where + ".b"),
+                           l.at("h").get<double>(), l.at("radius").get<double>(),
+                           l.value("ratio", 2.0)};
+      check_source(src.h, src.radius, src.ratio, where);
+      s.add(src);
+    }
     return s;
   } catch (const nlohmann::json::exception& e) {
     throw_bad_input(path + ": bad spacing field (" + std::string(e.what()) + ")");

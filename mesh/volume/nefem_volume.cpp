@@ -279,9 +279,11 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
       // and p1 across (a, b, p2) from T2's third vertex d. Otherwise the tents overlap there.
       const Vec3 &a = nodes[e.first], &b = nodes[e.second], &p1 = nodes[grown[i].top],
                  &p2 = nodes[grown[j].top];
-      const auto third = [&](int g) {
+      // The edge is captured by value: C++20 allows capturing a structured binding, clang 14
+      // (the fuzz build's compiler) does not yet.
+      const auto third = [&, edge = e](int g) {
         for (int v : surface.faces[grown[g].face].nodes)
-          if (v != e.first && v != e.second) return nodes[v];
+          if (v != edge.first && v != edge.second) return nodes[v];
         return Vec3(Vec3::Zero());
       };
       const int s1 = orientation(a, b, p1, p2), c1 = orientation(a, b, p1, third(i));

@@ -44,11 +44,34 @@ class StdoutToStderr {
 // resolve to Gmsh's copy and corrupt the heap. The handle is opened once and never closed.
 using Tetrahedralize = void (*)(char*, tetgenio*, tetgenio*, tetgenio*, tetgenio*);
 
+#if defined(__SANITIZE_ADDRESS__)
+#define NEFEM_ADDRESS_SANITIZER 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define NEFEM_ADDRESS_SANITIZER 1
+#endif
+#endif
+
+// AddressSanitizer's dlopen refuses RTLD_DEEPBIND (a deep-bound library's own malloc calls bypass
+// the sanitizer's allocator). libtet is not instrumented and keeps its internal pools to itself,
+// and tetgenio's arrays are new[]-ed through libstdc++, which is bound to the sanitizer's
+// allocator, so a sanitized build (build-asan) opens TetGen with glibc's dlopen itself.
+void* open_deep(const char* name) {
+#ifdef NEFEM_ADDRESS_SANITIZER
+  using Dlopen = void* (*)(const char*, int);
+  static const auto real = reinterpret_cast<Dlopen>(dlsym(RTLD_NEXT, "dlopen"));
+  if (!real) return nullptr;
+  return real(name, RTLD_NOW | RTLD_LOCAL | RTLD_DEEPBIND);
+#else
+  return dlopen(name, RTLD_NOW | RTLD_LOCAL | RTLD_DEEPBIND);
+#endif
+}
+
 Tetrahedralize tetgen_entry() {
   static const Tetrahedralize entry = []() -> Tetrahedralize {
     void* lib = nullptr;
     for (const char* name : {"libtet.so.1.5", NEFEM_TETGEN_LIBRARY})
-      if ((lib = dlopen(name, RTLD_NOW | RTLD_LOCAL | RTLD_DEEPBIND))) break;
+      if ((lib = open_deep(name))) break;
     if (!lib) return nullptr;
     return reinterpret_cast<Tetrahedralize>(dlsym(lib, "_Z14tetrahedralizePcP8tetgenioS1_S1_S1_"));
   }();

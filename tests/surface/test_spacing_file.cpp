@@ -1,0 +1,79 @@
+// mesh/surface: the spacing file (Spacing::from_json_file) — every rejection is BadInput naming
+// the file and the source. The fuzz harness tests/fuzz/fuzz_spacing.cpp found these.
+#include <catch2/catch.hpp>
+
+#include <fstream>
+#include <string>
+
+#include "core/error.hpp"
+#include "mesh/surface/spacing.hpp"
+#include "tests/support/temp_dir.hpp"
+
+using namespace nefem;
+using Catch::Matchers::Contains;
+
+namespace {
+
+/// The error from_json_file throws for a file, with its kind checked to be BadInput.
+std::string bad_input_message(const std::string& path) {
+  try {
+    (void)surface::Spacing::from_json_file(path);
+  } catch (const Error& e) {
+    CHECK(e.kind() == ErrorKind::BadInput);
+    return e.what();
+  }
+  FAIL("from_json_file accepted " << path);
+  return {};
+}
+
+std::string write(const test::TempDir& d, const std::string& name, const std::string& text) {
+  const std::string path = d / name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+}  // namespace
+
+TEST_CASE(
+    "regression (fuzz): a line source with ratio < 1 is BadInput naming the file and the source",
+    "[surface][spacing][fuzz]") {
+  // The fuzzer's input: the README's example with one ratio mutated to 0.2. The error came from
+  // Spacing::add and named neither the file nor the source.
+  const std::string path =
+      std::string(NEFEM_SOURCE_DIR) + "/tests/data/fuzz/spacing_line_source_ratio_below_one.json";
+  const std::string what = bad_input_message(path);
+  CHECK_THAT(what, Contains(path) && Contains("line_sources[0]") && Contains("ratio 0.2"));
+}
+
+TEST_CASE("regression (fuzz): a bad background or source value is BadInput naming the file",
+          "[surface][spacing][fuzz]") {
+  const test::TempDir d("nefem_spacing_test");
+  // background <= 0 was BadUsage without the file (the --size message).
+  const std::string zero = write(d, "zero.json", R"({"background": 0})");
+  CHECK_THAT(bad_input_message(zero), Contains(zero) && Contains("background"));
+  // 1e400 parses as infinity: not a spacing.
+  const std::string inf = write(d, "inf.json", R"({"background": 1, "point_sources":
+      [{"centre": [0, 0, 0], "h": 1e400, "radius": 1}]})");
+  CHECK_THAT(bad_input_message(inf), Contains(inf) && Contains("point_sources[0]"));
+  const std::string far = write(d, "far.json", R"({"background": 1, "line_sources":
+      [{"a": [0, 0, 0], "b": [1e999, 0, 0], "h": 0.1, "radius": 1}]})");
+  CHECK_THAT(bad_input_message(far), Contains(far) && Contains("line_sources[0].b"));
+  const std::string list = write(d, "list.json", R"([{"background": 1}])");
+  CHECK_THAT(bad_input_message(list), Contains(list) && Contains("background"));
+  const std::string radius = write(d, "radius.json", R"({"background": 1, "point_sources":
+      [{"centre": [0, 0, 0], "h": 0.1, "radius": 0}, {"centre": [0, 0, 0], "h": 0.1, "radius": -1}]})");
+  CHECK_THAT(bad_input_message(radius), Contains(radius) && Contains("point_sources[0]"));
+}
+
+TEST_CASE("spacing file: a valid file gives the documented h(x)", "[surface][spacing]") {
+  const test::TempDir d("nefem_spacing_test");
+  const std::string path = write(d, "ok.json", R"({"background": 0.5, "point_sources":
+      [{"centre": [0, 0, 0], "h": 0.05, "radius": 0.2, "ratio": 1.5}]})");
+  const surface::Spacing s = surface::Spacing::from_json_file(path);
+  CHECK(s.background() == 0.5);
+  CHECK(s.min_size() == 0.05);
+  CHECK(s(Vec3(0.1, 0, 0)) == 0.05);
+  // Beyond the radius h grows by the ratio over each further radius: 0.05 (1 + 0.5 (0.4/0.2)).
+  CHECK(s(Vec3(0.6, 0, 0)) == Approx(0.1).epsilon(1e-14));
+  CHECK(s(Vec3(100, 0, 0)) == 0.5);
+}
