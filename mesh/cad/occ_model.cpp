@@ -16,6 +16,8 @@
 #include <Bnd_Box.hxx>
 #include <GProp_GProps.hxx>
 #include <IGESControl_Reader.hxx>
+#include <Interface_Check.hxx>
+#include <Interface_CheckIterator.hxx>
 #include <Interface_Static.hxx>
 #include <Message.hxx>
 #include <Message_Messenger.hxx>
@@ -28,6 +30,7 @@
 #include <TopoDS_Compound.hxx>
 #include <TopoDS_Shell.hxx>
 #include <TopoDS_Solid.hxx>
+#include <XSControl_WorkSession.hxx>
 
 #include <algorithm>
 #include <cmath>
@@ -278,6 +281,20 @@ std::string lower_ext(const std::filesystem::path& p) {
   return e;
 }
 
+// The failures OpenCASCADE's STEP parser recorded while loading (syntax errors, unresolved or
+// ill-typed references): how many, and the first one's text.
+std::pair<int, std::string> load_failures(STEPControl_Reader& reader) {
+  int n = 0;
+  std::string first;
+  Interface_CheckIterator checks = reader.WS()->ModelCheckList();
+  for (checks.Start(); checks.More(); checks.Next()) {
+    const Handle(Interface_Check)& c = checks.Value();
+    if (c.IsNull() || !c->HasFailed()) continue;
+    if (n++ == 0) first = c->CFail(1);
+  }
+  return {n, first};
+}
+
 TopoDS_Shape read_file(const std::string& path) {
   namespace fs = std::filesystem;
   std::error_code ec;
@@ -292,6 +309,14 @@ TopoDS_Shape read_file(const std::string& path) {
     STEPControl_Reader reader;
     if (reader.ReadFile(path.c_str()) != IFSelect_RetDone)
       throw_bad_input(path + ": not a readable STEP file (parse failed); re-export it as AP203/AP214");
+    // OpenCASCADE reads on past syntax errors and bad references, leaving null entities that
+    // its translator then dereferences (a segfault in StepToGeom / StepToTopoDS, found by
+    // tests/fuzz/fuzz_cad.cpp). So a file whose parse recorded failures is refused before the
+    // transfer. (IGES is not: real files, like the ONERA wing's, carry benign parse failures.)
+    if (const auto [n, first] = load_failures(reader); n > 0)
+      throw_bad_input(path + ": damaged STEP file, " + std::to_string(n) +
+                      " parse failure(s), the first: " + first +
+                      "; repair it or re-export it as AP203/AP214");
     if (reader.TransferRoots() == 0 || reader.NbShapes() == 0)
       throw_bad_input(path + ": the STEP file holds no shape that can be transferred");
     shape = reader.OneShape();
