@@ -5,6 +5,7 @@
 #include <optional>
 #include <string>
 
+#include "core/cancel.hpp"
 #include "mesh/cad/model.hpp"
 
 namespace nefem::app {
@@ -28,6 +29,13 @@ struct LoadedModel {
   std::optional<cad::Model> domain;
   const cad::Model& model() const { return domain ? *domain : body; }
 };
+
+/// Installs the SIGINT and SIGTERM handlers: the first signal only sets the flag that
+/// cancel_token() reads (long stages stop at their next check, remove their temporaries and
+/// the command exits 130); a second one stops the process at once (the default action).
+void install_signal_handlers();
+/// The token of the process's interruption flag.
+CancelToken cancel_token();
 
 LoadedModel load(const std::string& spec, const std::string& farfield, const cad::LoadOptions& options = {});
 

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.hpp"
+#include "apps/common.hpp"
 #include "core/error.hpp"
 
 int main(int argc, char** argv) {
@@ -26,10 +27,12 @@ int main(int argc, char** argv) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 2;
   }
+  nefem::app::install_signal_handlers();
   try {
     return cmds.run();
   } catch (const nefem::Error& e) {
-    std::cerr << "nefem: error: " << e.what() << "\n";
+    std::cerr << (e.kind() == nefem::ErrorKind::Cancelled ? "nefem: " : "nefem: error: ")
+              << e.what() << "\n";
     return nefem::exit_code(e.kind());
   } catch (const std::exception& e) {
     std::cerr << "nefem: internal error: " << e.what() << "\n";

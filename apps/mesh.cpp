@@ -18,6 +18,7 @@
 #include "mesh/io/msh.hpp"
 #include "mesh/io/nefem_file.hpp"
 #include "mesh/io/xdmf.hpp"
+#include "mesh/surface/limits.hpp"
 #include "mesh/surface/remesh.hpp"
 #include "mesh/surface/standard_mesh.hpp"
 #include "mesh/volume/conformity.hpp"
@@ -37,7 +38,21 @@ struct MeshOptions {
   bool baseline = false, json = false, quiet = false;
   std::string command_line;
   std::string msh_file;  // --msh FILE: also a Gmsh 4.1 export
+  surface::MeshLimits limits;  // --max-elements
 };
+
+std::string fmt_count(double n) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", n);
+  return b;
+}
+
+nlohmann::json estimate_json(const surface::ElementEstimate& e) {
+  return {{"tets", e.tets},
+          {"triangles", e.triangles},
+          {"min_size", e.min_size},
+          {"model_size", e.model_size}};
+}
 
 std::vector<std::array<int, 3>> triangles(const surface::BoundaryMesh& b) {
   std::vector<std::array<int, 3>> t;
@@ -83,35 +98,12 @@ nlohmann::json nefem_surface_json(const surface::RemeshReport& rep,
           {"blocked", rep.blocked}};
 }
 
-// The first `limit` invalid tets: kind, boundary faces (traversing or not), CAD faces, ratio.
-std::string invalid_tets_text(const volume::VolumeMesh& vm, const quad::ElementRules& rules,
-                              int limit) {
-  std::string s;
-  int shown = 0;
-  for (int t = 0; t < rules.num_tets() && shown < limit; ++t) {
-    if (rules.valid(t)) continue;
-    ++shown;
-    std::set<int> cad_faces;
-    std::string faces;
-    for (int i = 0; i < 4; ++i) {
-      const int f = rules.boundary_face(t, i);
-      if (f < 0) continue;
-      faces += (faces.empty() ? "" : ",") + std::to_string(f) +
-               (volume::traversing(vm.boundary, f) ? "(traversing)" : "");
-      for (const auto& c : vm.boundary.faces[f].cells) cad_faces.insert(c.face);
-    }
-    std::string cf;
-    for (int f : cad_faces) cf += (cf.empty() ? "" : ",") + std::to_string(f);
-    s += std::string(shown == 1 ? ": " : "; ") + "tet " + std::to_string(t) + " (" +
-         volume::to_string(rules.kind(t)) + ", boundary faces [" + faces + "], CAD faces [" + cf +
-         "], min Jacobian ratio " + std::to_string(rules.validity().tets[t].min_ratio) + ")";
-  }
-  return s;
-}
-
-// Fills the file's model, spacing and provenance, writes it atomically with its exports.
+// Fills the file's model, spacing and provenance, and writes it with its exports: each is staged
+// under its temporary name first, then all are moved into place together, so an error or an
+// interruption on the way leaves none of them (and every earlier file at those paths as it was).
 void write_outputs(const MeshOptions& o, const cad::Model& model, const surface::Spacing& spacing,
-                   io::NefemFile& file, nlohmann::json& j, Progress& progress) {
+                   io::NefemFile& file, nlohmann::json& j, Progress& progress,
+                   const CancelToken& cancel) {
   const surface::Spacing* h = &spacing;
   file.brep_text = cad::brep_text(model);
   file.brep_counts = io::counts_of(model);
@@ -130,15 +122,20 @@ void write_outputs(const MeshOptions& o, const cad::Model& model, const surface:
   file.provenance.input_hash =
       o.model.rfind("builtin:", 0) == 0 ? io::fnv1a64_hex(o.model) : io::hash_file(o.model);
   file.provenance.options = o.command_line;
-  io::write(file, o.output);
+  std::vector<io::AtomicFile> staged;
+  staged.push_back(io::stage(file, o.output));
   // Exports of the straight mesh: the XDMF sidecar (always) and, with --msh, Gmsh 4.1.
-  j["xdmf"] = io::write_xdmf(file, o.output);
-  progress.say("done", "wrote " + j["xdmf"].get<std::string>());
+  staged.push_back(io::stage_xdmf(file, o.output));
+  j["xdmf"] = staged.back().path();
   j["msh"] = nullptr;
   if (!o.msh_file.empty()) {
-    io::write_msh(file, o.msh_file);
+    staged.push_back(io::stage_msh(file, o.msh_file));
     j["msh"] = o.msh_file;
-    progress.say("done", "wrote " + o.msh_file);
+  }
+  cancel.check("writing " + o.output);
+  for (io::AtomicFile& f : staged) {
+    f.commit();
+    progress.say("done", "wrote " + f.path());
   }
 }
 
@@ -154,6 +151,14 @@ int run_mesh(const MeshOptions& o) {
   if (o.order < 0) throw_bad_usage("--order must be >= 0");
   if (o.method != "nefem" && o.method != "standard")
     throw_bad_usage("--method '" + o.method + "': expected nefem or standard");
+  if (!(o.limits.max_elements >= 1))
+    throw_bad_usage("--max-elements must be at least 1 (default 5e7)");
+  // Unwritable outputs are refused before any work (and checked again when written).
+  io::check_output_path(o.output);
+  io::check_output_path(io::xdmf_path_for(o.output));
+  if (!o.msh_file.empty()) io::check_output_path(o.msh_file);
+  const CancelToken cancel = cancel_token();
+  const bool volume_run = o.stage == "volume";
 
   // Spacing first: a bad spacing file costs no meshing.
   std::unique_ptr<surface::Spacing> h =
@@ -168,19 +173,34 @@ int run_mesh(const MeshOptions& o) {
   std::unique_ptr<cad::DistanceField> distance;
   if (lm.domain) {
     const double H = o.size > 0 ? o.size : h->background();
-    distance = std::make_unique<cad::DistanceField>(lm.body, 0.5 * h->min_size());
     surface::Growth g;
     g.size = H;
     g.rate = o.growth;
     g.far = model.bbox().max_extent() / 10;
-    g.distance = [d = distance.get()](const Vec3& x) { return (*d)(x); };
     if (o.spacing_file.empty()) h = std::make_unique<surface::Spacing>(std::max(H, g.far));
+    // The limits first, on the distance to the body's box (no farther than the body, so the
+    // estimate errs high): the distance field below costs in proportion to the spacing.
+    surface::Spacing probe = *h;
+    surface::Growth gb = g;
+    gb.distance = [b = lm.body.bbox()](const Vec3& x) {
+      return (x - x.cwiseMax(b.lo).cwiseMin(b.hi)).norm();
+    };
+    probe.set_growth(gb);
+    j["estimate"] = estimate_json(surface::check_limits(model, probe, o.limits, volume_run));
+    distance = std::make_unique<cad::DistanceField>(lm.body, 0.5 * h->min_size());
+    g.distance = [d = distance.get()](const Vec3& x) { return (*d)(x); };
     h->set_growth(g);
+  } else {
+    j["estimate"] = estimate_json(surface::check_limits(model, *h, o.limits, volume_run));
   }
+  progress.say("cad", "estimate: about " + fmt_count(j["estimate"]["tets"].get<double>()) +
+                          " tets, " + fmt_count(j["estimate"]["triangles"].get<double>()) +
+                          " boundary triangles");
+  cancel.check("loading " + o.model);
 
   // Writes the file and its exports, and closes the timings.
   auto write_and_time = [&](io::NefemFile& file) {
-    write_outputs(o, model, *h, file, j, progress);
+    write_outputs(o, model, *h, file, j, progress, cancel);
     timings["write"] = progress.lap();
     timings["total"] =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -189,6 +209,7 @@ int run_mesh(const MeshOptions& o) {
   };
   surface::GmshOptions gopt;
   gopt.dim = o.stage == "surface" ? 2 : 3;
+  gopt.cancel = cancel;
   if (o.stage == "surface") {
     // The NEFEM surface: the standard mesh remeshed to the spacing across CAD curves.
     progress.say("surface", "standard mesh by Gmsh");
@@ -210,7 +231,9 @@ int run_mesh(const MeshOptions& o) {
     ropt.cell_check = [&model](const surface::CellSpec& c) {
       return quad::orientation(quad::make_cell(model, c), 8).negative_points == 0;
     };
+    ropt.cancel = cancel;
     vm.boundary = surface::remesh(model, raw, *h, ropt, &rep);
+    surface::check_element_count(model, vm.boundary.faces.size(), o.limits, false);
     timings["remesh"] = progress.lap();
     progress.say("remesh", std::to_string(rep.collapses) + " collapses, " +
                                std::to_string(rep.flips) + " flips; " +
@@ -261,7 +284,9 @@ int run_mesh(const MeshOptions& o) {
   if (o.method == "nefem") {
     // Standard surface -> NEFEM remesher -> layer + TetGen -> rules (quadrature/nefem_mesh.hpp).
     progress.say("surface", "standard mesh by Gmsh, NEFEM remesher, layer, TetGen interior");
-    nm = quad::nefem_mesh(model, *h);
+    quad::NefemMeshOptions nopt;
+    nopt.cancel = cancel;
+    nm = quad::nefem_mesh(model, *h, nopt);
     if (nm.passes > 0)
       progress.say("surface", "meshed " + std::to_string(nm.passes) +
                                   " more times, refined around " + std::to_string(nm.refined_tets) +
@@ -341,6 +366,7 @@ int run_mesh(const MeshOptions& o) {
   }
   const volume::VolumeMesh& vm = *mesh;
   const quad::ElementRules& rules = *rules_ptr;
+  surface::check_element_count(model, vm.tets.size(), o.limits, true);
   const auto tris = triangles(vm.boundary);
   const double fem_min = j["fem_surface"]["min_normalized_edge"].get<double>();
   const double fem_max = j["fem_surface"]["max_normalized_edge"].get<double>();
@@ -365,6 +391,7 @@ int run_mesh(const MeshOptions& o) {
       progress.say("baseline", "Gmsh's standard volume mesh");
       surface::GmshOptions bopt;
       bopt.dim = 3;
+      bopt.cancel = cancel;
       const surface::StandardMesh sm = surface::gmsh_mesh(model, user_h, bopt);
       const auto bvol = volume::normalized_edge_lengths(sm.boundary.nodes, sm.tets, user_h);
       j["baseline"] = {
@@ -389,7 +416,8 @@ int run_mesh(const MeshOptions& o) {
                     " negative 3D cells, " + std::to_string(v.negative_surface_cells) +
                     " inverted surface cells, " + std::to_string(v.invalid_tets) + " invalid tets" +
                     (conforming ? std::string() : ", " + conf.first_problem) + ")" +
-                    invalid_tets_text(vm, rules, 3) + "; nothing written");
+                    (v.invalid_tets > 0 ? ": " + rules.describe_invalid(3) : std::string()) +
+                    "; nothing written");
   }
   for (int t = 0; t < rules.num_tets(); ++t)
     file.tet_kinds.push_back(static_cast<std::int8_t>(rules.kind(t)));
@@ -445,6 +473,10 @@ void register_mesh(CLI::App& app, Commands& cmds) {
       "nefem (default: remesher, layer, TetGen) or standard (Gmsh's volume mesh, curved)");
   sub->add_option("-o,--output", o->output, "output .nefem.h5 file")->required();
   sub->add_option("--msh", o->msh_file, "also write the straight mesh as a Gmsh 4.1 .msh file");
+  sub->add_option("--max-elements", o->limits.max_elements,
+                  "refuse a run of more tets (triangles with --stage surface) than this: on the "
+                  "estimate from the spacing before meshing and on the real count after; exit 2 "
+                  "(bad usage: change --size/--spacing or raise the limit; default 5e7)");
   sub->add_flag("--json", o->json, "print one JSON object on stdout");
   sub->add_flag("--quiet", o->quiet, "no progress on stderr");
   sub->callback([o, &cmds, sub] {
@@ -453,7 +485,8 @@ void register_mesh(CLI::App& app, Commands& cmds) {
       // The output path and display flags are not inputs: the same mesh gives the same bytes.
       if (opt->count() > 0 && !opt->get_name().empty() && opt->get_name() != "--help" &&
           opt->get_name() != "--output" && opt->get_name() != "--json" &&
-          opt->get_name() != "--quiet" && opt->get_name() != "--msh")
+          opt->get_name() != "--quiet" && opt->get_name() != "--msh" &&
+          opt->get_name() != "--max-elements")
         o->command_line +=
             (o->command_line.empty() ? "" : " ") + opt->get_name() + "=" + opt->as<std::string>();
     cmds.run = [o] { return run_mesh(*o); };

@@ -109,6 +109,7 @@ int run_render(const RenderArgs& a) {
   Progress progress(a.quiet);
   if (a.view != "surface" && a.view != "layer" && a.view != "clip" && a.view != "compare")
     throw_bad_usage("--view '" + a.view + "': expected surface, clip, layer or compare");
+  io::check_output_path(a.output);  // before any reading or drawing
   const io::NefemFile f = io::read(a.mesh);
   const cad::Model model = io::load_model(f, a.mesh);
   const io::MeshViews views(f, model);

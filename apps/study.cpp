@@ -13,6 +13,7 @@
 #include "apps/commands.hpp"
 #include "apps/common.hpp"
 #include "apps/poisson.hpp"
+#include "mesh/io/atomic_file.hpp"
 #include "mesh/io/vtk_render.hpp"
 #include "verification/poisson_study.hpp"
 
@@ -30,6 +31,7 @@ struct StudyArgs {
   std::string neumann_side;
   std::string plot;  // --plot F.png
   bool no_baseline = false, json = false, quiet = false;
+  double max_elements = surface::MeshLimits{}.max_elements;
 };
 
 nlohmann::json rows_json(const std::vector<verification::StudyRow>& rows) {
@@ -115,6 +117,10 @@ int run_study(const StudyArgs& a) {
   so.preconditioner = parse_preconditioner(a.preconditioner);
   so.neumann_faces = a.neumann;
   so.neumann_side = a.neumann_side;
+  so.limits.max_elements = a.max_elements;
+  so.cancel = cancel_token();
+  if (!(a.max_elements >= 1)) throw_bad_usage("--max-elements must be at least 1 (default 5e7)");
+  if (!a.plot.empty()) io::check_output_path(a.plot);
   if (a.order < 0) throw_bad_usage("--order must be >= 1 (0: 2p + 2)");
   if (!(a.penalty > 0)) throw_bad_usage("--penalty must be > 0");
   if (a.sizes.empty()) throw_bad_usage("study: give --sizes H1,H2,...");
@@ -189,6 +195,10 @@ void register_study(CLI::App& app, Commands& cmds) {
       ->delimiter(',');
   sub->add_flag("--no-baseline", a->no_baseline, "skip the baselines");
   sub->add_option("--plot", a->plot, "write the convergence plot (L2 error against h, log-log) as PNG");
+  sub->add_option("--max-elements", a->max_elements,
+                  "refuse a size whose mesh has more tets than this (estimated from the size "
+                  "before meshing, counted after); exit 2 (bad usage: change --sizes or raise "
+                  "the limit; default 5e7)");
   sub->add_flag("--json", a->json, "print one JSON object on stdout");
   sub->add_flag("--quiet", a->quiet, "no progress on stderr");
   sub->callback([a, &cmds] { cmds.run = [a] { return run_study(*a); }; });

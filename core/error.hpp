@@ -2,7 +2,8 @@
 //
 // The library never exits and never prints to stdout. It throws nefem::Error, whose kind maps
 // one-to-one onto the command line's exit codes (DESIGN.md §7):
-//   BadUsage -> 2, BadInput -> 3, MeshingFailure -> 4, Internal -> 1.
+//   BadUsage -> 2, BadInput -> 3, MeshingFailure -> 4, Internal -> 1,
+//   Cancelled -> 130 (the shell's code for SIGINT: the user stopped the run; core/cancel.hpp).
 // A message names the file, the entity and the remedy, on one line.
 #pragma once
 
@@ -11,7 +12,7 @@
 
 namespace nefem {
 
-enum class ErrorKind { BadUsage, BadInput, MeshingFailure, Internal };
+enum class ErrorKind { BadUsage, BadInput, MeshingFailure, Internal, Cancelled };
 
 class Error : public std::runtime_error {
  public:
@@ -29,6 +30,7 @@ constexpr int exit_code(ErrorKind kind) noexcept {
     case ErrorKind::BadInput: return 3;
     case ErrorKind::MeshingFailure: return 4;
     case ErrorKind::Internal: return 1;
+    case ErrorKind::Cancelled: return 130;
   }
   return 1;
 }

@@ -15,6 +15,7 @@ CurvedStandardMesh curved_standard_mesh(const cad::Model& model, surface::Spacin
     out.mesh = std::make_unique<volume::VolumeMesh>(
         volume::VolumeMesh{std::move(sm.boundary), std::move(sm.tets)});
     out.rules = std::make_unique<ElementRules>(model, *out.mesh);
+    options.cancel.check("the element rules");
     out.passes = pass;
     out.split_edges = split_invalid_tets(model, *out.mesh, out.rules, split_rounds);
     if (out.rules->validity().invalid_tets == 0 || pass >= max_passes) return out;

@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <set>
 #include <string>
 
 #include "core/error.hpp"
+#include "mesh/volume/nefem_volume.hpp"
 
 namespace nefem::quad {
 namespace {
@@ -544,14 +546,37 @@ const CellRules& ElementRules::rules(int order) const {
   return *it->second;
 }
 
+std::string ElementRules::describe(int tet) const {
+  std::set<int> cad_faces;
+  std::string faces;
+  for (int i = 0; i < 4; ++i) {
+    const int f = boundary_face(tet, i);
+    if (f < 0) continue;
+    faces += (faces.empty() ? "" : ",") + std::to_string(f) +
+             (volume::traversing(mesh_->boundary, f) ? "(traversing)" : "");
+    for (const auto& c : mesh_->boundary.faces[f].cells) cad_faces.insert(c.face);
+  }
+  std::string cf;
+  for (int f : cad_faces) cf += (cf.empty() ? "" : ",") + std::to_string(f);
+  return "tet " + std::to_string(tet) + " (" + volume::to_string(kind(tet)) + ", boundary faces [" +
+         faces + "], CAD faces [" + cf + "], min Jacobian ratio " +
+         std::to_string(validity_.tets.at(tet).min_ratio) + ")";
+}
+
+std::string ElementRules::describe_invalid(int limit) const {
+  std::string s;
+  int shown = 0;
+  for (int t = 0; t < num_tets() && shown < limit; ++t)
+    if (!valid(t)) s += (shown++ == 0 ? "" : "; ") + describe(t);
+  return s;
+}
+
 VolumeRule ElementRules::compute_element_rule(int tet, int order) const {
   const Tet& t = tets_.at(tet);
   if (!t.valid)
     throw Error(ErrorKind::MeshingFailure,
-                "tet " + std::to_string(tet) + " (" + volume::to_string(t.kind) +
-                    "): no valid decomposition, min Jacobian ratio " +
-                    std::to_string(validity_.tets[tet].min_ratio) +
-                    "; remesh around it (smaller or better shaped elements)");
+                describe(tet) + ": no valid decomposition; remesh around it (smaller or better " +
+                    "shaped elements)");
   const CellRules& r = rules(order);
   if (t.kind == TetKind::Straight) return straight_tet_rule(vertices(tet), r);
   VolumeRule out;

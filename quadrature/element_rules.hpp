@@ -55,6 +55,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -167,6 +168,11 @@ class ElementRules {
 
   const ElementValidity& validity() const { return validity_; }
   TetKindCounts counts() const { return counts_; }
+  /// "tet T (kind, boundary faces [F(traversing),...], CAD faces [..], min Jacobian ratio r)":
+  /// the CAD entities a failure at that tet involves.
+  std::string describe(int tet) const;
+  /// The first `limit` invalid tets, each described, "; "-separated (empty when all are valid).
+  std::string describe_invalid(int limit = 3) const;
   /// Reference rules of one order (cached).
   const CellRules& rules(int order) const;
   /// The tolerance its BlendedTriangles are built with (edge curve ends vs nodes, absolute).

@@ -57,13 +57,16 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
   NefemMesh out;
   const CellRules check(options.check_order);
   surface::RemeshOptions ropt = options.remesh;
+  surface::GmshOptions gopt = options.gmsh;
+  volume::TetgenOptions topt = options.tetgen;
+  ropt.cancel = gopt.cancel = topt.cancel = options.cancel;
   if (!ropt.cell_check)
     ropt.cell_check = [&](const surface::CellSpec& c) {
       return orientation(make_cell(model, c), check).negative_points == 0;
     };
   for (int pass = 0;; ++pass) {
     auto t = std::chrono::steady_clock::now();
-    const surface::RawSurface raw = surface::gmsh_mesh_raw(model, h, options.gmsh);
+    const surface::RawSurface raw = surface::gmsh_mesh_raw(model, h, gopt);
     if (pass == 0) {  // the FEM figure: Gmsh's mesh of the spacing as given
       std::vector<std::array<int, 3>> tris;
       for (const auto& tr : raw.triangles) tris.push_back(tr.v);
@@ -98,10 +101,12 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
             .push_back(int(f));
     for (int round = 0;; ++round) {
       out.rules.reset();  // it points into the mesh it replaces
+      options.cancel.check("the NEFEM layer");
       out.mesh = std::make_unique<volume::VolumeMesh>(
-          volume::nefem_volume(model, surface, h, lopt, options.tetgen, &out.volume));
+          volume::nefem_volume(model, surface, h, lopt, topt, &out.volume));
       t = std::chrono::steady_clock::now();
       out.rules = std::make_unique<ElementRules>(model, *out.mesh);
+      options.cancel.check("the element rules");
       out.rules_seconds = seconds_since(t);
       if (out.rules->validity().invalid_tets == 0 || round >= options.local_rounds) break;
       // Grow the layer over the boundary faces that share an edge with an invalid tet.
@@ -121,6 +126,7 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
     }
     // Slivers the layer did not take: split their longest interior edge (the boundary is kept).
     out.split_edges = split_invalid_tets(model, *out.mesh, out.rules, options.split_rounds);
+    options.cancel.check("the interior edge splits");
     out.passes = pass;
     if (out.rules->validity().invalid_tets == 0 || pass >= options.max_passes) return out;
     const std::vector<surface::PointSource> sources =

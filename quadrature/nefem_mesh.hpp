@@ -16,6 +16,7 @@
 #include <memory>
 #include <optional>
 
+#include "core/cancel.hpp"
 #include "mesh/cad/model.hpp"
 #include "mesh/surface/remesh.hpp"
 #include "mesh/surface/standard_mesh.hpp"
@@ -34,6 +35,9 @@ struct NefemMeshOptions {
   int split_rounds = 4;  ///< rounds of interior edge splits at invalid tets (refine.hpp), per pass
   int max_passes = 3;
   int check_order = 8;  ///< sampling order of the cell and apex checks
+  /// Checked between the stages and passed on to Gmsh, the remesher and TetGen: a cancelled run
+  /// throws Error(Cancelled).
+  CancelToken cancel;
 };
 
 struct NefemMesh {

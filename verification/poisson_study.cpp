@@ -134,13 +134,19 @@ StudyReport poisson_study(const cad::Model& model, const StudyOptions& o,
   for (double H : o.sizes) {
     const auto tm = std::chrono::steady_clock::now();
     surface::Spacing spacing(H);
+    surface::check_limits(model, spacing, o.limits, true);
+    surface::GmshOptions gopt;
+    gopt.cancel = o.cancel;
     const quad::CurvedStandardMesh cm =
-        quad::curved_standard_mesh(model, spacing);  // as `nefem mesh`
+        quad::curved_standard_mesh(model, spacing, gopt);  // as `nefem mesh`
+    o.cancel.check("the element rules");
     if (cm.rules->validity().invalid_tets > 0)
       throw Error(ErrorKind::MeshingFailure,
                   model.name() + ": no valid NEFEM mesh at size " + fmt("%g", H) + " (" +
                       std::to_string(cm.rules->validity().invalid_tets) +
-                      " invalid tets after 3 refinements); try another size");
+                      " invalid tets after 3 refinements: " + cm.rules->describe_invalid(3) +
+                      "); try another size");
+    surface::check_element_count(model, cm.mesh->tets.size(), o.limits, true);
     const volume::VolumeMesh& vm = *cm.mesh;
     const std::unique_ptr<quad::ElementRules>& rules = cm.rules;
     const int refined = cm.refined_tets;
@@ -171,6 +177,7 @@ StudyReport poisson_study(const cad::Model& model, const StudyOptions& o,
       so.preconditioner = o.preconditioner;
       auto run = [&](bridge::Geometry g, std::vector<StudyRow>& out) {
         so.geometry = g;
+        o.cancel.check("the solves");
         const bridge::SolveResult s = solve(bm, problem, so);
         StudyRow row;
         row.h = H;

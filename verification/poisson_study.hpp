@@ -31,8 +31,10 @@
 #include <string>
 #include <vector>
 
+#include "core/cancel.hpp"
 #include "core/vec.hpp"
 #include "mesh/cad/model.hpp"
+#include "mesh/surface/limits.hpp"
 #include "solver_bridge/bridge.hpp"
 
 namespace nefem::verification {
@@ -65,6 +67,10 @@ struct StudyOptions {
   bridge::Preconditioner preconditioner = bridge::Preconditioner::AMG;
   std::vector<int> neumann_faces;
   std::string neumann_side;  ///< see Manufactured::problem
+  /// Every size is checked against these before it is meshed (its estimate) and after (its
+  /// tets): Error(BadUsage) beyond them (mesh/surface/limits.hpp).
+  surface::MeshLimits limits;
+  CancelToken cancel;  ///< checked before and after every mesh and solve
 };
 
 struct StudyRow {

@@ -1,8 +1,6 @@
 // Gmsh 4.1 ASCII export. Layout: the header comment of msh.hpp and docs/FORMAT.md ("Exports").
 #include "mesh/io/msh.hpp"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <array>
 #include <charconv>
@@ -10,28 +8,18 @@
 #include <filesystem>
 #include <limits>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace nefem::io {
 namespace {
 
-/// Buffered text output to PATH.tmp.<pid>, renamed onto PATH by commit(). Every failure throws
-/// Error(BadUsage) naming PATH; a destroyed, uncommitted file removes its temporary.
+/// Buffered text output into an AtomicFile (atomic_file.hpp), committed by commit().
 class AtomicText {
  public:
-  explicit AtomicText(const std::string& path) : path_(path), tmp_(path + ".tmp." + std::to_string(::getpid())) {
-    file_ = std::fopen(tmp_.c_str(), "wb");
-    if (!file_) fail("cannot create the temporary file " + tmp_);
+  explicit AtomicText(const std::string& path) : file_(path) {
+    file_.open();
     buf_.reserve(kChunk + 256);
-  }
-  AtomicText(const AtomicText&) = delete;
-  AtomicText& operator=(const AtomicText&) = delete;
-  ~AtomicText() {
-    if (file_) std::fclose(file_);
-    if (!committed_) {
-      std::error_code ec;
-      std::filesystem::remove(tmp_, ec);
-    }
   }
   AtomicText& operator<<(std::string_view s) {
     buf_.append(s);
@@ -48,16 +36,10 @@ class AtomicText {
     const auto r = std::to_chars(b.data(), b.data() + b.size(), v);
     return *this << std::string_view(b.data(), static_cast<size_t>(r.ptr - b.data()));
   }
-  void commit() {
+  /// The complete file, still under its temporary name.
+  AtomicFile finish() {
     flush();
-    const bool ok = std::fflush(file_) == 0 && ::fsync(::fileno(file_)) == 0;
-    const bool closed = std::fclose(file_) == 0;
-    file_ = nullptr;
-    if (!ok || !closed) fail("cannot write " + tmp_);
-    std::error_code ec;
-    std::filesystem::rename(tmp_, path_, ec);
-    if (ec) fail("cannot move the written file into place (" + ec.message() + ")");
-    committed_ = true;
+    return std::move(file_);
   }
 
  private:
@@ -69,18 +51,12 @@ class AtomicText {
     return *this << std::string_view(b.data(), static_cast<size_t>(r.ptr - b.data()));
   }
   void flush() {
-    if (!buf_.empty() && std::fwrite(buf_.data(), 1, buf_.size(), file_) != buf_.size()) fail("cannot write " + tmp_);
+    file_.write(buf_);
     buf_.clear();
   }
-  [[noreturn]] void fail(const std::string& what) const {
-    throw Error(ErrorKind::BadUsage,
-                path_ + ": " + what + "; check that the directory exists, is writable and has space");
-  }
 
-  std::string path_, tmp_;
-  std::FILE* file_ = nullptr;
+  AtomicFile file_;
   std::string buf_;
-  bool committed_ = false;
 };
 
 struct Box {
@@ -100,7 +76,7 @@ void put_box(AtomicText& out, const Box& b) {
 
 }  // namespace
 
-void write_msh(const NefemFile& f, const std::string& path) {
+AtomicFile stage_msh(const NefemFile& f, const std::string& path) {
   validate(f, path, ErrorKind::Internal);
   const surface::BoundaryMesh& b = f.mesh.boundary;
   const size_t N = b.nodes.size(), T = f.mesh.tets.size(), F = b.faces.size();
@@ -171,7 +147,11 @@ void write_msh(const NefemFile& f, const std::string& path) {
     }
   }
   out << "$EndElements\n";
-  out.commit();
+  return out.finish();
+}
+
+void write_msh(const NefemFile& f, const std::string& path) {
+  stage_msh(f, path).commit();
 }
 
 }  // namespace nefem::io

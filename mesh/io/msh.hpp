@@ -27,5 +27,7 @@ namespace nefem::io {
 /// written or renamed into place; then neither the temporary file nor any change to an existing
 /// `path` is left behind.
 void write_msh(const NefemFile& f, const std::string& path);
+/// write_msh() without its final rename (atomic_file.hpp): commit() moves it into place.
+AtomicFile stage_msh(const NefemFile& f, const std::string& path);
 
 }  // namespace nefem::io

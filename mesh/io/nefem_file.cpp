@@ -3,8 +3,7 @@
 
 #include <hdf5.h>
 
-#include <fcntl.h>
-#include <unistd.h>
+#include <cerrno>
 
 #include <algorithm>
 #include <cmath>
@@ -180,21 +179,25 @@ Hid string_type(size_t size) {
   return t;
 }
 
-/// Writes one object at a time; every failure throws Error(BadUsage) naming the file.
+/// Writes one object at a time; every failure throws Error(BadUsage) naming the file, the
+/// object and the reason (AtomicFile::fail).
 class Writer {
  public:
-  explicit Writer(const std::string& where) : where_(where) {
+  explicit Writer(const AtomicFile& out) : out_(out) {
     ocpl_ = Hid(H5Pcreate(H5P_GROUP_CREATE), H5Pclose);
     dcpl_ = Hid(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
     check(ocpl_.ok() && dcpl_.ok() && H5Pset_obj_track_times(ocpl_, false) >= 0 &&
               H5Pset_obj_track_times(dcpl_, false) >= 0,
           "property lists");
   }
+  /// HDF5 keeps errno of its failed system call when it has one; only the causes that name a
+  /// file system state are trusted, else the file system is inspected.
   void check(bool ok, const std::string& what) const {
-    if (!ok)
-      throw Error(ErrorKind::BadUsage,
-                  where_ + ": cannot write " + what +
-                      "; check that the directory exists, is writable and has space");
+    if (ok) return;
+    const int err = errno;
+    const bool telling = err == ENOSPC || err == EDQUOT || err == EROFS || err == EACCES ||
+                         err == ENOENT || err == EIO;
+    out_.fail("cannot write " + what, telling ? err : 0);
   }
   Hid group(hid_t parent, const char* name) {
     Hid g(H5Gcreate2(parent, name, H5P_DEFAULT, ocpl_, H5P_DEFAULT), H5Gclose);
@@ -239,7 +242,7 @@ class Writer {
   }
 
  private:
-  std::string where_;
+  const AtomicFile& out_;
   Hid ocpl_, dcpl_;
 };
 
@@ -784,14 +787,6 @@ bool is_hex16(const std::string& s) {
          });
 }
 
-void fsync_file(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY);
-  if (fd >= 0) {
-    ::fsync(fd);
-    ::close(fd);
-  }
-}
-
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -957,40 +952,30 @@ void validate(const NefemFile& f, const std::string& where, ErrorKind kind) {
   validate_rules(c, f);
 }
 
-void write(const NefemFile& f, const std::string& path) {
+AtomicFile stage(const NefemFile& f, const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   validate(f, path, ErrorKind::Internal);
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  bool created = false;  // remove only a temporary file of our own
-  try {
-    Writer w(path);
-    Hid fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
-    Hid fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
-    w.check(fapl.ok() && fcpl.ok() &&
-                H5Pset_libver_bounds(fapl, H5F_LIBVER_EARLIEST, H5F_LIBVER_V18) >= 0 &&
-                H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG) >= 0 &&
-                H5Pset_obj_track_times(fcpl, false) >= 0,
-            "file property lists");
-    Hid file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, fcpl, fapl), H5Fclose);
-    w.check(file.ok(), "temporary file " + tmp);
-    created = true;
-    write_content(f, file, w);
-    w.check(file.close() >= 0, "file " + tmp + " (flush)");
-  } catch (...) {
-    std::error_code ec;
-    if (created) std::filesystem::remove(tmp, ec);
-    throw;
-  }
-  std::error_code ec;
-  fsync_file(tmp);
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::error_code ignore;
-    std::filesystem::remove(tmp, ignore);
-    throw Error(ErrorKind::BadUsage, path + ": cannot move the written file into place (" +
-                                         ec.message() +
-                                         "); check that the path is a writable file location");
-  }
+  AtomicFile out(path);
+  Writer w(out);
+  Hid fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  Hid fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
+  w.check(fapl.ok() && fcpl.ok() &&
+              H5Pset_libver_bounds(fapl, H5F_LIBVER_EARLIEST, H5F_LIBVER_V18) >= 0 &&
+              H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG) >= 0 &&
+              H5Pset_obj_track_times(fcpl, false) >= 0,
+          "file property lists");
+  errno = 0;
+  Hid file(H5Fcreate(out.temporary().c_str(), H5F_ACC_TRUNC, fcpl, fapl), H5Fclose);
+  if (file.ok()) out.adopt();  // remove only a temporary file of our own
+  w.check(file.ok(), "the temporary file " + out.temporary());
+  write_content(f, file, w);
+  errno = 0;
+  w.check(file.close() >= 0, "the file " + out.temporary() + " (flush)");
+  return out;
+}
+
+void write(const NefemFile& f, const std::string& path) {
+  stage(f, path).commit();
 }
 
 NefemFile read(const std::string& path) {

@@ -14,6 +14,7 @@
 
 #include "core/error.hpp"
 #include "core/vec.hpp"
+#include "mesh/io/atomic_file.hpp"
 #include "mesh/volume/volume_mesh.hpp"
 
 namespace nefem::cad { class Model; }
@@ -73,9 +74,14 @@ struct NefemFile {
 void validate(const NefemFile& f, const std::string& where, ErrorKind kind = ErrorKind::BadInput);
 
 /// Validates (Error(Internal) if the content is inconsistent), then writes atomically. Throws
-/// Error(BadUsage) when the file cannot be created, written or renamed into place; then neither
-/// the temporary file nor any change to an existing `path` is left behind.
+/// Error(BadUsage) when the file cannot be created, written or renamed into place (the message
+/// names the reason: missing directory, read-only or full file system, ...; atomic_file.hpp);
+/// then neither the temporary file nor any change to an existing `path` is left behind.
 void write(const NefemFile& f, const std::string& path);
+/// write() without its final rename: the file is complete under its temporary name, moved onto
+/// `path` by commit(), and removed if the AtomicFile is destroyed first. A run with several
+/// outputs stages them all, then commits them together.
+AtomicFile stage(const NefemFile& f, const std::string& path);
 
 /// Reads and validates a file. Throws Error(BadInput) naming `path`: missing or unreadable file,
 /// not HDF5, wrong "format" or "version", a missing dataset, a wrong shape, dtype, index or code.

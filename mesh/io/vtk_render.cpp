@@ -58,6 +58,7 @@
 #include <unordered_set>
 
 #include "core/error.hpp"
+#include "mesh/io/atomic_file.hpp"
 
 extern char** environ;
 
@@ -165,8 +166,7 @@ void check_size(int w, int h, const std::string& path) {
 
 // Grabs the window and writes it as PNG, atomically.
 void write_window_png(vtkRenderWindow* window, ErrorCatcher& errors, const std::string& path) {
-  namespace fs = std::filesystem;
-  const std::string tmp = path + ".tmp." + std::to_string(getpid());
+  AtomicFile out(path);
   vtkNew<vtkWindowToImageFilter> grab;
   grab->SetInput(window);
   grab->SetInputBufferTypeToRGB();
@@ -175,25 +175,18 @@ void write_window_png(vtkRenderWindow* window, ErrorCatcher& errors, const std::
   grab->Update();
   vtkNew<vtkPNGWriter> writer;
   errors.watch(writer);
-  writer->SetFileName(tmp.c_str());
+  writer->SetFileName(out.temporary().c_str());
   writer->SetInputConnection(grab->GetOutputPort());
+  errno = 0;
   writer->Write();
+  const int err = errno;
+  out.adopt();
   std::error_code ec;
-  if (writer->GetErrorCode() != 0 || !fs::exists(tmp, ec) || fs::file_size(tmp, ec) == 0) {
-    fs::remove(tmp, ec);
-    throw Error(ErrorKind::BadUsage,
-                path + ": cannot write the PNG file; check that its folder exists and is writable");
-  }
-  if (!errors.message.empty()) {
-    fs::remove(tmp, ec);
-    errors.check(path);
-  }
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw Error(ErrorKind::BadUsage,
-                path + ": cannot move the PNG into place (" + ec.message() + ")");
-  }
+  if (writer->GetErrorCode() != 0 || !std::filesystem::exists(out.temporary(), ec) ||
+      std::filesystem::file_size(out.temporary(), ec) == 0)
+    out.fail("cannot write the PNG file", err);
+  errors.check(path);
+  out.commit();
 }
 
 vtkSmartPointer<vtkUnsignedCharArray> colour_array(const std::vector<Rgb>& colours) {

@@ -1,9 +1,6 @@
 // The XDMF 3 sidecar. Layout: the header comment of xdmf.hpp and docs/FORMAT.md ("Exports").
 #include "mesh/io/xdmf.hpp"
 
-#include <unistd.h>
-
-#include <cstdio>
 #include <filesystem>
 #include <string>
 #include <utility>
@@ -30,25 +27,6 @@ std::string xml_escape(const std::string& s) {
     }
   }
   return out;
-}
-
-/// Writes `text` to PATH.tmp.<pid>, then renames it onto `path`; Error(BadUsage) otherwise.
-void write_atomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  const auto fail = [&](const std::string& what) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw Error(ErrorKind::BadUsage,
-                path + ": " + what + "; check that the directory exists, is writable and has space");
-  };
-  std::FILE* file = std::fopen(tmp.c_str(), "wb");
-  if (!file) fail("cannot create the temporary file " + tmp);
-  const bool ok = std::fwrite(text.data(), 1, text.size(), file) == text.size() && std::fflush(file) == 0 &&
-                  ::fsync(::fileno(file)) == 0;
-  if (std::fclose(file) != 0 || !ok) fail("cannot write " + tmp);
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) fail("cannot move the written file into place (" + ec.message() + ")");
 }
 
 /// One <DataItem>: HDF reference `ref:/dataset`, or inline XML values.
@@ -84,7 +62,8 @@ std::string xdmf_path_for(const std::string& h5_path) {
   return base + ".xdmf";
 }
 
-std::string write_xdmf(const NefemFile& f, const std::string& h5_path, const std::string& xdmf_path) {
+AtomicFile stage_xdmf(const NefemFile& f, const std::string& h5_path,
+                      const std::string& xdmf_path) {
   const std::string out_path = xdmf_path.empty() ? xdmf_path_for(h5_path) : xdmf_path;
   validate(f, out_path, ErrorKind::Internal);
 
@@ -149,8 +128,17 @@ std::string write_xdmf(const NefemFile& f, const std::string& h5_path, const std
   }
   x += "  </Domain>\n";
   x += "</Xdmf>\n";
-  write_atomically(out_path, x);
-  return out_path;
+  AtomicFile out(out_path);
+  out.open();
+  out.write(x);
+  return out;
+}
+
+std::string write_xdmf(const NefemFile& f, const std::string& h5_path,
+                       const std::string& xdmf_path) {
+  AtomicFile out = stage_xdmf(f, h5_path, xdmf_path);
+  out.commit();
+  return out.path();
 }
 
 }  // namespace nefem::io

@@ -30,5 +30,8 @@ std::string xdmf_path_for(const std::string& h5_path);
 /// cannot be created, written or renamed into place; then neither the temporary file nor any
 /// change to an existing sidecar is left behind.
 std::string write_xdmf(const NefemFile& f, const std::string& h5_path, const std::string& xdmf_path = {});
+/// write_xdmf() without its final rename (atomic_file.hpp): commit() moves it into place.
+AtomicFile stage_xdmf(const NefemFile& f, const std::string& h5_path,
+                      const std::string& xdmf_path = {});
 
 }  // namespace nefem::io

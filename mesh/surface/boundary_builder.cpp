@@ -44,8 +44,8 @@ class Builder {
     for (int k = 0; k < 3; ++k) {
       cand[k] = candidates(tri.v[k], f);
       if (cand[k].empty())
-        fail("node " + std::to_string(tri.v[k]) + " of a triangle on face " + std::to_string(f) +
-             " has no (u,v) on that face; its classification is broken");
+        fail("node " + std::to_string(tri.v[k]) + " of a triangle on CAD face " +
+             std::to_string(f) + " has no (u,v) on that face; its classification is broken");
     }
     // Pick the most compact combination in (u,v): seams then resolve to the triangle's side; a
     // corner next to a side on a CAD edge takes that edge's pcurve end.
@@ -58,7 +58,7 @@ class Builder {
     std::array<Candidate, 3> c{cand[0][best[0]], cand[1][best[1]], cand[2][best[2]]};
     const int poles = c[0].pole + c[1].pole + c[2].pole;
     if (poles > 1)
-      fail("a triangle on face " + std::to_string(f) +
+      fail("a triangle on CAD face " + std::to_string(f) +
            " touches two singular points; refine --size");
     // Rotate a pole to corner 0, and place it on the line of its degenerate pcurve.
     if (poles == 1) {
@@ -144,7 +144,7 @@ class Builder {
     if (s.kind == SideKind::CadEdge)
       return "CAD edge " + std::to_string(s.edge) + " t " + std::to_string(s.t0) + ".." +
              std::to_string(s.t1);
-    return "face " + std::to_string(s.face) + " uv (" + std::to_string(s.uv0.x()) + "," +
+    return "CAD face " + std::to_string(s.face) + " uv (" + std::to_string(s.uv0.x()) + "," +
            std::to_string(s.uv0.y()) + ")..(" + std::to_string(s.uv1.x()) + "," +
            std::to_string(s.uv1.y()) + ")";
   }
@@ -190,7 +190,7 @@ class Builder {
     if (!same)
       fail("mesh edge (" + std::to_string(a) + ", " + std::to_string(b) +
            ") gets two different curves from its triangles (" + describe(o) + " and " +
-           describe(spec) + "); the mesh is not conforming");
+           describe(spec) + "); the mesh is not conforming; try another --size");
   }
 
   const cad::Model& m_;

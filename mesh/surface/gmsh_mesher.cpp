@@ -29,6 +29,11 @@ void ensure_initialized() {
     gmsh::initialize(0, nullptr, false);
     gmsh::option::setNumber("General.Terminal", 0);  // never on stdout
     gmsh::option::setNumber("General.Verbosity", 1);
+    // One thread (libgmsh is built with OpenMP): the mesh, and so the .nefem.h5 bytes, must not
+    // depend on OMP_NUM_THREADS or the machine (tests/apps: determinism).
+    gmsh::option::setNumber("General.NumThreads", 1);
+    for (const char* o : {"Mesh.MaxNumThreads1D", "Mesh.MaxNumThreads2D", "Mesh.MaxNumThreads3D"})
+      gmsh::option::setNumber(o, 1);
   });
 }
 
@@ -110,6 +115,27 @@ int match_face(const cad::Model& m, int tag, double tol) {
   return count * 2 > static_cast<int>(tries) ? best : -1;
 }
 
+// The face of the model under a few points of a Gmsh surface's own parametrisation (for a
+// surface with no mesh to match by); -1 when none is found.
+int face_at_points(const cad::Model& m, int tag, double tol) {
+  std::vector<double> lo, hi;
+  gmsh::model::getParametrizationBounds(2, tag, lo, hi);
+  if (lo.size() < 2) return -1;
+  for (double fu : {0.5, 0.3183, 0.5772, 0.1, 0.9})
+    for (double fv : {0.5, 0.3183, 0.5772, 0.1, 0.9}) {
+      std::vector<double> x;
+      gmsh::model::getValue(2, tag, {lo[0] + fu * (hi[0] - lo[0]), lo[1] + fv * (hi[1] - lo[1])},
+                            x);
+      if (x.size() != 3) continue;
+      const Vec3 p(x[0], x[1], x[2]);
+      for (int f = 0; f < m.num_faces(); ++f) {
+        const cad::SurfaceProjection q = m.face(f).geometry->project(p);
+        if (q.distance <= tol && m.face(f).geometry->contains(q.uv)) return f;
+      }
+    }
+  return -1;
+}
+
 int match_edge(const cad::Model& m, int tag, double tol) {
   std::vector<double> lo, hi;
   gmsh::model::getParametrizationBounds(1, tag, lo, hi);
@@ -153,6 +179,19 @@ EntityMap map_entities(const cad::Model& m) {
   for (auto [dim, tag] : ents) {
     const std::string ent = "entity (" + std::to_string(dim) + ", " + std::to_string(tag) + ")";
     if (dim == 2) {
+      std::vector<std::size_t> etags, enodes;
+      gmsh::model::mesh::getElementsByType(2, etags, enodes, tag);
+      if (etags.empty()) {  // Gmsh logs a face it fails to mesh and goes on: name it here
+        const int f = face_at_points(m, tag, tol);
+        std::string last;
+        gmsh::logger::getLastError(last);
+        fail(m, "Gmsh made no triangles on " +
+                    (f >= 0 ? "CAD face " + std::to_string(f) + " (Gmsh surface " +
+                                  std::to_string(tag) + ")"
+                            : "Gmsh surface " + std::to_string(tag)) +
+                    (last.empty() ? "" : " (" + last + ")") +
+                    "; try another --size, or check that face for gaps");
+      }
       const int f = match_face(m, tag, tol);
       if (f < 0) fail(m, ent + " matches no face of the model; the shape changed on import");
       map.face[tag] = f;
@@ -279,6 +318,7 @@ void mend_uv_inversions(const cad::Model& m, RawSurface& raw) {
 }  // namespace
 
 RawSurface gmsh_mesh_raw(const cad::Model& m, const Spacing& h, const GmshOptions& opt) {
+  opt.cancel.check("the standard mesh (Gmsh)");
   std::lock_guard<std::mutex> lock(gmsh_mutex());
   ensure_initialized();
   static int counter = 0;  // guarded by the mutex: unique model names
@@ -309,6 +349,7 @@ RawSurface gmsh_mesh_raw(const cad::Model& m, const Spacing& h, const GmshOption
     gmsh::model::mesh::setSizeCallback(
         [&h](int, int, double x, double y, double z) { return h(Vec3(x, y, z)); });
     gmsh::model::mesh::generate(opt.dim);
+    opt.cancel.check("the standard mesh (Gmsh)");
 
     const EntityMap map = map_entities(m);
 

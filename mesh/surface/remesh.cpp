@@ -82,6 +82,7 @@ class Remesher {
 
   BoundaryMesh run(RemeshReport& rep) {
     for (int pass = 0; pass < o_.passes; ++pass) {
+      o_.cancel.check("the NEFEM remesher");
       const int before = rep.collapses + rep.flips;
       collapse_pass(rep);
       flip_pass(rep);

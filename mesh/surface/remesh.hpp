@@ -40,6 +40,7 @@ struct RemeshOptions {
   /// A further test every new cell must pass, given by the caller: the quadrature's Jacobian
   /// check, say (mesh/surface cannot depend on quadrature/). Empty: the remesher's own test only.
   std::function<bool(const CellSpec&)> cell_check;
+  CancelToken cancel;  ///< checked at every pass
 };
 
 struct RemeshReport {

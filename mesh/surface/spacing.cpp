@@ -64,6 +64,14 @@ double Spacing::min_size() const {
   return h;
 }
 
+double Spacing::max_slope() const {
+  double L = 0;
+  for (const auto& s : points_) L = std::max(L, s.h * (s.ratio - 1) / s.radius);
+  for (const auto& s : lines_) L = std::max(L, s.h * (s.ratio - 1) / s.radius);
+  if (has_growth_) L = std::max(L, growth_.rate);
+  return L;
+}
+
 Spacing Spacing::from_json_file(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw_bad_input(path + ": cannot open the spacing file");

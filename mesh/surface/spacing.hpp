@@ -52,6 +52,9 @@ class Spacing {
   double background() const { return background_; }
   /// The smallest spacing anywhere (background or source).
   double min_size() const;
+  /// A Lipschitz bound of h: |h(x) - h(y)| <= max_slope() |x - y| (each source grows by
+  /// h (ratio - 1) / radius per unit distance, the farfield growth by its rate).
+  double max_slope() const;
 
  private:
   double background_;

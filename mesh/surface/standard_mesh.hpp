@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "core/cancel.hpp"
 #include "mesh/cad/model.hpp"
 #include "mesh/surface/boundary_mesh.hpp"
 #include "mesh/surface/spacing.hpp"
@@ -41,6 +42,8 @@ struct GmshOptions {
   int algorithm2d = 6;  ///< Gmsh Mesh.Algorithm (6 = Frontal-Delaunay)
   int algorithm3d = 1;  ///< Gmsh Mesh.Algorithm3D (1 = Delaunay)
   int optimize = 1;     ///< Gmsh Mesh.Optimize
+  /// Checked before and after Gmsh's meshing (it cannot be stopped from inside).
+  CancelToken cancel{};
 };
 
 /// Meshes `model` with Gmsh on its own OpenCASCADE shape, with h(x) as the size field, and

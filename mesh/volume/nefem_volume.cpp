@@ -293,6 +293,17 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
 
   // The PLC, repaired until it is a valid closed surface.
   std::vector<PlcTriangle> plc;
+  const auto describe = [&](int i) {
+    const PlcTriangle& p = plc[i];
+    const int f = p.face >= 0    ? p.face
+                  : p.grown >= 0 ? grown[p.grown].face
+                  : p.gap >= 0   ? grown[gaps[p.gap].g1].face
+                                 : closing[p.closed].f1;
+    return std::string(p.face >= 0     ? "boundary triangle "
+                       : p.closed >= 0 ? "closing tet on boundary triangle "
+                                       : "layer tet on boundary triangle ") +
+           std::to_string(f) + " (" + cad_faces(surface.faces[f]) + ")";
+  };
   for (int round = 0;; ++round) {
     plc.clear();
     std::vector<char> covered(nf, 0);
@@ -348,17 +359,6 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
     for (const auto& p : plc) tris.push_back(p.v);
     const PlcReport check = check_plc(nodes, tris, 64);
     if (check.valid()) break;
-    const auto describe = [&](int i) {
-      const PlcTriangle& p = plc[i];
-      const int f = p.face >= 0    ? p.face
-                    : p.grown >= 0 ? grown[p.grown].face
-                    : p.gap >= 0   ? grown[gaps[p.gap].g1].face
-                                   : closing[p.closed].f1;
-      return std::string(p.face >= 0     ? "boundary triangle "
-                         : p.closed >= 0 ? "closing tet on boundary triangle "
-                                         : "layer tet on boundary triangle ") +
-             std::to_string(f) + " (" + cad_faces(surface.faces[f]) + ")";
-    };
     bool repaired = false;
     const auto repair = [&](int i) {
       const PlcTriangle& p = plc[i];
@@ -458,7 +458,44 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
   for (const auto& t : p.triangles) q.triangles.push_back({to_q[t[0]], to_q[t[1]], to_q[t[2]]});
   TetgenOptions checked = tetgen;
   checked.check_input = false;  // the repair loop above has just checked this PLC
-  const TetgenResult tg = tetgen_mesh(q, checked);
+  // TetGen's failures name the NEFEM surface's pieces it involves and their CAD faces.
+  const auto tetgen_failure = [&](const TetgenFailure& e) {
+    std::string where;
+    for (int fq : e.facets()) {
+      const auto& t = q.triangles.at(fq);
+      for (std::size_t i = 0; i < plc.size(); ++i)
+        if (id[plc[i].v[0]] == from_q[t[0]] && id[plc[i].v[1]] == from_q[t[1]] &&
+            id[plc[i].v[2]] == from_q[t[2]])
+          where += (where.empty() ? "" : " and ") + describe(static_cast<int>(i));
+    }
+    for (int vq : e.nodes()) {
+      const int v = from_q.at(vq);
+      if (v < ns && surface.classes[v].on != surface::NodeOn::Volume)
+        where += (where.empty() ? "" : "; ") + std::string("node ") + std::to_string(v) +
+                 (surface.classes[v].on == surface::NodeOn::Face   ? " on CAD face "
+                  : surface.classes[v].on == surface::NodeOn::Edge ? " on CAD edge "
+                                                                   : " at CAD vertex ") +
+                 std::to_string(surface.classes[v].entity);
+      else
+        where += (where.empty() ? "" : "; ") + std::string("a layer top node");
+    }
+    std::set<int> all;
+    for (const auto& f : surface.faces)
+      for (const auto& c : f.cells) all.insert(c.face);
+    std::string faces;
+    for (int f : all) faces += (faces.empty() ? "" : ",") + std::to_string(f);
+    return Error(
+        ErrorKind::MeshingFailure,
+        model.name() + ": the interior mesh failed (" + e.what() + ")" +
+            (where.empty() ? " on the NEFEM surface of CAD faces " + faces : " at " + where) +
+            "; try another --size, or a source of smaller spacing there");
+  };
+  TetgenResult tg;
+  try {
+    tg = tetgen_mesh(q, checked);
+  } catch (const TetgenFailure& e) {
+    throw tetgen_failure(e);
+  }
   const int nq = static_cast<int>(q.nodes.size()), np = static_cast<int>(p.nodes.size());
   const auto back = [&](int v) { return v < nq ? from_q[v] : np + (v - nq); };
   rep.interior_seconds = tg.seconds;

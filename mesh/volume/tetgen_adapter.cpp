@@ -96,12 +96,11 @@ TetgenResult tetgen_mesh(const Plc& plc, const TetgenOptions& options) {
   const PlcReport check =
       options.check_input ? check_plc(plc.nodes, plc.triangles, 1) : PlcReport{};
   if (!check.manifold)
-    throw Error(ErrorKind::MeshingFailure,
-                "tetgen: the surface is not a closed manifold: " + check.problem);
+    throw TetgenFailure("tetgen: the surface is not a closed manifold: " + check.problem, {}, {});
   if (!check.intersections.empty())
-    throw Error(ErrorKind::MeshingFailure,
-                "tetgen: facets " + std::to_string(check.intersections[0].first) + " and " +
-                    std::to_string(check.intersections[0].second) + " intersect");
+    throw TetgenFailure("tetgen: facets " + std::to_string(check.intersections[0].first) + " and " +
+                            std::to_string(check.intersections[0].second) + " intersect",
+                        {}, {check.intersections[0].first, check.intersections[0].second});
 
   tetgenio in, out;
   in.firstnumber = 0;
@@ -142,31 +141,33 @@ TetgenResult tetgen_mesh(const Plc& plc, const TetgenOptions& options) {
     std::snprintf(steiner, sizeof steiner, "S%ld", options.max_steiner);
     switches += steiner;
   }
+  options.cancel.check("the interior mesh (TetGen)");
   {
     StdoutToStderr redirect;
     try {
       tetgen_entry()(switches.data(), &in, &out, nullptr, nullptr);
     } catch (int code) {
-      throw Error(ErrorKind::MeshingFailure, "tetgen -" + switches + ": " + tetgen_failure(code));
+      throw TetgenFailure("tetgen -" + switches + ": " + tetgen_failure(code), {}, {});
     }
   }
+  options.cancel.check("the interior mesh (TetGen)");
 
   TetgenResult r;
   if (out.numberofpoints < n)
-    throw Error(ErrorKind::MeshingFailure,
-                "tetgen: " + std::to_string(out.numberofpoints) + " nodes out for " +
-                    std::to_string(n) +
-                    " in: input nodes were merged (duplicate or too close nodes)");
+    throw TetgenFailure("tetgen: " + std::to_string(out.numberofpoints) + " nodes out for " +
+                            std::to_string(n) +
+                            " in: input nodes were merged (duplicate or too close nodes)",
+                        {}, {});
   r.nodes.resize(out.numberofpoints);
   for (int i = 0; i < out.numberofpoints; ++i)
     r.nodes[i] = Vec3(out.pointlist[3 * i], out.pointlist[3 * i + 1], out.pointlist[3 * i + 2]);
   for (int i = 0; i < n; ++i)
     if (r.nodes[i] != plc.nodes[i])
-      throw Error(ErrorKind::MeshingFailure,
-                  "tetgen: input node " + std::to_string(i) + " at (" +
-                      std::to_string(plc.nodes[i].x()) + ", " + std::to_string(plc.nodes[i].y()) +
-                      ", " + std::to_string(plc.nodes[i].z()) +
-                      ") was dropped or renumbered (a duplicate or a node on no facet)");
+      throw TetgenFailure(
+          "tetgen: input node " + std::to_string(i) + " at (" + std::to_string(plc.nodes[i].x()) +
+              ", " + std::to_string(plc.nodes[i].y()) + ", " + std::to_string(plc.nodes[i].z()) +
+              ") was dropped or renumbered (a duplicate or a node on no facet)",
+          {i}, {});
 
   // Regions: keep those whose boundary tets lie inside the (outward) facets.
   std::map<std::array<int, 3>, int> facet_of;
@@ -210,7 +211,7 @@ TetgenResult tetgen_mesh(const Plc& plc, const TetgenOptions& options) {
     r.tets.push_back(tet);
   }
   if (r.tets.empty())
-    throw Error(ErrorKind::MeshingFailure, "tetgen: no region lies inside the oriented surface");
+    throw TetgenFailure("tetgen: no region lies inside the oriented surface", {}, {});
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
 }

@@ -21,8 +21,11 @@
 #pragma once
 
 #include <array>
+#include <string>
+#include <utility>
 #include <vector>
 
+#include "core/cancel.hpp"
 #include "core/vec.hpp"
 
 namespace nefem::volume {
@@ -41,6 +44,8 @@ struct TetgenOptions {
   /// Check the PLC exactly first (plc_check.hpp). Only a caller that has just run check_plc on
   /// these very triangles may skip it.
   bool check_input = true;
+  /// Checked before and after TetGen (it cannot be stopped from inside).
+  CancelToken cancel;
 };
 
 struct TetgenResult {
@@ -51,8 +56,23 @@ struct TetgenResult {
   double seconds = 0;
 };
 
-/// Throws Error(BadInput) on a malformed PLC (indices, sizes) and Error(MeshingFailure) when
-/// TetGen fails or changes the boundary.
+/// A MeshingFailure of TetGen with the PLC's nodes and facets it involves (empty when TetGen
+/// does not say), so that the caller can name their CAD entities.
+class TetgenFailure : public Error {
+ public:
+  TetgenFailure(const std::string& message, std::vector<int> nodes, std::vector<int> facets)
+      : Error(ErrorKind::MeshingFailure, message),
+        nodes_(std::move(nodes)),
+        facets_(std::move(facets)) {}
+  const std::vector<int>& nodes() const { return nodes_; }
+  const std::vector<int>& facets() const { return facets_; }
+
+ private:
+  std::vector<int> nodes_, facets_;
+};
+
+/// Throws Error(BadInput) on a malformed PLC (indices, sizes) and TetgenFailure when TetGen
+/// fails or changes the boundary.
 TetgenResult tetgen_mesh(const Plc& plc, const TetgenOptions& options = {});
 
 }  // namespace nefem::volume

@@ -1,6 +1,7 @@
 // apps: `nefem mesh` then `nefem verify` end to end, and their errors.
 #include <catch2/catch.hpp>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -44,13 +45,33 @@ TEST_CASE("mesh then verify builtin:sphere: exact volume, area and flux", "[cli]
   fs::remove(tmp("sphere.xdmf"));
 }
 
-TEST_CASE("mesh writes byte-identical files for the same command", "[cli][mesh][determinism]") {
-  const std::string a = tmp("det_a.nefem.h5"), b = tmp("det_b.nefem.h5");
-  REQUIRE(run_cli("mesh builtin:torus --size 0.2 -o " + a + " --quiet").code == 0);
-  REQUIRE(run_cli("mesh builtin:torus --size 0.2 -o " + b + " --quiet").code == 0);
-  CHECK(bytes(a) == bytes(b));
-  CHECK(!bytes(a).empty());
-  for (const auto& p : {a, b, tmp("det_a.xdmf"), tmp("det_b.xdmf")}) fs::remove(p);
+TEST_CASE("mesh writes byte-identical files for the same command, whatever the thread count",
+          "[cli][mesh][determinism]") {
+  // libgmsh is built with OpenMP; nefem pins it to one thread, and every other stage runs on
+  // one, so neither a rerun nor OMP_NUM_THREADS changes a byte.
+  const char* before = std::getenv("OMP_NUM_THREADS");
+  const std::string saved = before ? before : "";
+  for (const std::string model : {std::string("builtin:torus --size 0.2"),
+                                  std::string("builtin:torus --size 0.2 --method standard"),
+                                  nefem::test::cad_path("plate_six_holes.stp") + " --size 12"}) {
+    INFO("nefem mesh " << model);
+    const std::string a = tmp("det_a.nefem.h5"), b = tmp("det_b.nefem.h5"),
+                      c = tmp("det_c.nefem.h5");
+    ::setenv("OMP_NUM_THREADS", "1", 1);
+    REQUIRE(run_cli("mesh " + model + " -o " + a + " --quiet").code == 0);
+    REQUIRE(run_cli("mesh " + model + " -o " + b + " --quiet").code == 0);
+    ::setenv("OMP_NUM_THREADS", "2", 1);
+    REQUIRE(run_cli("mesh " + model + " -o " + c + " --quiet").code == 0);
+    CHECK(!bytes(a).empty());
+    CHECK(bytes(a) == bytes(b));
+    CHECK(bytes(a) == bytes(c));
+    for (const auto& p : {a, b, c, tmp("det_a.xdmf"), tmp("det_b.xdmf"), tmp("det_c.xdmf")})
+      fs::remove(p);
+  }
+  if (before)
+    ::setenv("OMP_NUM_THREADS", saved.c_str(), 1);
+  else
+    ::unsetenv("OMP_NUM_THREADS");
 }
 
 TEST_CASE("mesh and verify reject bad usage and bad input with one clear line", "[cli][mesh][verify]") {
