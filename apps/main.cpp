@@ -11,6 +11,7 @@
 #include "core/error.hpp"
 
 int main(int argc, char** argv) {
+  nefem::app::install_signal_handlers();  // first: a signal from now on is a clean stop
   CLI::App app{"nefem: NURBS-enhanced finite element meshing (version " NEFEM_VERSION ")"};
   app.require_subcommand(1);
   app.set_version_flag("--version", NEFEM_VERSION);
@@ -27,7 +28,6 @@ int main(int argc, char** argv) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 2;
   }
-  nefem::app::install_signal_handlers();
   try {
     return cmds.run();
   } catch (const nefem::Error& e) {

@@ -423,7 +423,6 @@ int run_mesh(const MeshOptions& o) {
     file.tet_kinds.push_back(static_cast<std::int8_t>(rules.kind(t)));
   file.mesh = vm;
   write_and_time(file);
-  progress.say("done", "wrote " + o.output);
   if (o.json) {
     print_json(j);
   } else {

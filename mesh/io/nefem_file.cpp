@@ -3,8 +3,6 @@
 
 #include <hdf5.h>
 
-#include <cerrno>
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -179,25 +177,21 @@ Hid string_type(size_t size) {
   return t;
 }
 
-/// Writes one object at a time; every failure throws Error(BadUsage) naming the file, the
-/// object and the reason (AtomicFile::fail).
+/// Builds one object at a time in the in-memory file; a failure (HDF5 out of memory) throws
+/// Error(Internal) naming the file and the object.
 class Writer {
  public:
-  explicit Writer(const AtomicFile& out) : out_(out) {
+  explicit Writer(const std::string& where) : where_(where) {
     ocpl_ = Hid(H5Pcreate(H5P_GROUP_CREATE), H5Pclose);
     dcpl_ = Hid(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
     check(ocpl_.ok() && dcpl_.ok() && H5Pset_obj_track_times(ocpl_, false) >= 0 &&
               H5Pset_obj_track_times(dcpl_, false) >= 0,
           "property lists");
   }
-  /// HDF5 keeps errno of its failed system call when it has one; only the causes that name a
-  /// file system state are trusted, else the file system is inspected.
   void check(bool ok, const std::string& what) const {
-    if (ok) return;
-    const int err = errno;
-    const bool telling = err == ENOSPC || err == EDQUOT || err == EROFS || err == EACCES ||
-                         err == ENOENT || err == EIO;
-    out_.fail("cannot write " + what, telling ? err : 0);
+    if (!ok)
+      throw Error(ErrorKind::Internal, where_ + ": HDF5 cannot build " + what +
+                                           " in memory (out of memory?); nothing written");
   }
   Hid group(hid_t parent, const char* name) {
     Hid g(H5Gcreate2(parent, name, H5P_DEFAULT, ocpl_, H5P_DEFAULT), H5Gclose);
@@ -242,7 +236,7 @@ class Writer {
   }
 
  private:
-  const AtomicFile& out_;
+  std::string where_;
   Hid ocpl_, dcpl_;
 };
 
@@ -955,22 +949,32 @@ void validate(const NefemFile& f, const std::string& where, ErrorKind kind) {
 AtomicFile stage(const NefemFile& f, const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   validate(f, path, ErrorKind::Internal);
-  AtomicFile out(path);
-  Writer w(out);
+  AtomicFile out(path);  // refuses a directory or a device before any work
+  // The file is built in memory (HDF5's core driver, no backing store) and its image written by
+  // AtomicFile: HDF5 never meets a disk error (a full disk made its close fail, and its exit
+  // handler then crashed on the half-closed file), and the error names the real cause.
+  Writer w(path);
   Hid fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
   Hid fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
-  w.check(fapl.ok() && fcpl.ok() &&
+  w.check(fapl.ok() && fcpl.ok() && H5Pset_fapl_core(fapl, size_t(1) << 20, false) >= 0 &&
               H5Pset_libver_bounds(fapl, H5F_LIBVER_EARLIEST, H5F_LIBVER_V18) >= 0 &&
               H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG) >= 0 &&
               H5Pset_obj_track_times(fcpl, false) >= 0,
           "file property lists");
-  errno = 0;
-  Hid file(H5Fcreate(out.temporary().c_str(), H5F_ACC_TRUNC, fcpl, fapl), H5Fclose);
-  if (file.ok()) out.adopt();  // remove only a temporary file of our own
-  w.check(file.ok(), "the temporary file " + out.temporary());
-  write_content(f, file, w);
-  errno = 0;
-  w.check(file.close() >= 0, "the file " + out.temporary() + " (flush)");
+  std::string image;
+  {
+    Hid file(H5Fcreate(out.temporary().c_str(), H5F_ACC_TRUNC, fcpl, fapl), H5Fclose);
+    w.check(file.ok(), "the file");
+    write_content(f, file, w);
+    w.check(H5Fflush(file, H5F_SCOPE_GLOBAL) >= 0, "the file (flush)");
+    const ssize_t n = H5Fget_file_image(file, nullptr, 0);
+    w.check(n > 0, "the file image");
+    image.resize(static_cast<size_t>(n));
+    w.check(H5Fget_file_image(file, image.data(), image.size()) == n, "the file image");
+    w.check(file.close() >= 0, "the file (close)");
+  }
+  out.open();
+  out.write(image);
   return out;
 }
 

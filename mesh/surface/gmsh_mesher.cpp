@@ -193,7 +193,14 @@ EntityMap map_entities(const cad::Model& m) {
                     "; try another --size, or check that face for gaps");
       }
       const int f = match_face(m, tag, tol);
-      if (f < 0) fail(m, ent + " matches no face of the model; the shape changed on import");
+      if (f < 0) {
+        const int g = face_at_points(m, tag, tol);
+        fail(m, g >= 0 ? "Gmsh surface " + std::to_string(tag) + " lies on CAD face " +
+                             std::to_string(g) +
+                             " but its triangles could not be matched to that face (the spacing "
+                             "is coarse for it); try a smaller --size"
+                       : ent + " matches no face of the model; the shape changed on import");
+      }
       map.face[tag] = f;
       ++face_hits[f];
     } else if (dim == 1) {

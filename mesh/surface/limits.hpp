@@ -6,8 +6,10 @@
 //   tets      ~ kTetsPerH3 * integral over the domain of h^-3 dV,   kTetsPerH3 = 6 sqrt 2 ~ 8.49
 //   triangles ~ kTrianglesPerH2 * integral over the boundary of h^-2 dA,
 //                                                       kTrianglesPerH2 = 4 / sqrt 3 ~ 2.31.
-// Delaunay meshers make fewer, flatter tets than the regular ones (TetGen and Gmsh give about
-// 0.5-0.9 of this figure on the test models), so the estimate errs on the high side.
+// Delaunay meshers make fewer, flatter tets than the regular ones: Gmsh makes 0.57-0.86 of the
+// tet figure on the models of tests/surface/test_limits.cpp (sphere, torus, a point source,
+// plate_six_holes, screw), so the tet estimate errs on the high side, and 1.04-1.26 times the
+// triangle figure.
 // The volume integral runs over an octree of the bounding box, each cell split while the
 // spacing may vary in it by more than a factor 2 (a Lipschitz bound, Spacing::max_slope), and
 // is scaled by the domain's share of the box (reference volume / box volume). The surface

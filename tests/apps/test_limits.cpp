@@ -38,7 +38,8 @@ struct Interrupted {
   std::string err;
 };
 
-/// Runs `nefem ARGS`, sends `sig` after `delay` seconds, waits for it to end.
+/// Runs `nefem ARGS`, sends `sig` `delay` seconds after its first progress line, waits for it
+/// to end.
 Interrupted interrupt(const std::vector<std::string>& args, double delay, int sig,
                       const std::string& err_file) {
   std::vector<std::string> argv_s{NEFEM_CLI};
@@ -55,6 +56,15 @@ Interrupted interrupt(const std::vector<std::string>& args, double delay, int si
   const int rc = posix_spawn(&pid, NEFEM_CLI, &fa, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&fa);
   if (rc != 0) return r;
+  // The delay counts from the first progress line: the shared libraries take a while to load.
+  const auto started = std::chrono::steady_clock::now();
+  for (;;) {
+    std::ifstream in(err_file);
+    std::string line;
+    if (std::getline(in, line) && line.find("[nefem]") != std::string::npos) break;
+    if (seconds_since(started) > 60) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
   std::this_thread::sleep_for(std::chrono::duration<double>(delay));
   const auto t = std::chrono::steady_clock::now();
   ::kill(pid, sig);
@@ -147,11 +157,11 @@ TEST_CASE("SIGINT or SIGTERM stops mesh with exit 130 and leaves no output nor t
   nefem::test::TempDir d("nefem_limits"), logs("nefem_limits_log");
   const std::string out = d / "screw.nefem.h5";
   std::ofstream(out) << "previous";  // an earlier result at that path stays as it was
-  // About 10 s of meshing on this machine: Gmsh, the remesher, the layer, TetGen.
+  // About 8 s of meshing on this (shared) machine: Gmsh, the remesher, the layer, TetGen.
   const std::vector<std::string> args = {
       "mesh", nefem::test::cad_path("screw.step"), "--size", "0.6", "-o", out};
   for (const auto& [delay, sig] :
-       std::vector<std::pair<double, int>>{{1.0, SIGINT}, {3.0, SIGINT}, {2.0, SIGTERM}}) {
+       std::vector<std::pair<double, int>>{{0.5, SIGINT}, {2.0, SIGINT}, {1.0, SIGTERM}}) {
     INFO("signal " << sig << " after " << delay << " s");
     const Interrupted r = interrupt(args, delay, sig, logs / "err.txt");
     INFO(r.err);
@@ -180,10 +190,11 @@ TEST_CASE("meshing failures on real CAD name the file and the CAD entities invol
   struct Case {
     std::string file, size, says;
   };
-  // Spacings far coarser than the parts: Gmsh leaves a face unmeshed, or a seam edge gets two
-  // different curves.
+  // Spacings far coarser than the parts: Gmsh's triangles miss their face, or a seam edge gets
+  // two different curves.
   const std::vector<Case> cases = {
-      {"crank_arm.brep", "80", "Gmsh made no triangles on CAD face "},
+      {"crank_arm.brep", "80",
+       "Gmsh surface 6 lies on CAD face 5 but its triangles could not be matched"},
       {"screw.step", "20", "two different curves from its triangles (CAD face 7 uv"},
   };
   for (const auto& c : cases) {

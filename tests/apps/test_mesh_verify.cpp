@@ -53,7 +53,7 @@ TEST_CASE("mesh writes byte-identical files for the same command, whatever the t
   const std::string saved = before ? before : "";
   for (const std::string model : {std::string("builtin:torus --size 0.2"),
                                   std::string("builtin:torus --size 0.2 --method standard"),
-                                  nefem::test::cad_path("plate_six_holes.stp") + " --size 12"}) {
+                                  nefem::test::cad_path("screw.step") + " --size 1.5"}) {
     INFO("nefem mesh " << model);
     const std::string a = tmp("det_a.nefem.h5"), b = tmp("det_b.nefem.h5"),
                       c = tmp("det_c.nefem.h5");

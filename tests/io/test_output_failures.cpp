@@ -8,6 +8,8 @@
 #include <sys/mount.h>
 #include <sys/stat.h>
 
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -136,18 +138,28 @@ TEST_CASE("a full file system: every writer says so, leaves nothing and keeps th
           "[io][limits]") {
   test::TempDir d("nefem_out_full");
   const io::NefemFile& f = sphere_file(d);
-  const auto h5_bytes = fs::file_size(d / "sphere.nefem.h5");
-  // Room for the old files, not for a new mesh file (nor for its .msh).
+  io::write(f, d / "copy.nefem.h5");
+  const auto h5_bytes = fs::file_size(d / "copy.nefem.h5");
+  // A file system smaller than a mesh file, then filled up.
   REQUIRE(h5_bytes > 64 * 1024);
   Tmpfs full(d / "full", std::to_string(h5_bytes / 4 / 1024) + "k");
   if (!full.mounted) return;
   const std::string p = full.dir + "/mesh.nefem.h5", x = full.dir + "/mesh.xdmf",
                     m = full.dir + "/mesh.msh";
   for (const auto& q : {p, m}) std::ofstream(q) << "previous";
+  {  // the rest of the space taken
+    std::FILE* filler = std::fopen((full.dir + "/filler").c_str(), "wb");
+    REQUIRE(filler);
+    const std::string chunk(4096, 'f');
+    while (std::fwrite(chunk.data(), 1, chunk.size(), filler) == chunk.size() &&
+           std::fflush(filler) == 0) {
+    }
+    std::fclose(filler);
+  }
   const auto only_old_files = [&] {
     for (const auto& e : fs::directory_iterator(full.dir)) {
       const std::string name = e.path().filename().string();
-      if (name != "mesh.nefem.h5" && name != "mesh.msh") return false;
+      if (name != "mesh.nefem.h5" && name != "mesh.msh" && name != "filler") return false;
     }
     return slurp(p) == "previous" && slurp(m) == "previous";
   };

@@ -97,6 +97,7 @@ TEST_CASE("the element budget is checked on the estimate and on the real count",
              Contains("sphere") && Contains("--max-elements"));
   limits.max_elements = 2 * e.triangles;  // the surface run makes triangles only
   CHECK_NOTHROW(surface::check_limits(m, h, limits, false));
+  limits.max_elements = 1000;
   CHECK_NOTHROW(surface::check_element_count(m, 1000, limits, true));
   limits.max_elements = 999;
   CHECK_THAT(usage_error([&] { surface::check_element_count(m, 1000, limits, true); }),
