@@ -12,6 +12,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <string>
 
 #include "core/error.hpp"
@@ -19,6 +20,7 @@
 #include "mesh/io/msh.hpp"
 #include "mesh/io/nefem_file.hpp"
 #include "mesh/io/xdmf.hpp"
+#include "tests/support/errors.hpp"
 #include "tests/support/run_cli.hpp"
 #include "tests/support/temp_dir.hpp"
 
@@ -33,17 +35,8 @@ std::string slurp(const std::string& path) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-/// The message of the BadUsage error `f` throws ("" and a failed check otherwise).
-template <class F>
-std::string usage_error(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    CHECK(e.kind() == ErrorKind::BadUsage);
-    return e.what();
-  }
-  FAIL_CHECK("no error");
-  return "";
+std::string usage_error(const std::function<void()>& f) {
+  return test::message_of_error(ErrorKind::BadUsage, f);
 }
 
 /// A tmpfs of `size` mounted at `dir` for the test's duration.

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <chrono>
+#include <functional>
 #include <string>
 
 #include "core/error.hpp"
@@ -10,6 +11,7 @@
 #include "mesh/surface/limits.hpp"
 #include "mesh/surface/standard_mesh.hpp"
 #include "tests/support/cad_files.hpp"
+#include "tests/support/errors.hpp"
 
 using namespace nefem;
 using Catch::Matchers::Contains;
@@ -17,14 +19,7 @@ using Catch::Matchers::Contains;
 namespace {
 
 std::string usage_error(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    CHECK(e.kind() == ErrorKind::BadUsage);
-    return e.what();
-  }
-  FAIL_CHECK("no error");
-  return "";
+  return test::message_of_error(ErrorKind::BadUsage, f);
 }
 
 }  // namespace
