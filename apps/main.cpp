@@ -7,9 +7,11 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.hpp"
+#include "apps/common.hpp"
 #include "core/error.hpp"
 
 int main(int argc, char** argv) {
+  nefem::app::install_signal_handlers();  // first: a signal from now on is a clean stop
   CLI::App app{"nefem: NURBS-enhanced finite element meshing (version " NEFEM_VERSION ")"};
   app.require_subcommand(1);
   app.set_version_flag("--version", NEFEM_VERSION);
@@ -29,7 +31,8 @@ int main(int argc, char** argv) {
   try {
     return cmds.run();
   } catch (const nefem::Error& e) {
-    std::cerr << "nefem: error: " << e.what() << "\n";
+    std::cerr << (e.kind() == nefem::ErrorKind::Cancelled ? "nefem: " : "nefem: error: ")
+              << e.what() << "\n";
     return nefem::exit_code(e.kind());
   } catch (const std::exception& e) {
     std::cerr << "nefem: internal error: " << e.what() << "\n";

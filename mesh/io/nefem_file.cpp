@@ -3,9 +3,6 @@
 
 #include <hdf5.h>
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -180,7 +177,8 @@ Hid string_type(size_t size) {
   return t;
 }
 
-/// Writes one object at a time; every failure throws Error(BadUsage) naming the file.
+/// Builds one object at a time in the in-memory file; a failure (HDF5 out of memory) throws
+/// Error(Internal) naming the file and the object.
 class Writer {
  public:
   explicit Writer(const std::string& where) : where_(where) {
@@ -192,9 +190,8 @@ class Writer {
   }
   void check(bool ok, const std::string& what) const {
     if (!ok)
-      throw Error(ErrorKind::BadUsage,
-                  where_ + ": cannot write " + what +
-                      "; check that the directory exists, is writable and has space");
+      throw Error(ErrorKind::Internal, where_ + ": HDF5 cannot build " + what +
+                                           " in memory (out of memory?); nothing written");
   }
   Hid group(hid_t parent, const char* name) {
     Hid g(H5Gcreate2(parent, name, H5P_DEFAULT, ocpl_, H5P_DEFAULT), H5Gclose);
@@ -790,14 +787,6 @@ bool is_hex16(const std::string& s) {
          });
 }
 
-void fsync_file(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY);
-  if (fd >= 0) {
-    ::fsync(fd);
-    ::close(fd);
-  }
-}
-
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -963,40 +952,40 @@ void validate(const NefemFile& f, const std::string& where, ErrorKind kind) {
   validate_rules(c, f);
 }
 
-void write(const NefemFile& f, const std::string& path) {
+AtomicFile stage(const NefemFile& f, const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   validate(f, path, ErrorKind::Internal);
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  bool created = false;  // remove only a temporary file of our own
-  try {
-    Writer w(path);
-    Hid fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
-    Hid fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
-    w.check(fapl.ok() && fcpl.ok() &&
-                H5Pset_libver_bounds(fapl, H5F_LIBVER_EARLIEST, H5F_LIBVER_V18) >= 0 &&
-                H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG) >= 0 &&
-                H5Pset_obj_track_times(fcpl, false) >= 0,
-            "file property lists");
-    Hid file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, fcpl, fapl), H5Fclose);
-    w.check(file.ok(), "temporary file " + tmp);
-    created = true;
+  AtomicFile out(path);  // refuses a directory or a device before any work
+  // The file is built in memory (HDF5's core driver, no backing store) and its image written by
+  // AtomicFile: HDF5 never meets a disk error (a full disk made its close fail, and its exit
+  // handler then crashed on the half-closed file), and the error names the real cause.
+  Writer w(path);
+  Hid fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  Hid fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
+  w.check(fapl.ok() && fcpl.ok() && H5Pset_fapl_core(fapl, size_t(1) << 20, false) >= 0 &&
+              H5Pset_libver_bounds(fapl, H5F_LIBVER_EARLIEST, H5F_LIBVER_V18) >= 0 &&
+              H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG) >= 0 &&
+              H5Pset_obj_track_times(fcpl, false) >= 0,
+          "file property lists");
+  std::string image;
+  {
+    Hid file(H5Fcreate(out.temporary().c_str(), H5F_ACC_TRUNC, fcpl, fapl), H5Fclose);
+    w.check(file.ok(), "the file");
     write_content(f, file, w);
-    w.check(file.close() >= 0, "file " + tmp + " (flush)");
-  } catch (...) {
-    std::error_code ec;
-    if (created) std::filesystem::remove(tmp, ec);
-    throw;
+    w.check(H5Fflush(file, H5F_SCOPE_GLOBAL) >= 0, "the file (flush)");
+    const ssize_t n = H5Fget_file_image(file, nullptr, 0);
+    w.check(n > 0, "the file image");
+    image.resize(static_cast<size_t>(n));
+    w.check(H5Fget_file_image(file, image.data(), image.size()) == n, "the file image");
+    w.check(file.close() >= 0, "the file (close)");
   }
-  std::error_code ec;
-  fsync_file(tmp);
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::error_code ignore;
-    std::filesystem::remove(tmp, ignore);
-    throw Error(ErrorKind::BadUsage, path + ": cannot move the written file into place (" +
-                                         ec.message() +
-                                         "); check that the path is a writable file location");
-  }
+  out.open();
+  out.write(image);
+  return out;
+}
+
+void write(const NefemFile& f, const std::string& path) {
+  stage(f, path).commit();
 }
 
 NefemFile read(const std::string& path) {
