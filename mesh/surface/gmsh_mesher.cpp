@@ -5,12 +5,15 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <map>
 #include <mutex>
 #include <optional>
 #include <unordered_map>
 
 #include "core/error.hpp"
+#include "mesh/surface/child_process.hpp"
 #include "mesh/surface/standard_mesh.hpp"
 #include "mesh/surface/uv_candidates.hpp"
 
@@ -276,13 +279,89 @@ void mend_uv_inversions(const cad::Model& m, RawSurface& raw) {
                   "another --size");
 }
 
-}  // namespace
+// The child's RawSurface through the pipe (child_process.hpp): counts, then plain values.
+class Bytes {
+ public:
+  template <class T>
+  void put(const T& v) {
+    s_.append(reinterpret_cast<const char*>(&v), sizeof v);
+  }
+  std::string take() { return std::move(s_); }
 
-RawSurface gmsh_mesh_raw(const cad::Model& m, const Spacing& h, const GmshOptions& opt) {
-  std::lock_guard<std::mutex> lock(gmsh_mutex());
+ private:
+  std::string s_;
+};
+
+class Reader {
+ public:
+  explicit Reader(const std::string& s) : s_(s) {}
+  template <class T>
+  T get() {
+    T v;
+    if (pos_ + sizeof v > s_.size())
+      throw Error(ErrorKind::Internal, "Gmsh's child process sent a truncated mesh");
+    std::memcpy(&v, s_.data() + pos_, sizeof v);
+    pos_ += sizeof v;
+    return v;
+  }
+  std::size_t count(std::size_t item) {
+    const auto n = get<std::uint64_t>();
+    if (item * n > s_.size() - pos_)
+      throw Error(ErrorKind::Internal, "Gmsh's child process sent a truncated mesh");
+    return static_cast<std::size_t>(n);
+  }
+
+ private:
+  const std::string& s_;
+  std::size_t pos_ = 0;
+};
+
+std::string serialize(const RawSurface& raw) {
+  Bytes b;
+  b.put<std::uint64_t>(raw.nodes.size());
+  for (std::size_t i = 0; i < raw.nodes.size(); ++i) {
+    const NodeClass& c = raw.classes[i];
+    b.put(raw.nodes[i].x()), b.put(raw.nodes[i].y()), b.put(raw.nodes[i].z());
+    b.put(static_cast<int>(c.on)), b.put(c.entity), b.put(c.t), b.put(c.uv.x()), b.put(c.uv.y());
+  }
+  b.put<std::uint64_t>(raw.triangles.size());
+  for (const auto& t : raw.triangles) b.put(t.v), b.put(t.face);
+  b.put<std::uint64_t>(raw.segments.size());
+  for (const auto& s : raw.segments) b.put(s.v), b.put(s.edge);
+  b.put<std::uint64_t>(raw.tets.size());
+  for (const auto& t : raw.tets) b.put(t);
+  return b.take();
+}
+
+RawSurface deserialize(const std::string& s) {
+  Reader r(s);
+  RawSurface raw;
+  const std::size_t n = r.count(6 * sizeof(double) + 2 * sizeof(int));
+  raw.nodes.resize(n);
+  raw.classes.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double x = r.get<double>(), y = r.get<double>(), z = r.get<double>();
+    raw.nodes[i] = Vec3(x, y, z);
+    NodeClass& c = raw.classes[i];
+    c.on = static_cast<NodeOn>(r.get<int>());
+    c.entity = r.get<int>();
+    c.t = r.get<double>();
+    const double u = r.get<double>(), v = r.get<double>();
+    c.uv = Vec2(u, v);
+  }
+  raw.triangles.resize(r.count(4 * sizeof(int)));
+  for (auto& t : raw.triangles) t.v = r.get<std::array<int, 3>>(), t.face = r.get<int>();
+  raw.segments.resize(r.count(3 * sizeof(int)));
+  for (auto& sg : raw.segments) sg.v = r.get<std::array<int, 2>>(), sg.edge = r.get<int>();
+  raw.tets.resize(r.count(4 * sizeof(int)));
+  for (auto& t : raw.tets) t = r.get<std::array<int, 4>>();
+  return raw;
+}
+
+// Gmsh's part of gmsh_mesh_raw, in the process that calls it (a child: see gmsh_mesh_raw).
+RawSurface gmsh_mesh_here(const cad::Model& m, const Spacing& h, const GmshOptions& opt) {
   ensure_initialized();
-  static int counter = 0;  // guarded by the mutex: unique model names
-  gmsh::model::add("nefem_" + std::to_string(++counter));
+  gmsh::model::add("nefem");  // a fresh Gmsh in each child process: one model
   struct Cleanup {
     ~Cleanup() {
       try {
@@ -396,6 +475,20 @@ RawSurface gmsh_mesh_raw(const cad::Model& m, const Spacing& h, const GmshOption
     fail(m, "meshing failed" + (last.empty() ? std::string() : " (" + last + ")") +
                 "; try another --size, or check the CAD for gaps");
   }
+  return raw;
+}
+
+}  // namespace
+
+RawSurface gmsh_mesh_raw(const cad::Model& m, const Spacing& h, const GmshOptions& opt) {
+  // Gmsh runs in a child process: on some inputs it throws out of an OpenMP region, which ends
+  // in std::terminate whatever the thread count; in a child that is a MeshingFailure naming the
+  // model and the stage, not the end of nefem (child_process.hpp).
+  std::lock_guard<std::mutex> lock(gmsh_mutex());
+  RawSurface raw =
+      deserialize(run_in_child([&] { return serialize(gmsh_mesh_here(m, h, opt)); },
+                               m.name() + ": Gmsh " + (opt.dim == 2 ? "surface" : "volume") +
+                                   " meshing (dim " + std::to_string(opt.dim) + ")"));
   // Deterministic order: Gmsh's entity maps are hash maps above, so sort the elements.
   std::sort(raw.triangles.begin(), raw.triangles.end(), [](const auto& a, const auto& b) {
     return std::tie(a.face, a.v) < std::tie(b.face, b.v);
