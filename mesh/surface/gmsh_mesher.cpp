@@ -91,12 +91,26 @@ int match_face(const cad::Model& m, int tag, double tol) {
       if (x.size() != 3) continue;
       xc = Vec3(x[0], x[1], x[2]);
     }
+    if (mean_fits) {
+      // The faces on this very surface (S(uv) is Gmsh's point) that hold the centroid. On a
+      // coarse mesh of a narrow face every centroid can lie outside it (a thin ring meshed by
+      // chords across its hole: crank_arm.brep at 21.8); the face that holds all three corners
+      // (on its boundary counts) then gets the vote.
+      std::vector<int> same;
+      for (int f = 0; f < m.num_faces(); ++f)
+        if ((m.face(f).geometry->eval(uv).x - xc).norm() <= tol) same.push_back(f);
+      bool voted = false;
+      for (int f : same)
+        if (m.face(f).geometry->contains(uv)) ++votes[f], voted = true;
+      if (!voted)
+        for (int f : same)
+          if (std::all_of(corner.begin(), corner.end(),
+                          [&](const auto& cj) { return m.face(f).geometry->contains(cj.second); }))
+            ++votes[f];
+      continue;
+    }
     for (int f = 0; f < m.num_faces(); ++f) {
       const auto& g = *m.face(f).geometry;
-      if (mean_fits) {
-        if ((g.eval(uv).x - xc).norm() <= tol && g.contains(uv)) ++votes[f];
-        continue;
-      }
       for (const auto& [xj, uvj] : corner) {
         if ((g.eval(uvj).x - xc).norm() > 2 * diameter + tol) continue;
         const cad::SurfaceProjection p = g.project(xc, uvj);

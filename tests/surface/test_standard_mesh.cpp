@@ -143,3 +143,22 @@ TEST_CASE("spacing: sources and growth", "[surface][spacing]") {
   CHECK_THROWS_AS(surface::Spacing(0.0), Error);
   CHECK_THROWS_AS(surface::Spacing(-1.0), Error);
 }
+
+TEST_CASE("Gmsh entity map: a narrow face whose coarse triangles all have centroids outside it",
+          "[surface][gmsh]") {
+  // crank_arm.brep at 21.8 (the sweep's D/8): a thin ring meshed by 8 triangles whose chords
+  // cross its hole, so no centroid lies inside the face; the map failed ("entity (2, 38) matches
+  // no face"). Each CAD face must now be matched once and every node classified on it.
+  const cad::Model m = cad::load_model(test::cad_path("crank_arm.brep"));
+  surface::GmshOptions opt;
+  opt.dim = 2;
+  const auto raw = surface::gmsh_mesh_raw(m, surface::Spacing(21.8), opt);
+  std::set<int> faces;
+  for (const auto& t : raw.triangles) faces.insert(t.face);
+  CHECK(static_cast<int>(faces.size()) == m.num_faces());
+  const double L = m.tolerances().size;
+  for (std::size_t i = 0; i < raw.nodes.size(); ++i)
+    if (raw.classes[i].on == surface::NodeOn::Face)
+      CHECK((m.face(raw.classes[i].entity).geometry->eval(raw.classes[i].uv).x - raw.nodes[i])
+                .norm() <= 1e-7 * L);
+}
