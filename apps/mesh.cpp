@@ -265,7 +265,9 @@ int run_mesh(const MeshOptions& o) {
     if (nm.passes > 0)
       progress.say("surface", "meshed " + std::to_string(nm.passes) +
                                   " more times, refined around " + std::to_string(nm.refined_tets) +
-                                  " tets with no valid cone split");
+                                  " tets with no valid cone split and " +
+                                  std::to_string(nm.refined_triangles) +
+                                  " surface triangles that cross another");
     timings["surface"] = nm.surface_seconds;
     timings["remesh"] = nm.remesh_seconds;
     timings["layer"] = nm.volume.layer_seconds;
@@ -274,6 +276,7 @@ int run_mesh(const MeshOptions& o) {
     mesh = nm.mesh.get();
     rules_ptr = nm.rules.get();
     j["refined_tets"] = nm.refined_tets;
+    j["refined_triangles"] = nm.refined_triangles;
     j["split_edges"] = nm.split_edges;
     j["layer_regrowths"] = nm.local_rounds;
     j["fem_surface"] = {{"triangles", nm.fem_triangles},

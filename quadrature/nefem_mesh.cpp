@@ -74,6 +74,16 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
     t = std::chrono::steady_clock::now();
     surface::BoundaryMesh surface = surface::remesh(model, raw, h, ropt, &out.remesh);
     out.remesh_seconds = seconds_since(t);
+    if (pass < options.max_passes) {
+      // A straight surface that crosses itself has no interior mesh: refine there first (the
+      // last pass goes on, and the layer's check names the triangles).
+      const auto crossing = sources_at_crossing_triangles(surface, h);
+      if (!crossing.empty()) {
+        for (const auto& s : crossing) h.add(s);
+        out.refined_triangles += static_cast<int>(crossing.size());
+        continue;
+      }
+    }
 
     // The layer's apex test on each face's cells (cut at knot lines as the rules cut them).
     std::vector<std::vector<SurfaceCell>> cells(surface.faces.size());

@@ -5,6 +5,9 @@
 // The remesher's new cells must pass the dense orientation test of their surface map, and the
 // layer's top nodes must see their face: apex_quality is the smallest validity ratio of the
 // cones from the top over the face's cells.
+// A remeshed surface whose straight triangles cross each other (a coarse mesh of a thin feature)
+// gets the spacing halved around the crossing triangles and is meshed again (a pass), before any
+// volume work.
 // Where a tet has no valid cone decomposition, the layer is first grown over the boundary faces
 // that share an edge with it (at most local_rounds times: the surface is kept, only the layer
 // and the interior are made again), then their longest interior edges are split (refine.hpp).
@@ -43,10 +46,11 @@ struct NefemMesh {
   int fem_triangles = 0;
   surface::RemeshReport remesh;
   volume::NefemVolumeReport volume;
-  int refined_tets = 0;  ///< point sources added over all passes
-  int passes = 0;        ///< meshings after the first
-  int local_rounds = 0;  ///< layer regrowths, over all passes
-  int split_edges = 0;   ///< interior edges split, last pass
+  int refined_tets = 0;       ///< point sources added at invalid tets, over all passes
+  int refined_triangles = 0;  ///< point sources added at self-crossing surface triangles
+  int passes = 0;             ///< meshings after the first
+  int local_rounds = 0;       ///< layer regrowths, over all passes
+  int split_edges = 0;        ///< interior edges split, last pass
   double surface_seconds = 0, remesh_seconds = 0, rules_seconds = 0;  ///< last pass
 };
 

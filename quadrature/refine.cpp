@@ -1,27 +1,51 @@
 #include "quadrature/refine.hpp"
 
+#include "mesh/volume/plc_check.hpp"
+
 #include <algorithm>
 #include <set>
 #include <utility>
 
 namespace nefem::quad {
 
+namespace {
+
+// Centred at the vertex centroid c, size h(c)/2, radius the longest edge, ratio 2.
+template <std::size_t N>
+surface::PointSource source_over(const std::vector<Vec3>& x, const std::array<int, N>& v,
+                                 const surface::Spacing& h) {
+  Vec3 c = Vec3::Zero();
+  double lmax = 0;
+  for (std::size_t i = 0; i < N; ++i) {
+    c += x[v[i]] / double(N);
+    for (std::size_t k = i + 1; k < N; ++k) lmax = std::max(lmax, (x[v[i]] - x[v[k]]).norm());
+  }
+  return surface::PointSource{c, 0.5 * h(c), lmax, 2.0};
+}
+
+}  // namespace
+
 std::vector<surface::PointSource> sources_at_invalid_tets(const volume::VolumeMesh& mesh,
                                                           const ElementRules& rules,
                                                           const surface::Spacing& h) {
   const auto& x = mesh.boundary.nodes;
   std::vector<surface::PointSource> sources;
-  for (int t = 0; t < rules.num_tets(); ++t) {
-    if (rules.valid(t)) continue;
-    const auto& v = mesh.tets[t];
-    Vec3 c = Vec3::Zero();
-    double lmax = 0;
-    for (int i = 0; i < 4; ++i) {
-      c += x[v[i]] / 4.0;
-      for (int k = i + 1; k < 4; ++k) lmax = std::max(lmax, (x[v[i]] - x[v[k]]).norm());
-    }
-    sources.push_back(surface::PointSource{c, 0.5 * h(c), lmax, 2.0});
-  }
+  for (int t = 0; t < rules.num_tets(); ++t)
+    if (!rules.valid(t)) sources.push_back(source_over(x, mesh.tets[t], h));
+  return sources;
+}
+
+std::vector<surface::PointSource> sources_at_crossing_triangles(const surface::BoundaryMesh& b,
+                                                                const surface::Spacing& h,
+                                                                std::size_t limit) {
+  std::vector<std::array<int, 3>> tris;
+  tris.reserve(b.faces.size());
+  for (const auto& f : b.faces) tris.push_back(f.nodes);
+  const volume::PlcReport r = volume::check_plc(b.nodes, tris, limit);
+  std::set<int> crossing;  // sorted and unique: a triangle in several pairs gets one source
+  for (const auto& [i, j] : r.intersections) crossing.insert({i, j});
+  std::vector<surface::PointSource> sources;
+  for (int t : crossing) sources.push_back(source_over(b.nodes, tris[t], h));
   return sources;
 }
 

@@ -19,6 +19,13 @@ std::vector<surface::PointSource> sources_at_invalid_tets(const volume::VolumeMe
                                                           const ElementRules& rules,
                                                           const surface::Spacing& h);
 
+/// The same, one source per triangle of the straight surface that crosses another one (exact
+/// test, volume/plc_check.hpp; at most `limit` pairs): a coarse mesh of a thin feature, by Gmsh
+/// or by the remesher, whose sides meet through the material. Empty when none cross.
+std::vector<surface::PointSource> sources_at_crossing_triangles(const surface::BoundaryMesh& b,
+                                                                const surface::Spacing& h,
+                                                                std::size_t limit = 64);
+
 /// Split rounds until every tet is valid, no invalid tet has an interior edge left, or a round
 /// leaves as many invalid tets as before; returns the number of edges split. `rules` is rebuilt
 /// on `mesh` after each round.
