@@ -110,7 +110,7 @@ std::vector<FanTriangle> fan(const CurvedPolygon& p, std::size_t k) {
 
 // Cells of a fan of p on `face`, the fan chosen as the best-shaped valid one; false if none is.
 bool triangulate(CurvedPolygon p, const cad::FaceGeometry* face, const CellRules& check, double eps,
-                 std::vector<SurfaceCell>& out) {
+                 double cell_tol, std::vector<SurfaceCell>& out) {
   drop_collinear(p, eps);
   while (p.size() < 3) {  // a curved side cut off by a line: give it a middle vertex
     std::size_t i = 0;
@@ -125,7 +125,7 @@ bool triangulate(CurvedPolygon p, const cad::FaceGeometry* face, const CellRules
     std::vector<SurfaceCell> cells;
     double q = std::numeric_limits<double>::infinity();
     for (const FanTriangle& t : fan(p, k)) {
-      cells.emplace_back(face, t.corners, t.sides);
+      cells.emplace_back(face, t.corners, t.sides, cell_tol);
       double shape = chord_shape(t.corners[0], t.corners[1], t.corners[2], sign);
       if (cells.back().curved_sides() > 0 && !orientation(cells.back(), check).valid()) shape = -1;
       q = std::min(q, shape);
@@ -278,7 +278,7 @@ void CellSplitter::split(const SurfaceCell& cell, std::vector<SurfaceCell>& out)
   }
   std::vector<SurfaceCell> cells;
   for (const auto& p : pieces)
-    if (!triangulate(p, cell.face_ptr(), *check_, eps, cells)) {
+    if (!triangulate(p, cell.face_ptr(), *check_, eps, cell.tolerance(), cells)) {
       out.push_back(cell);
       ++stats_.unsplit;
       return;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <utility>
 
@@ -12,6 +13,11 @@ namespace {
 
 constexpr int next(int k) { return (k + 1) % 3; }
 constexpr int opposite(int k) { return (k + 2) % 3; }  // corner opposite side k
+std::string sci(double x) {  // 3 significant digits: tolerances are far below %f's 1e-6
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", x);
+  return buf;
+}
 
 // d l_i / d xi and d l_i / d eta.
 constexpr double kDlXi[3] = {-1, 1, 0};
@@ -166,7 +172,7 @@ CellSide CellSide::on_pcurve(std::shared_ptr<const cad::PCurve> p, double t0, do
 
 SurfaceCell::SurfaceCell(const cad::FaceGeometry* face, const std::array<Vec2, 3>& corners,
                          const std::array<CellSide, 3>& sides, double tol)
-    : face_(face), corners_(corners), sides_(sides) {
+    : face_(face), corners_(corners), sides_(sides), tol_(tol) {
   if (!face_) throw_bad_input("surface cell: null face geometry");
   double scale = 1;
   for (const auto& c : corners_) scale = std::max(scale, c.cwiseAbs().maxCoeff());
@@ -182,9 +188,10 @@ SurfaceCell::SurfaceCell(const cad::FaceGeometry* face, const std::array<Vec2, 3
     const double da = (ends_[k][0] - a).cwiseAbs().maxCoeff();
     const double db = (ends_[k][1] - b).cwiseAbs().maxCoeff();
     if (!(da <= eps && db <= eps))
-      throw_bad_input("surface cell: side " + std::to_string(k) + " endpoints miss its corners by " +
-                      std::to_string(std::max(da, db)) + " in (u,v) (tolerance " +
-                      std::to_string(eps) + "); pass matching corners or a larger tolerance");
+      throw_bad_input("surface cell: side " + std::to_string(k) +
+                      " endpoints miss its corners by " + sci(std::max(da, db)) +
+                      " in (u,v) (tolerance " + sci(eps) +
+                      "); pass matching corners or a larger tolerance");
   }
   sigma_ = face_->reversed() ? -1.0 : 1.0;
   affine_ = curved_sides() == 0 && face_->is_planar();

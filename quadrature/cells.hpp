@@ -138,6 +138,9 @@ class SurfaceCell {
   int curved_sides() const;
   /// All sides straight in (u,v) and the face an affine plane: x is affine in (xi,eta).
   bool affine() const { return affine_; }
+  /// The (u,v) tolerance the sides' ends were checked with (relative, as the constructor's);
+  /// pieces of the cell (breaks.hpp) are checked with it too.
+  double tolerance() const { return tol_; }
 
   /// g_k(s) and g_k'(s) (straight sides: the chord).
   Vec2 side_point(int k, double s) const;
@@ -153,6 +156,7 @@ class SurfaceCell {
   std::array<std::array<Vec2, 2>, 3> ends_;  // g_k(0), g_k(1)
   double sigma_ = 1;
   bool affine_ = false;
+  double tol_ = kDefaultTol;
 };
 
 /// Physical quadrature on a piece of boundary: points, weights, exact outward unit normals.

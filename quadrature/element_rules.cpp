@@ -206,6 +206,7 @@ SurfaceCell make_cell(const cad::Model& model, const surface::CellSpec& spec, do
     throw_bad_input("cell: face " + std::to_string(spec.face) + " is not a face of model " +
                     model.name());
   std::array<CellSide, 3> sides;
+  double uv_slack = 0;
   for (int k = 0; k < 3; ++k) {
     const surface::CellSideSpec& s = spec.sides[k];
     switch (s.kind) {
@@ -229,11 +230,25 @@ SurfaceCell make_cell(const cad::Model& model, const surface::CellSpec& spec, do
           throw_bad_input(where + ": use " + std::to_string(s.use) + " of edge " +
                           std::to_string(s.edge) + " is not a pcurve on this face");
         sides[k] = CellSide::on_pcurve(uses[s.use].pcurve, s.t0, s.t1);
+        // The pcurve's ends miss the corners (the nodes' (u,v) on the face, from C(t)) by as
+        // much as the file's edge gap: a miss that S maps within twice the measured gap is
+        // accepted, in (u,v) as the cell measures it (crank_arm.brep at 12.5).
+        const auto& g = *model.face(spec.face).geometry;
+        const double gap = 2 * model.edge(s.edge).gap + tol * model.tolerances().size;
+        for (int end = 0; end < 2; ++end) {
+          const Vec2 p = uses[s.use].pcurve->eval(end == 0 ? s.t0 : s.t1);
+          const Vec2& c = spec.uv[(k + end) % 3];
+          if ((g.eval(p).x - g.eval(c).x).norm() <= gap)
+            uv_slack = std::max(uv_slack, (p - c).cwiseAbs().maxCoeff());
+        }
         break;
       }
     }
   }
-  return SurfaceCell(model.face(spec.face).geometry.get(), spec.uv, sides, tol);
+  double scale = 1;  // as SurfaceCell measures its tolerance
+  for (const auto& c : spec.uv) scale = std::max(scale, c.cwiseAbs().maxCoeff());
+  return SurfaceCell(model.face(spec.face).geometry.get(), spec.uv, sides,
+                     std::max(tol, 1.01 * uv_slack / scale));
 }
 
 // ---- ElementRules ---------------------------------------------------------------------------
