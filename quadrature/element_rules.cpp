@@ -230,11 +230,12 @@ SurfaceCell make_cell(const cad::Model& model, const surface::CellSpec& spec, do
           throw_bad_input(where + ": use " + std::to_string(s.use) + " of edge " +
                           std::to_string(s.edge) + " is not a pcurve on this face");
         sides[k] = CellSide::on_pcurve(uses[s.use].pcurve, s.t0, s.t1);
-        // The pcurve's ends miss the corners (the nodes' (u,v) on the face, from C(t)) by as
-        // much as the file's edge gap: a miss that S maps within twice the measured gap is
-        // accepted, in (u,v) as the cell measures it (crank_arm.brep at 12.5).
+        // The pcurve's ends miss the corners (the nodes' (u,v) on the face, from C(t) or from a
+        // CAD vertex, whose edges may all be loose) by as much as the file's gaps: a miss that S
+        // maps within twice the model's largest measured gap is accepted, in (u,v) as the cell
+        // measures it (crank_arm.brep at 12.5, simple_wing.brep at every size).
         const auto& g = *model.face(spec.face).geometry;
-        const double gap = 2 * model.edge(s.edge).gap + tol * model.tolerances().size;
+        const double gap = 2 * model.max_edge_gap() + tol * model.tolerances().size;
         for (int end = 0; end < 2; ++end) {
           const Vec2 p = uses[s.use].pcurve->eval(end == 0 ? s.t0 : s.t1);
           const Vec2& c = spec.uv[(k + end) % 3];

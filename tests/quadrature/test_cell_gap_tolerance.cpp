@@ -1,9 +1,10 @@
 // quadrature: a cell side on a CAD edge whose pcurve misses the corner nodes' (u,v) by the file's
-// edge gap. What the robustness sweep caught: crank_arm.brep at 12.5 (--method nefem) and 7.28
+// gaps. What the robustness sweep caught: crank_arm.brep at 12.5 (--method nefem) and 7.28
 // (--method standard) stopped with "surface cell: side 0 endpoints miss its corners by 0.000000
-// in (u,v) (tolerance 0.000000)": the (u,v) tolerance was relative to the (u,v) values only, not
-// to the measured gaps. A miss that S maps within twice the edge's gap is accepted, also in the
-// pieces that the knot-line splitter cuts from the cell; a larger one is still refused.
+// in (u,v) (tolerance 0.000000)", simple_wing.brep (gaps up to 0.648) at every size: the (u,v)
+// tolerance was relative to the (u,v) values only, not to the measured gaps. A miss that S maps
+// within twice the model's largest gap is accepted, also in the pieces that the knot-line
+// splitter cuts from the cell; a larger one is still refused.
 #include <catch2/catch.hpp>
 
 #include "core/error.hpp"
