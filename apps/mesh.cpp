@@ -273,6 +273,12 @@ int run_mesh(const MeshOptions& o) {
     timings["layer"] = nm.volume.layer_seconds;
     timings["interior"] = nm.volume.interior_seconds;
     progress.lap();
+    if (!nm.weak_tets.empty())
+      throw Error(ErrorKind::MeshingFailure,
+                  model.name() + ": the mesh is not valid: " + std::to_string(nm.weak_tets.size()) +
+                      " tets (tet " + std::to_string(nm.weak_tets.front()) +
+                      " first) pass the validity samples but have a non-positive quadrature " +
+                      "weight at order 20, nefem verify's; nothing written");
     mesh = nm.mesh.get();
     rules_ptr = nm.rules.get();
     j["refined_tets"] = nm.refined_tets;

@@ -2,6 +2,8 @@
 
 #include "quadrature/refine.hpp"
 
+#include "core/error.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <map>
@@ -12,6 +14,17 @@ namespace {
 
 double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+// Tets whose rule at `order` has a non-positive weight (the rule throws for them), uncached.
+std::vector<int> tets_with_nonpositive_weights(const ElementRules& rules, int order) {
+  std::vector<int> weak;
+  for (int t = 0; t < rules.num_tets(); ++t) try {
+      if (rules.kind(t) != volume::TetKind::Straight) rules.compute_element_rule(t, order);
+    } catch (const Error&) {
+      weak.push_back(t);
+    }
+  return weak;
 }
 
 }  // namespace
@@ -132,9 +145,14 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
     // Slivers the layer did not take: split their longest interior edge (the boundary is kept).
     out.split_edges = split_invalid_tets(model, *out.mesh, out.rules, options.split_rounds);
     out.passes = pass;
-    if (out.rules->validity().invalid_tets == 0 || pass >= options.max_passes) return out;
+    out.weak_tets.clear();
+    if (out.rules->validity().invalid_tets == 0)
+      out.weak_tets = tets_with_nonpositive_weights(*out.rules, options.weight_order);
+    const bool valid = out.rules->validity().invalid_tets == 0 && out.weak_tets.empty();
+    if (valid || pass >= options.max_passes) return out;
     const std::vector<surface::PointSource> sources =
-        sources_at_invalid_tets(*out.mesh, *out.rules, h);
+        out.weak_tets.empty() ? sources_at_invalid_tets(*out.mesh, *out.rules, h)
+                              : sources_at_tets(*out.mesh, out.weak_tets, h);
     for (const auto& s : sources) h.add(s);
     out.refined_tets += static_cast<int>(sources.size());
   }

@@ -8,6 +8,8 @@
 // A remeshed surface whose straight triangles cross each other (a coarse mesh of a thin feature)
 // gets the spacing halved around the crossing triangles and is meshed again (a pass), before any
 // volume work.
+// Tets that pass the validity sampling but whose rule at weight_order has a non-positive weight
+// (what nefem verify finds) get the spacing halved around them in the same way.
 // Where a tet has no valid cone decomposition, the layer is first grown over the boundary faces
 // that share an edge with it (at most local_rounds times: the surface is kept, only the layer
 // and the interior are made again), then their longest interior edges are split (refine.hpp).
@@ -37,6 +39,9 @@ struct NefemMeshOptions {
   int split_rounds = 4;  ///< rounds of interior edge splits at invalid tets (refine.hpp), per pass
   int max_passes = 3;
   int check_order = 8;  ///< sampling order of the cell and apex checks
+  /// Every tet's rule at this order must have positive weights (nefem verify's default order): a
+  /// cone can pass the validity samples and still be negative at a quadrature point between them.
+  int weight_order = 20;
 };
 
 struct NefemMesh {
@@ -51,6 +56,9 @@ struct NefemMesh {
   int passes = 0;             ///< meshings after the first
   int local_rounds = 0;       ///< layer regrowths, over all passes
   int split_edges = 0;        ///< interior edges split, last pass
+  /// Valid tets whose rule at weight_order has a non-positive weight, last pass: the mesh is not
+  /// valid unless this is empty.
+  std::vector<int> weak_tets;
   double surface_seconds = 0, remesh_seconds = 0, rules_seconds = 0;  ///< last pass
 };
 

@@ -35,6 +35,14 @@ std::vector<surface::PointSource> sources_at_invalid_tets(const volume::VolumeMe
   return sources;
 }
 
+std::vector<surface::PointSource> sources_at_tets(const volume::VolumeMesh& mesh,
+                                                  const std::vector<int>& tets,
+                                                  const surface::Spacing& h) {
+  std::vector<surface::PointSource> sources;
+  for (int t : tets) sources.push_back(source_over(mesh.boundary.nodes, mesh.tets[t], h));
+  return sources;
+}
+
 std::vector<surface::PointSource> sources_at_crossing_triangles(const surface::BoundaryMesh& b,
                                                                 const surface::Spacing& h,
                                                                 std::size_t limit) {

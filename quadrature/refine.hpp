@@ -19,6 +19,11 @@ std::vector<surface::PointSource> sources_at_invalid_tets(const volume::VolumeMe
                                                           const ElementRules& rules,
                                                           const surface::Spacing& h);
 
+/// The same at the given tets.
+std::vector<surface::PointSource> sources_at_tets(const volume::VolumeMesh& mesh,
+                                                  const std::vector<int>& tets,
+                                                  const surface::Spacing& h);
+
 /// The same, one source per triangle of the straight surface that crosses another one (exact
 /// test, volume/plc_check.hpp; at most `limit` pairs): a coarse mesh of a thin feature, by Gmsh
 /// or by the remesher, whose sides meet through the material. Empty when none cross.
