@@ -5,6 +5,11 @@
 // The remesher's new cells must pass the dense orientation test of their surface map, and the
 // layer's top nodes must see their face: apex_quality is the smallest validity ratio of the
 // cones from the top over the face's cells.
+// A remeshed surface whose straight triangles cross each other (a coarse mesh of a thin feature)
+// gets the spacing halved around the crossing triangles and is meshed again (a pass), before any
+// volume work.
+// Tets that pass the validity sampling but whose rule at weight_order has a non-positive weight
+// (what nefem verify finds) get the spacing halved around them in the same way.
 // Where a tet has no valid cone decomposition, the layer is first grown over the boundary faces
 // that share an edge with it (at most local_rounds times: the surface is kept, only the layer
 // and the interior are made again), then their longest interior edges are split (refine.hpp).
@@ -38,6 +43,9 @@ struct NefemMeshOptions {
   /// Checked between the stages and passed on to Gmsh, the remesher and TetGen: a cancelled run
   /// throws Error(Cancelled).
   CancelToken cancel;
+  /// Every tet's rule at this order must have positive weights (nefem verify's default order): a
+  /// cone can pass the validity samples and still be negative at a quadrature point between them.
+  int weight_order = 20;
 };
 
 struct NefemMesh {
@@ -47,10 +55,14 @@ struct NefemMesh {
   int fem_triangles = 0;
   surface::RemeshReport remesh;
   volume::NefemVolumeReport volume;
-  int refined_tets = 0;  ///< point sources added over all passes
-  int passes = 0;        ///< meshings after the first
-  int local_rounds = 0;  ///< layer regrowths, over all passes
-  int split_edges = 0;   ///< interior edges split, last pass
+  int refined_tets = 0;       ///< point sources added at invalid tets, over all passes
+  int refined_triangles = 0;  ///< point sources added at self-crossing surface triangles
+  int passes = 0;             ///< meshings after the first
+  int local_rounds = 0;       ///< layer regrowths, over all passes
+  int split_edges = 0;        ///< interior edges split, last pass
+  /// Valid tets whose rule at weight_order has a non-positive weight, last pass: the mesh is not
+  /// valid unless this is empty.
+  std::vector<int> weak_tets;
   double surface_seconds = 0, remesh_seconds = 0, rules_seconds = 0;  ///< last pass
 };
 
