@@ -69,15 +69,21 @@ class Remesher {
       for (int v : f.nodes) node_tris_[v].push_back(i);
     }
     // Every operation keeps the orientation: it must hold in the standard mesh already.
-    std::set<std::pair<int, int>> directed;
-    for (const Tri& t : tris_)
-      for (int k = 0; k < 3; ++k)
-        if (!directed.insert({t[k], t[(k + 1) % 3]}).second)
-          throw Error(ErrorKind::MeshingFailure,
-                      m.name() + ": remesh: the standard surface is not consistently oriented " +
-                          "(its edge (" + std::to_string(t[k]) + ", " +
-                          std::to_string(t[(k + 1) % 3]) +
-                          ") is used twice in the same direction)");
+    std::map<std::pair<int, int>, int> directed;  // directed edge -> its triangle
+    for (std::size_t i = 0; i < tris_.size(); ++i) {
+      const Tri& t = tris_[i];
+      for (int k = 0; k < 3; ++k) {
+        const auto [it, fresh] = directed.emplace(std::pair{t[k], t[(k + 1) % 3]}, int(i));
+        if (!fresh)
+          throw Error(
+              ErrorKind::MeshingFailure,
+              m.name() + ": remesh: the standard surface is not consistently oriented " +
+                  "(its edge (" + std::to_string(t[k]) + ", " + std::to_string(t[(k + 1) % 3]) +
+                  ") is used twice in the same direction, by triangles on CAD faces " +
+                  std::to_string(base_.faces[it->second].cells.front().face) + " and " +
+                  std::to_string(base_.faces[i].cells.front().face) + "); try another --size");
+      }
+    }
   }
 
   BoundaryMesh run(RemeshReport& rep) {

@@ -65,7 +65,7 @@ Atlas::Atlas(const cad::Model& model, const RawSurface& raw)
       if (cand[k].empty())
         throw Error(ErrorKind::MeshingFailure,
                     m_.name() + ": atlas: node " + std::to_string(t.v[k]) +
-                        " has no (u,v) on face " + std::to_string(t.face));
+                        " has no (u,v) on CAD face " + std::to_string(t.face));
     }
     std::array<int, 3> side_edge{-1, -1, -1};
     for (int k = 0; k < 3; ++k)
