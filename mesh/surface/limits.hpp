@@ -8,8 +8,9 @@
 //                                                       kTrianglesPerH2 = 4 / sqrt 3 ~ 2.31.
 // Delaunay meshers make fewer, flatter tets than the regular ones: Gmsh makes 0.57-0.86 of the
 // tet figure on the models of tests/surface/test_limits.cpp (sphere, torus, a point source,
-// plate_six_holes, screw), so the tet estimate errs on the high side, and 1.04-1.26 times the
-// triangle figure.
+// plate_six_holes, screw), and 1.04-1.26 times the triangle figure. A run that refines (the
+// respacing around invalid tets) can exceed it: plate-cylinders in a farfield box:10 at 0.4
+// has 1.07 times the tet figure. Hence the second check, on the real count.
 // The volume integral runs over an octree of the bounding box, each cell split while the
 // spacing may vary in it by more than a factor 2 (a Lipschitz bound, Spacing::max_slope), and
 // is scaled by the domain's share of the box (reference volume / box volume). The surface
