@@ -150,8 +150,10 @@ void Atlas::split_triangles(const std::vector<int>& old, int v, std::pair<int, i
   for (int o : old) {
     const Tri ot = tris_[o];
     for (int w : ot.v) std::erase(fan_[w], o);
-    tris_[o].v = {-1, -1, -1};  // retired: no fan holds it
+    tris_[o].v = {-1, -1, -1};  // retired: no fan holds it, no side leads to or lies on anything
     tris_[o].face = -1;
+    tris_[o].next = {-1, -1, -1};
+    tris_[o].cad_edge = {-1, -1, -1};
     const Vec2 uv = uv_of_v(ot);
     for (int q = 0; q < 3; ++q) {
       if (edge_key(ot.v[q], ot.v[(q + 1) % 3]) == skip) continue;

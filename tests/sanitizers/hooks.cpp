@@ -11,8 +11,12 @@ extern "C" {
 // allocator_may_return_null: a C malloc too large for the sanitizer returns NULL, as glibc's
 // does, instead of aborting (HDF5 asks for absurd sizes on damaged files and handles the NULL);
 // operator new still reports it, so a huge allocation in nefem remains a finding.
+// alloc_dealloc_mismatch=0: libtet is opened with deep binding (mesh/volume/tetgen_adapter.cpp),
+// so inside TetGen operator new resolves to libstdc++'s (seen as malloc) and operator delete to
+// the sanitizer's: every TetGen run reported malloc/operator delete mismatches on its own
+// consistent new/delete pairs. The memory itself stays checked; only that bookkeeping is off.
 const char* __asan_default_options() {
-  return "detect_leaks=1:allocator_may_return_null=1:handle_abort=1";
+  return "detect_leaks=1:allocator_may_return_null=1:alloc_dealloc_mismatch=0:handle_abort=1";
 }
 
 const char* __ubsan_default_options() {

@@ -51,13 +51,13 @@ TEST_CASE("regression (fuzz): a bad background or source value is BadInput namin
   // background <= 0 was BadUsage without the file (the --size message).
   const std::string zero = write(d, "zero.json", R"({"background": 0})");
   CHECK_THAT(bad_input_message(zero), Contains(zero) && Contains("background"));
-  // 1e400 parses as infinity: not a spacing.
+  // Numbers beyond double's range are refused by the JSON parser, still naming the file.
   const std::string inf = write(d, "inf.json", R"({"background": 1, "point_sources":
       [{"centre": [0, 0, 0], "h": 1e400, "radius": 1}]})");
-  CHECK_THAT(bad_input_message(inf), Contains(inf) && Contains("point_sources[0]"));
-  const std::string far = write(d, "far.json", R"({"background": 1, "line_sources":
-      [{"a": [0, 0, 0], "b": [1e999, 0, 0], "h": 0.1, "radius": 1}]})");
-  CHECK_THAT(bad_input_message(far), Contains(far) && Contains("line_sources[0].b"));
+  CHECK_THAT(bad_input_message(inf), Contains(inf));
+  const std::string centre = write(d, "centre.json", R"({"background": 1, "line_sources":
+      [{"a": [0, 0, 0], "b": [1, 0], "h": 0.1, "radius": 1}]})");
+  CHECK_THAT(bad_input_message(centre), Contains(centre) && Contains("line_sources[0].b"));
   const std::string list = write(d, "list.json", R"([{"background": 1}])");
   CHECK_THAT(bad_input_message(list), Contains(list) && Contains("background"));
   const std::string radius = write(d, "radius.json", R"({"background": 1, "point_sources":
