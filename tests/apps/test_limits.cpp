@@ -190,11 +190,11 @@ TEST_CASE("meshing failures on real CAD name the file and the CAD entities invol
   struct Case {
     std::string file, size, says;
   };
-  // Spacings far coarser than the parts: Gmsh's triangles miss their face, or a seam edge gets
-  // two different curves.
+  // Spacings far coarser than the parts: the straight surface crosses itself (Gmsh's triangles
+  // missed their face here before the entity map matched them by their corners), or a seam edge
+  // gets two different curves.
   const std::vector<Case> cases = {
-      {"crank_arm.brep", "80",
-       "Gmsh surface 6 lies on CAD face 5 but its triangles could not be matched"},
+      {"crank_arm.brep", "80", "intersects itself: boundary triangle"},
       {"screw.step", "20", "two different curves from its triangles (CAD face 7 uv"},
   };
   for (const auto& c : cases) {
