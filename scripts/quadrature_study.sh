@@ -11,7 +11,8 @@ OUT=${2:-results/quadrature}
 ONLY=${3:-.}
 CAD=$(dirname "$0")/../tests/data/cad
 mkdir -p "$OUT"
-# model, size (about a tenth of the model's extent), closed-form volume and area (or -)
+# model, size (about a tenth of the model's extent), closed-form volume and area (or -), and
+# extra `nefem mesh` flags (plate_six_holes --heal: the drawing's figures, docs/RESULTS.md)
 MODELS=(
   "builtin:sphere 0.2 - -"
   "builtin:torus 0.28 - -"
@@ -20,6 +21,7 @@ MODELS=(
   "$CAD/torus.brep 80 - -"
   "$CAD/sphere_bspline.brep 1.4 1436.7550402417319 615.7521601035994"
   "$CAD/plate_six_holes.stp 18 - -"
+  "$CAD/plate_six_holes.stp 18 530575.2220392306 70027.43338823081 --heal"
 )
 ORDERS="2 4 6 8 10 12 16 20 24"
 field() { sed -n "s/.*\"$1\": \([^,}]*\).*/\1/p" | head -1; }
@@ -28,10 +30,13 @@ echo "|---|---|---|---|---|---|---|---|---|---|---|"
 for entry in "${MODELS[@]}"; do
   set -- $entry
   model=$1 size=$2 cvol=$3 carea=$4
+  shift 4
+  extra=("$@")
   name=$(basename "$model" | sed 's/builtin://')
+  case " ${extra[*]} " in *" --heal "*) name="${name}_heal" ;; esac
   echo "$name" | grep -Eq "$ONLY" || continue
   mesh="$OUT/$name.nefem.h5"
-  if ! "$NEFEM" mesh "$model" --size "$size" -o "$mesh" --json --quiet > "$OUT/$name.mesh.json" 2> "$OUT/$name.mesh.err"; then
+  if ! "$NEFEM" mesh "$model" --size "$size" "${extra[@]}" -o "$mesh" --json --quiet > "$OUT/$name.mesh.json" 2> "$OUT/$name.mesh.err"; then
     echo "| $name | $size | - | - | - | - | - | mesh failed: $(head -c 200 "$OUT/$name.mesh.err" | tr '|\n' '/ ') | | | |"
     continue
   fi
