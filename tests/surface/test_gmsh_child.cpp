@@ -84,12 +84,14 @@ TEST_CASE("child process: a signal is a MeshingFailure naming it", "[surface][ch
       [] {
         surface::run_in_child(
             []() -> std::string {
-              std::raise(SIGSEGV);
+              // SIGKILL: no handler can take it (a sanitizer's or Catch's would take SIGSEGV in
+              // the child and exit instead), so this is the path of any fatal signal.
+              std::raise(SIGKILL);
               return "unreachable";
             },
             "test stage");
       },
       kind);
   CHECK(kind == ErrorKind::MeshingFailure);
-  CHECK_THAT(msg, Contains("test stage crashed (signal SIGSEGV"));
+  CHECK_THAT(msg, Contains("test stage crashed (signal SIGKILL"));
 }
