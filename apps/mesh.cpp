@@ -191,7 +191,8 @@ int run_mesh(const MeshOptions& o) {
     };
     probe.set_growth(gb);
     j["estimate"] = estimate_json(surface::check_limits(model, probe, o.limits, volume_run));
-    distance = std::make_unique<cad::DistanceField>(lm.body, 0.5 * h->min_size());
+    // Sampled at half the body spacing: h = H + g d is then within g H / 4 of its value.
+    distance = std::make_unique<cad::DistanceField>(lm.body, 0.5 * H);
     g.distance = [d = distance.get()](const Vec3& x) { return (*d)(x); };
     h->set_growth(g);
   } else {

@@ -113,9 +113,18 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
     if (!lopt.apex_quality)
       lopt.apex_quality = [&](int f, const Vec3& p) { return apex_quality(cells_of(f), p, check); };
     if (!lopt.place_apex)
-      lopt.place_apex = [&](int f, const Vec3& p, double margin) {
-        return visible_apex(cells_of(f), p, margin, check);
+      lopt.place_apex = [&](const std::vector<int>& faces, const Vec3& p, double margin) {
+        if (faces.size() == 1) return visible_apex(cells_of(faces[0]), p, margin, check);
+        std::vector<SurfaceCell> all;
+        for (int f : faces) all.insert(all.end(), cells_of(f).begin(), cells_of(f).end());
+        return visible_apex(all, p, margin, check);
       };
+    std::set<std::pair<int, int>> curved;  // the element rules' curved boundary edges
+    for (const auto& [key, spec] : surface.edges)
+      if (!EdgeCurve(model, spec).straight()) curved.insert(key);
+    for (const auto& [key, chain] : surface.chains) curved.insert(key);
+    if (!lopt.curved_edge)
+      lopt.curved_edge = [&](int a, int b) { return curved.count(surface::edge_key(a, b)) > 0; };
     std::set<int> extra;
     std::map<std::pair<int, int>, std::vector<int>> faces_at;  // boundary edge -> its faces
     for (std::size_t f = 0; f < surface.faces.size(); ++f)

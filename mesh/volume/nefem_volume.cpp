@@ -73,7 +73,11 @@ struct Closing {
 
 // Tops of grown tets on neighbouring triangles closer than merge_below h become one shared top
 // (the mean of the group), when it still sees every face of the group: the two tets then share
-// their side face over the edge and leave no sliver gap. Closest pairs first; deterministic.
+// their side face over the edge and leave no sliver gap. Over a curved edge (curved_edge) the
+// tops merge up to merge_curved_below h apart, and where the mean does not see every face, the
+// shared top is placed (place_apex over all the group's faces): the paper's one top per edge,
+// linked to both triangles, so no gap tet has to follow the edge's arc. Closest pairs first;
+// deterministic.
 void merge_tops(const surface::BoundaryMesh& surface, const surface::Spacing& h,
                 const LayerOptions& opt, const std::function<double(int, const Vec3&)>& quality,
                 std::vector<Grown>& grown, std::vector<Vec3>& nodes, NefemVolumeReport& rep) {
@@ -83,12 +87,14 @@ void merge_tops(const surface::BoundaryMesh& surface, const surface::Spacing& h,
     for (int k = 0; k < 3; ++k)
       grown_at_edge[surface::edge_key(t[k], t[(k + 1) % 3])].push_back(int(i));
   }
-  std::vector<std::tuple<double, int, int>> pairs;
+  std::vector<std::tuple<double, int, int, bool>> pairs;  // (length, g1, g2, over a curved edge)
   for (const auto& [e, g] : grown_at_edge) {
     if (g.size() != 2) continue;
     const Vec3 &p = nodes[grown[g[0]].top], &q = nodes[grown[g[1]].top];
     const double l = (p - q).norm() / h(0.5 * (p + q));
-    if (l < opt.merge_below) pairs.emplace_back(l, g[0], g[1]);
+    const bool curved = opt.curved_edge && opt.curved_edge(e.first, e.second);
+    if (l < (curved ? opt.merge_curved_below : opt.merge_below))
+      pairs.emplace_back(l, g[0], g[1], curved);
   }
   std::sort(pairs.begin(), pairs.end());
   std::vector<std::vector<int>> group(grown.size());
@@ -97,27 +103,44 @@ void merge_tops(const surface::BoundaryMesh& surface, const surface::Spacing& h,
     group[i] = {int(i)};
     leader[i] = int(i);
   }
-  for (const auto& [l, i0, j0] : pairs) {
+  for (const auto& [l, i0, j0, curved] : pairs) {
     const int a = leader[i0], b = leader[j0];
     if (a == b) continue;
     std::vector<int> members = group[a];
     members.insert(members.end(), group[b].begin(), group[b].end());
-    Vec3 p = Vec3::Zero();
-    for (int m : members) p += nodes[grown[m].top];
-    p /= double(members.size());
-    bool ok = true;
-    for (int m : members)  // the group stays small: every member's own top is near the shared one
-      ok = ok && (grown[m].placed - p).norm() < opt.merge_below * h(p);
+    Vec3 mean = Vec3::Zero();
+    double d = 0;
     for (int m : members) {
-      const auto& t = surface.faces[grown[m].face].nodes;
-      ok = ok && orientation(nodes[t[0]], nodes[t[1]], nodes[t[2]], p) < 0 &&
-           quality(grown[m].face, p) >= opt.min_apex_quality;
+      mean += nodes[grown[m].top];
+      d += grown[m].d;
     }
-    if (!ok) continue;
+    mean /= double(members.size());
+    d /= double(members.size());
+    const double reach = curved ? opt.merge_curved_below : opt.merge_below;
+    const auto sees_all = [&](const Vec3& p) {
+      bool ok = true;
+      for (int m : members)  // the group stays small: every member's own top is near the shared one
+        ok = ok && (grown[m].placed - p).norm() < reach * h(p);
+      for (int m : members) {
+        const auto& t = surface.faces[grown[m].face].nodes;
+        ok = ok && orientation(nodes[t[0]], nodes[t[1]], nodes[t[2]], p) < 0 &&
+             quality(grown[m].face, p) >= opt.min_apex_quality;
+      }
+      return ok;
+    };
+    std::optional<Vec3> p;
+    if (sees_all(mean)) p = mean;
+    if (!p && curved && opt.place_apex) {
+      std::vector<int> faces;
+      for (int m : members) faces.push_back(grown[m].face);
+      p = opt.place_apex(faces, mean, opt.margin * d);
+      if (p && !sees_all(*p)) p.reset();
+    }
+    if (!p) continue;
     for (int m : group[b]) leader[m] = a;
     group[a] = members;
     group[b].clear();
-    for (int m : members) nodes[grown[m].top] = p;
+    for (int m : members) nodes[grown[m].top] = *p;
   }
   for (std::size_t i = 0; i < grown.size(); ++i) {
     const int a = leader[i];
@@ -154,6 +177,9 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
     bool curved = false;
     for (const auto& c : surface.faces[f].cells)
       curved = curved || !model.face(c.face).geometry->is_planar();
+    const auto& t = surface.faces[f].nodes;
+    for (int k = 0; k < 3 && opt.curved_edge; ++k)
+      curved = curved || opt.curved_edge(t[k], t[(k + 1) % 3]);
     grow[f] = trav[f] || (opt.grow_curved && curved);
   }
   for (int f : opt.also_grow)
@@ -232,7 +258,7 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
         for (int s = 0; s <= opt.shrink_steps && !placed; ++s, d *= 0.5) {
           Vec3 p = c - d * n;
           if (opt.place_apex) {
-            const std::optional<Vec3> q = opt.place_apex(f, p, opt.margin * d);
+            const std::optional<Vec3> q = opt.place_apex({f}, p, opt.margin * d);
             if (!q) continue;
             p = *q;
           }

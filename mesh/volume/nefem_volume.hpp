@@ -5,9 +5,10 @@
 // Traversing triangle: a boundary face whose cells lie on more than one CAD face, or one of
 // whose edges is a traversing edge (BoundaryMesh::chains).
 //
-// With grow_curved, triangles with a cell on a curved face grow too: the interior mesher then never
-// joins two curved boundary faces in one sliver, and every curved face's tet has a top that sees
-// it.
+// With grow_curved, triangles with a cell on a curved face or a curved edge (curved_edge) grow
+// too: every curved edge then lies between two layer tets (a shared top, a gap tet or a closing
+// tet), so the interior mesher never makes a tet whose only contact with the boundary is a curved
+// edge (such a tet, at a convex corner of the body, is crossed by the edge's arc).
 //
 // Edge loop (paper §4.2). Two traversing (or, with grow_curved, curved) triangles T1 = (a,b,c), T2
 // = (b,a,d) sharing an edge, with the straight dihedral angle theta inside the domain below
@@ -57,7 +58,10 @@ namespace nefem::volume {
 
 struct LayerOptions {
   bool grow = true;                               ///< false: TetGen on the NEFEM surface alone
-  bool grow_curved = false;                       ///< also grow on triangles with a curved cell
+  bool grow_curved = false;  ///< also grow on triangles with a curved cell or a curved edge
+  /// Whether boundary edge (a, b) is curved (the element rules' test); empty: every edge of a
+  /// curved cell is. Used by grow_curved.
+  std::function<bool(int a, int b)> curved_edge;
   std::vector<int> also_grow;                     ///< further boundary faces to grow on
   double height = 0.5;                            ///< d = height * h(c_T)
   double close_angle = 2 * std::numbers::pi / 3;  ///< close two triangles below this angle
@@ -67,12 +71,14 @@ struct LayerOptions {
   /// Smallest Jacobian ratio of the cones from p over boundary face f's cells (> 0: valid).
   /// Empty: every top is accepted.
   std::function<double(int face, const Vec3& p)> apex_quality;
-  /// A top near p that sees face f's cells with a margin (a length), or nothing (quadrature's
-  /// visible_apex). Empty: p itself.
-  std::function<std::optional<Vec3>(int face, const Vec3& p, double margin)> place_apex;
+  /// A top near p that sees the cells of every face in `faces` with a margin (a length), or
+  /// nothing (quadrature's visible_apex). Empty: p itself.
+  std::function<std::optional<Vec3>(const std::vector<int>& faces, const Vec3& p, double margin)>
+      place_apex;
   double margin = 0.05;           ///< of the placement, times d
   double min_top_distance = 0.8;  ///< top to its triangle's corners, times d
   double merge_below = 0.6;       ///< merge neighbouring tops closer than this h
+  double merge_curved_below = 1.2;  ///< the same over a curved edge (needs curved_edge)
 };
 
 struct NefemVolumeReport {
