@@ -125,7 +125,8 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
     for (const auto& [key, chain] : surface.chains) curved.insert(key);
     if (!lopt.curved_edge)
       lopt.curved_edge = [&](int a, int b) { return curved.count(surface::edge_key(a, b)) > 0; };
-    std::set<int> extra;
+    std::set<int> extra;                   // faces to grow on
+    std::set<std::pair<int, int>> pairs;   // and pairs of them to give one top first
     std::map<std::pair<int, int>, std::vector<int>> faces_at;  // boundary edge -> its faces
     for (std::size_t f = 0; f < surface.faces.size(); ++f)
       for (int k = 0; k < 3; ++k)
@@ -142,18 +143,23 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
       out.rules_seconds = seconds_since(t);
       if (out.rules->validity().invalid_tets == 0 || round >= options.local_rounds) break;
       // Grow the layer over the boundary faces that share an edge with an invalid tet.
-      const std::size_t before = extra.size();
+      const std::size_t before = extra.size() + pairs.size();
       for (int tet = 0; tet < out.rules->num_tets(); ++tet) {
         if (out.rules->valid(tet)) continue;
         const auto& v = out.mesh->tets[tet];
         for (int i = 0; i < 4; ++i)
           for (int k = i + 1; k < 4; ++k) {
             const auto it = faces_at.find(surface::edge_key(v[i], v[k]));
-            if (it != faces_at.end()) extra.insert(it->second.begin(), it->second.end());
+            if (it == faces_at.end()) continue;
+            extra.insert(it->second.begin(), it->second.end());
+            if (it->second.size() == 2)
+              pairs.insert({std::min(it->second[0], it->second[1]),
+                            std::max(it->second[0], it->second[1])});
           }
       }
-      if (extra.size() == before) break;
+      if (extra.size() + pairs.size() == before) break;
       lopt.also_grow.assign(extra.begin(), extra.end());
+      lopt.merge_first = pairs;
       ++out.local_rounds;
     }
     // Slivers the layer did not take: split their longest interior edge (the boundary is kept).

@@ -78,10 +78,21 @@ int split_invalid_tets(const cad::Model& model, volume::VolumeMesh& mesh,
     }
     if (edges.empty()) break;
     const int invalid = rules->validity().invalid_tets;
+    const volume::VolumeMesh before = mesh;
     rules.reset();  // it points into the mesh being changed
-    for (const auto& [a, b] : edges) split += volume::split_interior_edge(mesh, a, b) >= 0 ? 1 : 0;
+    int made = 0;
+    for (const auto& [a, b] : edges) made += volume::split_interior_edge(mesh, a, b) >= 0 ? 1 : 0;
     rules = std::make_unique<ElementRules>(model, mesh);
-    if (rules->validity().invalid_tets >= invalid) break;  // splitting does not help these tets
+    if (rules->validity().invalid_tets < invalid) {
+      split += made;
+      continue;
+    }
+    // Splitting does not help these tets (a tet whose only boundary contact is a curved edge
+    // keeps it in both halves, each thinner): the round is undone.
+    rules.reset();
+    mesh = before;
+    rules = std::make_unique<ElementRules>(model, mesh);
+    break;
   }
   return split;
 }

@@ -32,8 +32,8 @@ std::vector<surface::PointSource> sources_at_crossing_triangles(const surface::B
                                                                 std::size_t limit = 64);
 
 /// Split rounds until every tet is valid, no invalid tet has an interior edge left, or a round
-/// leaves as many invalid tets as before; returns the number of edges split. `rules` is rebuilt
-/// on `mesh` after each round.
+/// leaves as many invalid tets as before, which is then undone (mesh and rules as before it);
+/// returns the number of edges split and kept. `rules` is rebuilt on `mesh` after each round.
 int split_invalid_tets(const cad::Model& model, volume::VolumeMesh& mesh,
                        std::unique_ptr<ElementRules>& rules, int rounds);
 

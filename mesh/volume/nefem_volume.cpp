@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <map>
 #include <set>
 #include <tuple>
@@ -93,7 +94,10 @@ void merge_tops(const surface::BoundaryMesh& surface, const surface::Spacing& h,
     const Vec3 &p = nodes[grown[g[0]].top], &q = nodes[grown[g[1]].top];
     const double l = (p - q).norm() / h(0.5 * (p + q));
     const bool curved = opt.curved_edge && opt.curved_edge(e.first, e.second);
-    if (l < (curved ? opt.merge_curved_below : opt.merge_below))
+    const int f0 = grown[g[0]].face, f1 = grown[g[1]].face;
+    if (opt.merge_first.count({std::min(f0, f1), std::max(f0, f1)}))
+      pairs.emplace_back(-1.0, g[0], g[1], true);  // before every other pair
+    else if (l < (curved ? opt.merge_curved_below : opt.merge_below))
       pairs.emplace_back(l, g[0], g[1], curved);
   }
   std::sort(pairs.begin(), pairs.end());
@@ -137,6 +141,22 @@ void merge_tops(const surface::BoundaryMesh& surface, const surface::Spacing& h,
       if (p && !sees_all(*p)) p.reset();
     }
     if (!p) continue;
+    // A shared top near a corner of one of its triangles makes a short edge: move it further in
+    // along the group's mean direction while it still sees every face.
+    Vec3 n = Vec3::Zero();
+    for (int m : members) n += grown[m].dir;
+    const auto nearest = [&](const Vec3& y) {
+      double best = std::numeric_limits<double>::infinity();
+      for (int m : members)
+        for (int v : surface.faces[grown[m].face].nodes) best = std::min(best, (nodes[v] - y).norm());
+      return best / h(y);
+    };
+    if (n.norm() > 0)
+      for (int k = 0; k < 8 && nearest(*p) < opt.min_shared_top_edge; ++k) {
+        const Vec3 further = *p - 0.25 * d * n.normalized();
+        if (!sees_all(further) || nearest(further) <= nearest(*p)) break;
+        p = further;
+      }
     for (int m : group[b]) leader[m] = a;
     group[a] = members;
     group[b].clear();
@@ -388,22 +408,30 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
     const PlcReport check = check_plc(nodes, tris, 64);
     if (check.valid()) break;
     bool repaired = false;
+    // Halves a grown tet's height, unless its top is shared (it stays put) or the rounds for
+    // shrinking are over: false then.
+    const auto shrink = [&](Grown& g) {
+      const bool shared = std::count_if(grown.begin(), grown.end(),
+                                        [&](const Grown& o) { return o.top == g.top; }) > 1;
+      if (shared || round + 1 >= opt.max_repairs / 2) return false;
+      g.d *= 0.5;
+      nodes[g.top] = g.base - g.d * g.dir;
+      return true;
+    };
     const auto repair = [&](int i) {
       const PlcTriangle& p = plc[i];
       if (p.grown >= 0) {
         Grown& g = grown[p.grown];
         if (!g.alive) return;
-        g.d *= 0.5;
-        const bool shared = std::count_if(grown.begin(), grown.end(),
-                                          [&](const Grown& o) { return o.top == g.top; }) > 1;
-        if (shared || round + 1 >= opt.max_repairs / 2)
-          g.alive = false;  // a shared top stays put
-        else
-          nodes[g.top] = g.base - g.d * g.dir;
+        if (!shrink(g)) g.alive = false;
         repaired = true;
         ++rep.repairs;
       } else if (p.gap >= 0 && gaps[p.gap].alive) {
-        gaps[p.gap].alive = false;
+        // A gap tet follows its two grown tets: shrink both, and remove it only when they cannot
+        // shrink (its edge then goes to the interior mesher).
+        Gap& gap = gaps[p.gap];
+        const bool shrunk = shrink(grown[gap.g1]);
+        if (!(shrink(grown[gap.g2]) || shrunk)) gap.alive = false;
         repaired = true;
         ++rep.repairs;
       } else if (p.closed >= 0 && closing[p.closed].alive) {

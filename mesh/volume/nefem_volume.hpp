@@ -45,6 +45,7 @@
 #include <functional>
 #include <numbers>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -79,6 +80,11 @@ struct LayerOptions {
   double min_top_distance = 0.8;  ///< top to its triangle's corners, times d
   double merge_below = 0.6;       ///< merge neighbouring tops closer than this h
   double merge_curved_below = 1.2;  ///< the same over a curved edge (needs curved_edge)
+  double min_shared_top_edge = 0.6;  ///< a shared top nearer a corner moves in, if it can (h)
+  /// Pairs of boundary faces (f1 < f2, sharing an edge) whose tops merge before any other pair,
+  /// as over a curved edge, whatever their distance: the caller's retry where the interior mesher
+  /// made an invalid tet on their edge.
+  std::set<std::pair<int, int>> merge_first;
 };
 
 struct NefemVolumeReport {
