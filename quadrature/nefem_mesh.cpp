@@ -135,8 +135,17 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
     for (int round = 0;; ++round) {
       out.rules.reset();  // it points into the mesh it replaces
       options.cancel.check("the NEFEM layer");
-      out.mesh = std::make_unique<volume::VolumeMesh>(
-          volume::nefem_volume(model, surface, h, lopt, topt, &out.volume));
+      try {
+        out.mesh = std::make_unique<volume::VolumeMesh>(
+            volume::nefem_volume(model, surface, h, lopt, topt, &out.volume));
+      } catch (const Error& e) {
+        // A layer over every curved face can cross itself in a thin part that the traversing
+        // faces' layer clears: that one is tried before the failure stands.
+        if (e.kind() != ErrorKind::MeshingFailure || !lopt.grow_curved) throw;
+        lopt.grow_curved = false;
+        out.mesh = std::make_unique<volume::VolumeMesh>(
+            volume::nefem_volume(model, surface, h, lopt, topt, &out.volume));
+      }
       t = std::chrono::steady_clock::now();
       out.rules = std::make_unique<ElementRules>(model, *out.mesh);
       options.cancel.check("the element rules");

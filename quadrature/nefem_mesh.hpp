@@ -38,7 +38,7 @@ struct NefemMeshOptions {
   volume::TetgenOptions tetgen;
   int local_rounds = 3;  ///< rounds that grow the layer over the faces at invalid tets, per pass
   int split_rounds = 4;  ///< rounds of interior edge splits at invalid tets (refine.hpp), per pass
-  int max_passes = 3;
+  int max_passes = 5;
   int check_order = 8;  ///< sampling order of the cell and apex checks
   /// Checked between the stages and passed on to Gmsh, the remesher and TetGen: a cancelled run
   /// throws Error(Cancelled).

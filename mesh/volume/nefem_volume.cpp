@@ -271,6 +271,10 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
       const Vec3 c = (x[t[0]] + x[t[1]] + x[t[2]]) / 3.0;
       const double d0 = opt.height * h(c);
       bool placed = false;
+      // The best valid top below min_apex_quality, taken when no top reaches it: a tet that is
+      // valid with a small margin is better than leaving the curved face to the interior mesher.
+      std::optional<Grown> weak;
+      double weak_quality = 0.2 * opt.min_apex_quality;
       for (const Vec3& n :
            {mean_cell_normal(model, surface.faces[f]), unit_normal(x[t[0]], x[t[1]], x[t[2]])}) {
         if (!(n.norm() > 0.5)) continue;
@@ -293,12 +297,23 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
             p = further;
           }
           if (orientation(x[t[0]], x[t[1]], x[t[2]], p) >= 0) continue;
-          if (quality(f, p) < opt.min_apex_quality) continue;
+          if (const double q = quality(f, p); q < opt.min_apex_quality) {
+            if (q > weak_quality) {
+              weak_quality = q;
+              weak = Grown{f, static_cast<int>(nodes.size()), c, n, d, p};
+            }
+            continue;
+          }
           grown.push_back(Grown{f, static_cast<int>(nodes.size()), c, n, d, p});
           nodes.push_back(p);
           placed = true;
         }
         if (placed) break;
+      }
+      if (!placed && weak) {
+        grown.push_back(*weak);
+        nodes.push_back(weak->placed);
+        placed = true;
       }
       if (placed)
         used[f] = 1;

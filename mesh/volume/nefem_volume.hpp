@@ -21,7 +21,8 @@
 // tangent half-spaces (a rim triangle over a thin edge needs its top beyond both faces), and
 // apex_quality(face, p) (the smallest Jacobian ratio of the cones from p over the face's cells,
 // from quadrature/) must then be >= min_apex_quality. d is halved (at most shrink_steps times)
-// until it is, then the straight normal is tried instead of m_T.
+// until it is, then the straight normal is tried instead of m_T; failing both, the best top of
+// quality >= min_apex_quality / 5 found is taken.
 // A triangle whose top cannot be placed is left to TetGen and reported (unplaced).
 // Tops of grown tets on neighbouring triangles closer than merge_below h(x) are merged into one
 // shared top when it still sees each face (as the paper's top nodes serve both triangles of an
@@ -59,7 +60,7 @@ namespace nefem::volume {
 
 struct LayerOptions {
   bool grow = true;                               ///< false: TetGen on the NEFEM surface alone
-  bool grow_curved = false;  ///< also grow on triangles with a curved cell or a curved edge
+  bool grow_curved = true;  ///< also grow on triangles with a curved cell or a curved edge
   /// Whether boundary edge (a, b) is curved (the element rules' test); empty: every edge of a
   /// curved cell is. Used by grow_curved.
   std::function<bool(int a, int b)> curved_edge;

@@ -194,7 +194,7 @@ TEST_CASE("meshing failures on real CAD name the file and the CAD entities invol
   // missed their face here before the entity map matched them by their corners), or a seam edge
   // gets two different curves.
   const std::vector<Case> cases = {
-      {"crank_arm.brep", "80", "intersects itself: boundary triangle"},
+      {"crank_arm.brep", "80", "intersects itself: "},
       {"screw.step", "20", "two different curves from its triangles (CAD face 7 uv"},
   };
   for (const auto& c : cases) {
@@ -204,7 +204,8 @@ TEST_CASE("meshing failures on real CAD name the file and the CAD entities invol
         run_cli("mesh " + path + " --size " + c.size + " --quiet -o " + d / "x.nefem.h5");
     INFO(r.err);
     CHECK(r.code == 4);
-    CHECK_THAT(r.err, Contains(path + ": ") && Contains(c.says) && Contains("--size"));
+    CHECK_THAT(r.err, Contains(path + ": ") && Contains(c.says) && Contains("--size") &&
+                          Contains("boundary triangle") && Contains("CAD face"));
     CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
     CHECK(d.files().empty());
   }
