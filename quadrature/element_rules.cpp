@@ -1,10 +1,13 @@
 #include "quadrature/element_rules.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <set>
 #include <string>
+#include <unordered_map>
 
 #include "core/error.hpp"
 #include "mesh/volume/nefem_volume.hpp"
@@ -263,13 +266,84 @@ struct ElementRules::Cache {
   std::map<std::pair<int, int>, FaceRule> faces;
 };
 
+struct ElementRules::Key {
+  std::array<std::uint64_t, 12> x;           // vertex coordinates, bitwise, in the tet's order
+  std::array<int, 4> faces;                  // boundary face on each local face, or -1
+  std::array<std::pair<int, int>, 6> edges;  // each curved edge's key, (-1, -1) if straight
+  bool misoriented;
+  bool operator==(const Key&) const = default;
+};
+
+struct ElementRulesCache::Data {
+  struct Hash {
+    std::size_t operator()(const ElementRules::Key& k) const {
+      std::uint64_t h = 1469598103934665603ull;
+      const auto mix = [&](std::uint64_t v) { h = (h ^ v) * 1099511628211ull; };
+      for (auto v : k.x) mix(v);
+      for (int f : k.faces) mix(std::uint64_t(std::int64_t(f)));
+      return h;
+    }
+  };
+  struct Entry {
+    ElementRules::Tet tet;
+    JacobianReport report;
+  };
+  const cad::Model* model = nullptr;
+  ElementRulesOptions options;
+  std::vector<surface::BoundaryFace> faces;
+  std::map<std::pair<int, int>, surface::EdgeCurveSpec> edges;
+  std::map<std::pair<int, int>, surface::EdgeChain> chains;
+  std::unordered_map<ElementRules::Key, Entry, Hash> tets;
+
+  bool fits(const cad::Model& m, const ElementRulesOptions& o,
+            const surface::BoundaryMesh& b) const {
+    return model == &m && options == o && faces == b.faces && edges == b.edges &&
+           chains == b.chains;
+  }
+  bool take(const ElementRules::Key& k, ElementRules::Tet& t, JacobianReport& report) {
+    const auto it = tets.find(k);
+    if (it == tets.end()) return false;
+    t = std::move(it->second.tet);
+    report = it->second.report;
+    tets.erase(it);
+    return true;
+  }
+};
+
+ElementRulesCache::ElementRulesCache() = default;
+ElementRulesCache::~ElementRulesCache() = default;
+ElementRulesCache::ElementRulesCache(ElementRulesCache&&) noexcept = default;
+ElementRulesCache& ElementRulesCache::operator=(ElementRulesCache&&) noexcept = default;
+
+ElementRulesCache::ElementRulesCache(ElementRules&& rules) : data_(std::make_unique<Data>()) {
+  const surface::BoundaryMesh& b = rules.mesh_->boundary;
+  *data_ = {rules.model_, rules.options_, b.faces, b.edges, b.chains, {}};
+  for (int tet = 0; tet < rules.num_tets(); ++tet) {
+    ElementRules::Tet& t = rules.tets_[tet];
+    if (t.kind == TetKind::Straight) continue;
+    data_->tets.emplace(rules.key(tet, t), Data::Entry{std::move(t), rules.validity_.tets[tet]});
+  }
+  rules.tets_.clear();
+}
+
+int ElementRulesCache::size() const {
+  return data_ ? static_cast<int>(data_->tets.size()) : 0;
+}
+
 ElementRules::~ElementRules() = default;
 ElementRules::ElementRules(ElementRules&&) noexcept = default;
 ElementRules& ElementRules::operator=(ElementRules&&) noexcept = default;
 
 ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& mesh,
                            const ElementRulesOptions& options)
-    : mesh_(&mesh), options_(options), cache_(std::make_unique<Cache>()) {
+    : ElementRules(model, mesh, options, ElementRulesCache{}) {}
+
+ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& mesh,
+                           const ElementRulesOptions& options, ElementRulesCache&& previous)
+    : model_(&model), mesh_(&mesh), options_(options), cache_(std::make_unique<Cache>()) {
+  ElementRulesCache::Data* const reuse =
+      previous.data_ && previous.data_->fits(model, options, mesh.boundary) ? previous.data_.get()
+                                                                            : nullptr;
   const auto& nodes = mesh.boundary.nodes;
   const int n = static_cast<int>(nodes.size());
   const CellRules& check = rules(options.validity_order);
@@ -343,7 +417,6 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
       if (x < 0 || x >= n) throw_bad_input("tet " + std::to_string(tet) + ": node id out of range");
     Tet& t = tets_[ti];
     int boundary = 0, opposite = -1;
-    bool misoriented = false;  // the tet lies outside one of its boundary faces
     for (int i = 0; i < 4; ++i) {
       const std::array<int, 3> f = {v[kFaces[i][0]], v[kFaces[i][1]], v[kFaces[i][2]]};
       const auto it = face_of.find(sorted(f));
@@ -351,7 +424,7 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
       t.faces[i] = it->second;
       ++boundary;
       opposite = i;
-      misoriented = misoriented || !same_cycle(f, mesh.boundary.faces[it->second].nodes);
+      t.misoriented = t.misoriented || !same_cycle(f, mesh.boundary.faces[it->second].nodes);
     }
     bool any_curved = false, apex_curved = false;
     for (int i = 0; i < 4; ++i)
@@ -361,7 +434,9 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
           apex_curved = apex_curved || i == opposite || j == opposite;
         }
     JacobianReport report;
-    if (boundary == 0 && !any_curved) {
+    if (reuse && (boundary > 0 || any_curved) && reuse->take(key(tet, t), t, report)) {
+      ++reused_;
+    } else if (boundary == 0 && !any_curved) {
       t.kind = TetKind::Straight;
       const auto x = vertices(tet);
       const double det = (x[1] - x[0]).dot((x[2] - x[0]).cross(x[3] - x[0]));
@@ -377,10 +452,10 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
         t.cones.push_back(ConeCell{cell, apex});
       t.bad = check_cones(t.cones, check, report);
       t.valid = t.bad == 0;
-    } else if (misoriented || !options_.vertex_cones || !build_vertex_cone(tet, t, report)) {
-      build_split(tet, t, report, !misoriented);
+    } else if (t.misoriented || !options_.vertex_cones || !build_vertex_cone(tet, t, report)) {
+      build_split(tet, t, report, !t.misoriented);
     }
-    if (misoriented) {
+    if (t.misoriented) {
       t.valid = false;
       t.bad = std::max(t.bad, 1);
       report.negative_points = std::max(report.negative_points, 1);
@@ -395,6 +470,20 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
      : t.kind == TetKind::FaceCone ? counts_.face_cone
                                    : counts_.split)++;
   }
+  previous.data_.reset();
+}
+
+ElementRules::Key ElementRules::key(int tet, const Tet& t) const {
+  Key k{{}, t.faces, {}, t.misoriented};
+  const auto x = vertices(tet);
+  for (int i = 0; i < 12; ++i) k.x[i] = std::bit_cast<std::uint64_t>(x[i / 3][i % 3]);
+  const auto& v = mesh_->tets[tet];
+  for (int i = 0, e = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j, ++e) {
+      const auto edge = surface::edge_key(v[i], v[j]);
+      k.edges[e] = curved_.count(edge) ? edge : std::pair{-1, -1};
+    }
+  return k;
 }
 
 std::array<Vec3, 4> ElementRules::vertices(int tet) const {

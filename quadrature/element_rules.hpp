@@ -43,6 +43,12 @@
 // Validity: every 3D cell (cone, or a straight tet: det of its affine map, ratio +-1) is sampled
 // as quad::validity does at validity_order; surface cells by quad::orientation.
 //
+// Reuse (ElementRulesCache): rules rebuilt on a changed mesh of the same model, boundary faces,
+// boundary edges and options (a layer regrowth, an interior edge split) take a tet's results
+// from the previous rules when its key matches: the vertex coordinates (bitwise, in the tet's
+// order), the boundary face on each local face, the curved edges and the orientation test. All
+// the tet's results depend on only these, so they are bitwise those computed afresh.
+//
 // Lifetimes and threads: the Model and the VolumeMesh must outlive the ElementRules (cells point
 // into the model's geometry; straight tets read the mesh). Construction is single-threaded;
 // afterwards every const member is thread-safe (the caches are mutex-guarded) and deterministic:
@@ -114,6 +120,7 @@ struct ElementRulesOptions {
   /// measured edge gap (cad::Model::max_edge_gap): a node on one face and a curve on the other
   /// face's pcurve are that far apart in a file whose faces do not meet.
   double endpoint_tol = 1e-7;
+  bool operator==(const ElementRulesOptions&) const = default;
 };
 
 struct ElementValidity {
@@ -135,10 +142,17 @@ struct TetKindCounts {
   int straight = 0, face_cone = 0, split = 0;
 };
 
+class ElementRulesCache;
+
 class ElementRules {
  public:
   ElementRules(const cad::Model& model, const volume::VolumeMesh& mesh,
                const ElementRulesOptions& options = {});
+  /// The same, taking the results of the tets that match one in `previous` (see Reuse above).
+  /// `previous` is ignored unless it has the same model, options, boundary faces and edges; it
+  /// is consumed (left empty).
+  ElementRules(const cad::Model& model, const volume::VolumeMesh& mesh,
+               const ElementRulesOptions& options, ElementRulesCache&& previous);
   ~ElementRules();
   ElementRules(ElementRules&&) noexcept;
   ElementRules& operator=(ElementRules&&) noexcept;
@@ -177,17 +191,23 @@ class ElementRules {
   const CellRules& rules(int order) const;
   /// The tolerance its BlendedTriangles are built with (edge curve ends vs nodes, absolute).
   double endpoint_tolerance() const { return endpoint_tol_; }
+  /// Tets whose results were taken from `previous`.
+  int reused() const { return reused_; }
 
  private:
+  friend class ElementRulesCache;
   struct Tet {
     volume::TetKind kind = volume::TetKind::Straight;
     bool valid = true;
-    int bad = 0;  // invalid 3D cells
+    bool misoriented = false;  // outside one of its boundary faces
+    int bad = 0;               // invalid 3D cells
     std::array<int, 4> faces{-1, -1, -1, -1};
     std::vector<ConeCell> cones;
     std::optional<Vec3> m;
   };
   struct Cache;
+  struct Key;  // what a tet's results depend on (see Reuse above)
+  Key key(int tet, const Tet& t) const;
   std::array<Vec3, 4> vertices(int tet) const;
   std::vector<ConeCell> split_cones(int tet, const Tet& t, const Vec3& m) const;
   /// Appends the cones from `apex` over the tet's local face i (its cells, blend or flat).
@@ -198,6 +218,7 @@ class ElementRules {
   bool build_vertex_cone(int tet, Tet& t, JacobianReport& report);
   void build_split(int tet, Tet& t, JacobianReport& report, bool search);
 
+  const cad::Model* model_ = nullptr;
   const volume::VolumeMesh* mesh_ = nullptr;
   ElementRulesOptions options_;
   double endpoint_tol_ = 0;
@@ -206,7 +227,27 @@ class ElementRules {
   std::vector<Tet> tets_;
   ElementValidity validity_;
   TetKindCounts counts_;
+  int reused_ = 0;
   std::unique_ptr<Cache> cache_;
+};
+
+/// The per-tet results of an ElementRules, kept after its mesh is gone, for the ElementRules of
+/// a changed mesh (see Reuse above).
+class ElementRulesCache {
+ public:
+  ElementRulesCache();
+  /// Takes the results out of `rules`, whose mesh must still be alive; `rules` is left moved
+  /// from (destroy it or assign to it).
+  explicit ElementRulesCache(ElementRules&& rules);
+  ~ElementRulesCache();
+  ElementRulesCache(ElementRulesCache&&) noexcept;
+  ElementRulesCache& operator=(ElementRulesCache&&) noexcept;
+  int size() const;  ///< tets held (straight tets are not: they cost less than a look-up)
+
+ private:
+  friend class ElementRules;
+  struct Data;
+  std::unique_ptr<Data> data_;
 };
 
 /// Sum of every element rule's weights (throws for an invalid tet; does not fill the cache).

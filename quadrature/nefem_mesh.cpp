@@ -123,12 +123,16 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
         faces_at[surface::edge_key(surface.faces[f].nodes[k], surface.faces[f].nodes[(k + 1) % 3])]
             .push_back(int(f));
     for (int round = 0;; ++round) {
+      // The tets the regrowth leaves as they were keep their results (same surface).
+      ElementRulesCache previous;
+      if (round > 0) previous = ElementRulesCache(std::move(*out.rules));
       out.rules.reset();  // it points into the mesh it replaces
       options.cancel.check("the NEFEM layer");
       out.mesh = std::make_unique<volume::VolumeMesh>(
           volume::nefem_volume(model, surface, h, lopt, topt, &out.volume));
       t = std::chrono::steady_clock::now();
-      out.rules = std::make_unique<ElementRules>(model, *out.mesh);
+      out.rules = std::make_unique<ElementRules>(model, *out.mesh, ElementRulesOptions{},
+                                                 std::move(previous));
       options.cancel.check("the element rules");
       out.rules_seconds = seconds_since(t);
       if (out.rules->validity().invalid_tets == 0 || round >= options.local_rounds) break;

@@ -78,9 +78,11 @@ int split_invalid_tets(const cad::Model& model, volume::VolumeMesh& mesh,
     }
     if (edges.empty()) break;
     const int invalid = rules->validity().invalid_tets;
+    // The tets away from the splits keep their results.
+    ElementRulesCache previous(std::move(*rules));
     rules.reset();  // it points into the mesh being changed
     for (const auto& [a, b] : edges) split += volume::split_interior_edge(mesh, a, b) >= 0 ? 1 : 0;
-    rules = std::make_unique<ElementRules>(model, mesh);
+    rules = std::make_unique<ElementRules>(model, mesh, ElementRulesOptions{}, std::move(previous));
     if (rules->validity().invalid_tets >= invalid) break;  // splitting does not help these tets
   }
   return split;

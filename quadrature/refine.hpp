@@ -33,7 +33,7 @@ std::vector<surface::PointSource> sources_at_crossing_triangles(const surface::B
 
 /// Split rounds until every tet is valid, no invalid tet has an interior edge left, or a round
 /// leaves as many invalid tets as before; returns the number of edges split. `rules` is rebuilt
-/// on `mesh` after each round.
+/// on `mesh` after each round, taking the results of the tets the splits left (ElementRulesCache).
 int split_invalid_tets(const cad::Model& model, volume::VolumeMesh& mesh,
                        std::unique_ptr<ElementRules>& rules, int rounds);
 

@@ -49,17 +49,20 @@ struct CellSideSpec {
   double t0 = 0, t1 = 0;  ///< CadEdge: parameter range along the side's direction
   std::array<Vec2, 4> cubic{Vec2::Zero(), Vec2::Zero(), Vec2::Zero(),
                             Vec2::Zero()};  ///< CubicUV: Bezier control points
+  bool operator==(const CellSideSpec&) const = default;
 };
 
 struct CellSpec {
   int face = -1;
   std::array<Vec2, 3> uv{Vec2::Zero(), Vec2::Zero(), Vec2::Zero()};
   std::array<CellSideSpec, 3> sides;
+  bool operator==(const CellSpec&) const = default;
 };
 
 struct BoundaryFace {
   std::array<int, 3> nodes;  ///< oriented so that the straight normal points out of the domain
   std::vector<CellSpec> cells;
+  bool operator==(const BoundaryFace&) const = default;
 };
 
 struct EdgeCurveSpec {
@@ -68,6 +71,7 @@ struct EdgeCurveSpec {
   Vec2 uv0{0, 0}, uv1{0, 0};
   int edge = -1;  ///< CadEdge: the CAD edge
   double t0 = 0, t1 = 0;
+  bool operator==(const EdgeCurveSpec&) const = default;
 };
 
 /// A GS-point (geometric supporting point): where a mesh edge crosses CAD edge `edge`, at its
@@ -85,6 +89,7 @@ struct SubEdgeSpec {
   Vec2 uv0{0, 0}, uv1{0, 0};  ///< its ends in the face's (u,v)
   int edge = -1, use = -1;    ///< CadEdge: the CAD edge and its use on `face`
   double t0 = 0, t1 = 0;      ///< CadEdge: parameter range
+  bool operator==(const SubEdgeSpec&) const = default;
 };
 
 /// A traversing mesh edge, oriented from the smaller node id to the larger.
@@ -92,6 +97,7 @@ struct EdgeChain {
   std::vector<int> gs;    ///< GS-point ids (BoundaryMesh::gs_points), in order along the edge
   std::vector<double> s;  ///< s_i of each GS-point, increasing in (0,1)
   std::vector<SubEdgeSpec> pieces;  ///< gs.size() + 1 sub-edges
+  bool operator==(const EdgeChain&) const = default;
 };
 
 /// A mesh edge key with the smaller node first; `reversed` says whether (a, b) was flipped.

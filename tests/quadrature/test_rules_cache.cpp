@@ -1,0 +1,94 @@
+// quadrature/element_rules: rules rebuilt with the results of the previous ones (ElementRulesCache)
+// are bitwise those built afresh, and the unchanged tets are actually taken from the cache.
+// The mesh: cone.brep's standard mesh at 60, whose slivers near the apex are invalid; splitting
+// their interior edges (refine.hpp) changes the tets there and keeps the rest.
+#include <catch2/catch.hpp>
+
+#include <cstring>
+#include <string>
+
+#include "mesh/cad/model.hpp"
+#include "quadrature/curved_mesh.hpp"
+
+using namespace nefem;
+using namespace nefem::quad;
+
+namespace {
+
+bool same_bits(const void* a, const void* b, std::size_t n) {
+  return std::memcmp(a, b, n) == 0;
+}
+
+// Every per-tet result of a and b, and the element rules at order 3 of the valid tets.
+void check_identical(const ElementRules& a, const ElementRules& b) {
+  REQUIRE(a.num_tets() == b.num_tets());
+  const ElementValidity &va = a.validity(), &vb = b.validity();
+  CHECK(va.cells == vb.cells);
+  CHECK(va.negative_cells == vb.negative_cells);
+  CHECK(va.invalid_tets == vb.invalid_tets);
+  CHECK(same_bits(&va.min_ratio, &vb.min_ratio, sizeof(double)));
+  CHECK(a.counts().split == b.counts().split);
+  CHECK(a.counts().face_cone == b.counts().face_cone);
+  for (int t = 0; t < a.num_tets(); ++t) {
+    CHECK(a.kind(t) == b.kind(t));
+    CHECK(a.valid(t) == b.valid(t));
+    CHECK(a.cones(t).size() == b.cones(t).size());
+    const JacobianReport &ra = va.tets[t], &rb = vb.tets[t];
+    CHECK(same_bits(&ra.min_ratio, &rb.min_ratio, sizeof(double)));
+    CHECK(ra.negative_points == rb.negative_points);
+    CHECK(ra.samples == rb.samples);
+    REQUIRE(a.split_point(t).has_value() == b.split_point(t).has_value());
+    if (a.split_point(t))
+      CHECK(same_bits(a.split_point(t)->data(), b.split_point(t)->data(), sizeof(Vec3)));
+    if (!a.valid(t)) continue;
+    const VolumeRule qa = a.compute_element_rule(t, 3), qb = b.compute_element_rule(t, 3);
+    REQUIRE(qa.size() == qb.size());
+    CHECK(same_bits(qa.points.data(), qb.points.data(), qa.size() * sizeof(Vec3)));
+    CHECK(same_bits(qa.weights.data(), qb.weights.data(), qa.size() * sizeof(double)));
+  }
+}
+
+}  // namespace
+
+TEST_CASE("element rules reuse a previous build's unchanged tets, bitwise",
+          "[quadrature][element][cache]") {
+  const cad::Model model = cad::load_model(std::string(NEFEM_CAD_DIR) + "/cone.brep");
+  surface::Spacing h(60);
+  CurvedStandardMesh m = curved_standard_mesh(model, h, {}, 0, 0);
+  REQUIRE(m.rules->validity().invalid_tets > 0);
+  const int curved = m.rules->num_tets() - m.rules->counts().straight;
+  REQUIRE(curved > 0);
+
+  SECTION("the same mesh again: every curved tet is taken") {
+    const ElementRules fresh(model, *m.mesh);
+    ElementRulesCache previous(std::move(*m.rules));
+    CHECK(previous.size() == curved);
+    const ElementRules cached(model, *m.mesh, {}, std::move(previous));
+    CHECK(previous.size() == 0);  // consumed
+    CHECK(cached.reused() == curved);
+    check_identical(fresh, cached);
+  }
+
+  SECTION("split rounds: the tets away from the split edges are taken") {
+    REQUIRE(split_invalid_tets(model, *m.mesh, m.rules, 1) > 0);
+    const ElementRules fresh(model, *m.mesh);
+    CHECK(fresh.reused() == 0);
+    CHECK(m.rules->reused() > 0);
+    CHECK(m.rules->reused() < fresh.num_tets() - fresh.counts().straight);
+    check_identical(fresh, *m.rules);
+  }
+
+  SECTION("other options or another boundary: nothing is taken") {
+    const volume::VolumeMesh mesh = *m.mesh;
+    ElementRulesOptions other;
+    other.accept_ratio = 0.2;
+    const ElementRules a(model, mesh, other, ElementRulesCache(ElementRules(model, mesh)));
+    CHECK(a.reused() == 0);
+    volume::VolumeMesh moved = mesh;
+    moved.boundary.faces.front().cells.front().uv[0].x() += 1e-9;
+    const ElementRules b(model, moved, {}, ElementRulesCache(ElementRules(model, mesh)));
+    CHECK(b.reused() == 0);
+    const ElementRules c(model, mesh, {}, ElementRulesCache(ElementRules(model, mesh)));
+    CHECK(c.reused() == curved);
+  }
+}
