@@ -71,18 +71,33 @@ BaseSamples sample_base(const ConeCell& cone, const CellRules& rules) {
   return s;
 }
 
-// Smallest ratio (min j / mean |j|, as validity() reports it) over the cones, for apex m.
-double score(const std::vector<BaseSamples>& bases, const Vec3& m) {
+// Ratio (min j / mean |j|, as validity() reports it) of one cone, for apex m.
+double ratio(const BaseSamples& b, const Vec3& m) {
+  double lo = std::numeric_limits<double>::infinity(), sum_abs = 0;
+  for (std::size_t i = 0; i < b.n.size(); ++i) {
+    const double j = b.nf[i] - b.n[i].dot(m);
+    lo = std::min(lo, j);
+    sum_abs += std::abs(j);
+  }
+  return sum_abs > 0 ? lo / (sum_abs / double(b.n.size())) : -1;
+}
+
+// Smallest ratio over the cones, for apex m. Once a cone's ratio is <= floor, that ratio is
+// returned (the smallest is <= floor too). Cone `first` is tried first and set to that cone: the
+// next candidate nearby likely fails there too. std::min skips NaN wherever it stands, so the
+// order changes at most the sign of a zero result, which the callers' `>` does not see.
+double score(const std::vector<BaseSamples>& bases, const Vec3& m,
+             double floor = -std::numeric_limits<double>::infinity(),
+             std::size_t* first = nullptr) {
   double worst = std::numeric_limits<double>::infinity();
-  for (const auto& b : bases) {
-    double lo = std::numeric_limits<double>::infinity(), sum_abs = 0;
-    for (std::size_t i = 0; i < b.n.size(); ++i) {
-      const double j = b.nf[i] - b.n[i].dot(m);
-      lo = std::min(lo, j);
-      sum_abs += std::abs(j);
+  const std::size_t n = bases.size(), start = first && *first < n ? *first : 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = (start + k) % n;
+    worst = std::min(worst, ratio(bases[i], m));
+    if (worst <= floor) {
+      if (first) *first = i;
+      return worst;
     }
-    const double ratio = sum_abs > 0 ? lo / (sum_abs / double(b.n.size())) : -1;
-    worst = std::min(worst, ratio);
   }
   return worst;
 }
@@ -584,8 +599,9 @@ void ElementRules::build_split(int tet, Tet& t, JacobianReport& report, bool sea
   Vec3 best = centroid;
   double best_score = score(bases, centroid);
   if (search && !(best_score >= options_.accept_ratio)) {
+    std::size_t first = 0;  // the cone the last rejected candidate failed at
     const auto consider = [&](const Vec3& p) {
-      const double s = score(bases, p);
+      const double s = score(bases, p, best_score, &first);
       if (s > best_score) {
         best_score = s;
         best = p;
