@@ -291,6 +291,11 @@ int run_mesh(const MeshOptions& o) {
     progress.say("surface", "standard mesh by Gmsh, NEFEM remesher, layer, TetGen interior");
     quad::NefemMeshOptions nopt;
     nopt.cancel = cancel;
+    // Around a body the layer grows into open space: every curved face gets its tet, so no
+    // interior tet touches a curved edge alone. Inside a solid the layers of facing walls meet
+    // in its thin parts, and only the traversing faces grow (screw.step at 3.63: 0 invalid tets
+    // after one respacing that way, 2 after five with every curved face).
+    nopt.layer.grow_curved = lm.domain.has_value();
     nm = quad::nefem_mesh(model, *h, nopt);
     if (nm.passes > 0)
       progress.say("surface", "meshed " + std::to_string(nm.passes) +

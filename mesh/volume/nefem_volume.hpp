@@ -60,7 +60,7 @@ namespace nefem::volume {
 
 struct LayerOptions {
   bool grow = true;                               ///< false: TetGen on the NEFEM surface alone
-  bool grow_curved = true;  ///< also grow on triangles with a curved cell or a curved edge
+  bool grow_curved = false;  ///< also grow on triangles with a curved cell or a curved edge
   /// Whether boundary edge (a, b) is curved (the element rules' test); empty: every edge of a
   /// curved cell is. Used by grow_curved.
   std::function<bool(int a, int b)> curved_edge;

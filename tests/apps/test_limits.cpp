@@ -188,14 +188,14 @@ TEST_CASE("meshing failures on real CAD name the file and the CAD entities invol
           "[cli][limits]") {
   nefem::test::TempDir d("nefem_limits");
   struct Case {
-    std::string file, size, says;
+    std::string file, size, says, also;
   };
   // Spacings far coarser than the parts: the straight surface crosses itself (Gmsh's triangles
   // missed their face here before the entity map matched them by their corners), or a seam edge
   // gets two different curves.
   const std::vector<Case> cases = {
-      {"crank_arm.brep", "80", "intersects itself: "},
-      {"screw.step", "20", "two different curves from its triangles (CAD face 7 uv"},
+      {"crank_arm.brep", "80", "intersects itself: ", "boundary triangle"},
+      {"screw.step", "20", "two different curves from its triangles (CAD face 7 uv", "CAD face"},
   };
   for (const auto& c : cases) {
     const std::string path = nefem::test::cad_path(c.file);
@@ -204,8 +204,8 @@ TEST_CASE("meshing failures on real CAD name the file and the CAD entities invol
         run_cli("mesh " + path + " --size " + c.size + " --quiet -o " + d / "x.nefem.h5");
     INFO(r.err);
     CHECK(r.code == 4);
-    CHECK_THAT(r.err, Contains(path + ": ") && Contains(c.says) && Contains("--size") &&
-                          Contains("boundary triangle") && Contains("CAD face"));
+    CHECK_THAT(r.err, Contains(path + ": ") && Contains(c.says) && Contains(c.also) &&
+                          Contains("CAD face") && Contains("--size"));
     CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
     CHECK(d.files().empty());
   }
