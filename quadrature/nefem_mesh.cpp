@@ -125,68 +125,97 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
     for (const auto& [key, chain] : surface.chains) curved.insert(key);
     if (!lopt.curved_edge)
       lopt.curved_edge = [&](int a, int b) { return curved.count(surface::edge_key(a, b)) > 0; };
-    std::set<int> extra;                   // faces to grow on
-    std::set<std::pair<int, int>> pairs;   // and pairs of them to give one top first
-    std::map<std::pair<int, int>, std::vector<int>> faces_at;  // boundary edge -> its faces
-    for (std::size_t f = 0; f < surface.faces.size(); ++f)
-      for (int k = 0; k < 3; ++k)
-        faces_at[surface::edge_key(surface.faces[f].nodes[k], surface.faces[f].nodes[(k + 1) % 3])]
-            .push_back(int(f));
-    for (int round = 0;; ++round) {
-      // The tets the regrowth leaves as they were keep their results (same surface).
-      ElementRulesCache previous;
-      if (round > 0) previous = ElementRulesCache(std::move(*out.rules));
-      out.rules.reset();  // it points into the mesh it replaces
-      options.cancel.check("the NEFEM layer");
-      try {
-        out.mesh = std::make_unique<volume::VolumeMesh>(
-            volume::nefem_volume(model, surface, h, lopt, topt, &out.volume));
-      } catch (const Error& e) {
-        // A layer over every curved face can cross itself in a thin part that the traversing
-        // faces' layer clears: that one is tried before the failure stands.
-        if (e.kind() != ErrorKind::MeshingFailure || !lopt.grow_curved) throw;
-        lopt.grow_curved = false;
-        out.mesh = std::make_unique<volume::VolumeMesh>(
-            volume::nefem_volume(model, surface, h, lopt, topt, &out.volume));
+    // One layer, its regrowth rounds and edge splits, into out (the weak tets too).
+    const auto attempt = [&](volume::LayerOptions lopt) {
+      std::set<int> extra;                   // faces to grow on
+      std::set<std::pair<int, int>> pairs;   // and pairs of them to give one top first
+      std::map<std::pair<int, int>, std::vector<int>> faces_at;  // boundary edge -> its faces
+      for (std::size_t f = 0; f < surface.faces.size(); ++f)
+        for (int k = 0; k < 3; ++k)
+          faces_at[surface::edge_key(surface.faces[f].nodes[k], surface.faces[f].nodes[(k + 1) % 3])]
+              .push_back(int(f));
+      for (int round = 0;; ++round) {
+        // The tets the regrowth leaves as they were keep their results (same surface).
+        ElementRulesCache previous;
+        if (round > 0) previous = ElementRulesCache(std::move(*out.rules));
+        out.rules.reset();  // it points into the mesh it replaces
+        options.cancel.check("the NEFEM layer");
+        try {
+          out.mesh = std::make_unique<volume::VolumeMesh>(
+              volume::nefem_volume(model, surface, h, lopt, topt, &out.volume));
+        } catch (const Error& e) {
+          // A layer over every curved face can cross itself in a thin part that the traversing
+          // faces' layer clears: that one is tried before the failure stands.
+          if (e.kind() != ErrorKind::MeshingFailure || !lopt.grow_curved) throw;
+          lopt.grow_curved = false;
+          out.mesh = std::make_unique<volume::VolumeMesh>(
+              volume::nefem_volume(model, surface, h, lopt, topt, &out.volume));
+        }
+        t = std::chrono::steady_clock::now();
+        out.rules = std::make_unique<ElementRules>(model, *out.mesh, ElementRulesOptions{},
+                                                   std::move(previous));
+        options.cancel.check("the element rules");
+        out.rules_seconds = seconds_since(t);
+        if (out.rules->validity().invalid_tets == 0 || round >= options.local_rounds) break;
+        // Grow the layer over the boundary faces that share an edge with an invalid tet.
+        const std::size_t before = extra.size() + pairs.size();
+        for (int tet = 0; tet < out.rules->num_tets(); ++tet) {
+          if (out.rules->valid(tet)) continue;
+          const auto& v = out.mesh->tets[tet];
+          for (int i = 0; i < 4; ++i)
+            for (int k = i + 1; k < 4; ++k) {
+              const auto it = faces_at.find(surface::edge_key(v[i], v[k]));
+              if (it == faces_at.end()) continue;
+              extra.insert(it->second.begin(), it->second.end());
+              if (it->second.size() == 2)
+                pairs.insert({std::min(it->second[0], it->second[1]),
+                              std::max(it->second[0], it->second[1])});
+            }
+        }
+        if (extra.size() + pairs.size() == before) break;
+        lopt.also_grow.assign(extra.begin(), extra.end());
+        lopt.merge_first = pairs;
+        ++out.local_rounds;
       }
-      t = std::chrono::steady_clock::now();
-      out.rules = std::make_unique<ElementRules>(model, *out.mesh, ElementRulesOptions{},
-                                                 std::move(previous));
-      options.cancel.check("the element rules");
-      out.rules_seconds = seconds_since(t);
-      if (out.rules->validity().invalid_tets == 0 || round >= options.local_rounds) break;
-      // Grow the layer over the boundary faces that share an edge with an invalid tet.
-      const std::size_t before = extra.size() + pairs.size();
-      for (int tet = 0; tet < out.rules->num_tets(); ++tet) {
-        if (out.rules->valid(tet)) continue;
-        const auto& v = out.mesh->tets[tet];
-        for (int i = 0; i < 4; ++i)
-          for (int k = i + 1; k < 4; ++k) {
-            const auto it = faces_at.find(surface::edge_key(v[i], v[k]));
-            if (it == faces_at.end()) continue;
-            extra.insert(it->second.begin(), it->second.end());
-            if (it->second.size() == 2)
-              pairs.insert({std::min(it->second[0], it->second[1]),
-                            std::max(it->second[0], it->second[1])});
-          }
+      // Slivers the layer did not take: split their longest interior edge (the boundary is kept).
+      out.split_edges = split_invalid_tets(model, *out.mesh, out.rules, options.split_rounds);
+      options.cancel.check("the interior edge splits");
+      out.weak_tets.clear();
+      if (out.rules->validity().invalid_tets == 0)
+        out.weak_tets = tets_with_nonpositive_weights(*out.rules, options.weight_order);
+      return out.rules->validity().invalid_tets + static_cast<int>(out.weak_tets.size());
+    };
+    int bad = attempt(lopt);
+    if (bad > 0 && lopt.grow_curved) {
+      // The layer over the traversing faces alone may be valid where the one over every curved
+      // face is not (or the other way round): the better of the two is kept, and only then is
+      // the spacing changed.
+      NefemMesh first;
+      first.mesh = std::move(out.mesh);
+      first.rules = std::move(out.rules);
+      first.volume = out.volume;
+      first.split_edges = out.split_edges;
+      first.weak_tets = out.weak_tets;
+      volume::LayerOptions traversing_only = lopt;
+      traversing_only.grow_curved = false;
+      const int second = attempt(traversing_only);
+      if (second < bad) {
+        bad = second;
+      } else {
+        out.mesh = std::move(first.mesh);
+        out.rules = std::move(first.rules);
+        out.volume = first.volume;
+        out.split_edges = first.split_edges;
+        out.weak_tets = first.weak_tets;
       }
-      if (extra.size() + pairs.size() == before) break;
-      lopt.also_grow.assign(extra.begin(), extra.end());
-      lopt.merge_first = pairs;
-      ++out.local_rounds;
     }
-    // Slivers the layer did not take: split their longest interior edge (the boundary is kept).
-    out.split_edges = split_invalid_tets(model, *out.mesh, out.rules, options.split_rounds);
-    options.cancel.check("the interior edge splits");
     out.passes = pass;
-    out.weak_tets.clear();
-    if (out.rules->validity().invalid_tets == 0)
-      out.weak_tets = tets_with_nonpositive_weights(*out.rules, options.weight_order);
-    const bool valid = out.rules->validity().invalid_tets == 0 && out.weak_tets.empty();
+    const bool valid = bad == 0;
     if (valid || pass >= options.max_passes) return out;
+    const double factor = pass == 0 ? options.first_refinement : 0.5;
     const std::vector<surface::PointSource> sources =
-        out.weak_tets.empty() ? sources_at_invalid_tets(*out.mesh, *out.rules, h)
-                              : sources_at_tets(*out.mesh, out.weak_tets, h);
+        out.weak_tets.empty() ? sources_at_invalid_tets(*out.mesh, *out.rules, h, factor)
+                              : sources_at_tets(*out.mesh, out.weak_tets, h, factor);
     for (const auto& s : sources) h.add(s);
     out.refined_tets += static_cast<int>(sources.size());
   }

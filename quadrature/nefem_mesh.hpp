@@ -39,6 +39,9 @@ struct NefemMeshOptions {
   int local_rounds = 3;  ///< rounds that grow the layer over the faces at invalid tets, per pass
   int split_rounds = 4;  ///< rounds of interior edge splits at invalid tets (refine.hpp), per pass
   int max_passes = 5;
+  /// The spacing around the invalid tets after the first pass is this times h (later passes:
+  /// halved): most tets need little, and the mesh keeps more of the spacing asked for.
+  double first_refinement = 0.7;
   int check_order = 8;  ///< sampling order of the cell and apex checks
   /// Checked between the stages and passed on to Gmsh, the remesher and TetGen: a cancelled run
   /// throws Error(Cancelled).

@@ -10,36 +10,37 @@ namespace nefem::quad {
 
 namespace {
 
-// Centred at the vertex centroid c, size h(c)/2, radius the longest edge, ratio 2.
+// Centred at the vertex centroid c, size factor * h(c), radius the longest edge, ratio 2.
 template <std::size_t N>
 surface::PointSource source_over(const std::vector<Vec3>& x, const std::array<int, N>& v,
-                                 const surface::Spacing& h) {
+                                 const surface::Spacing& h, double factor = 0.5) {
   Vec3 c = Vec3::Zero();
   double lmax = 0;
   for (std::size_t i = 0; i < N; ++i) {
     c += x[v[i]] / double(N);
     for (std::size_t k = i + 1; k < N; ++k) lmax = std::max(lmax, (x[v[i]] - x[v[k]]).norm());
   }
-  return surface::PointSource{c, 0.5 * h(c), lmax, 2.0};
+  return surface::PointSource{c, factor * h(c), lmax, 2.0};
 }
 
 }  // namespace
 
 std::vector<surface::PointSource> sources_at_invalid_tets(const volume::VolumeMesh& mesh,
                                                           const ElementRules& rules,
-                                                          const surface::Spacing& h) {
+                                                          const surface::Spacing& h,
+                                                          double factor) {
   const auto& x = mesh.boundary.nodes;
   std::vector<surface::PointSource> sources;
   for (int t = 0; t < rules.num_tets(); ++t)
-    if (!rules.valid(t)) sources.push_back(source_over(x, mesh.tets[t], h));
+    if (!rules.valid(t)) sources.push_back(source_over(x, mesh.tets[t], h, factor));
   return sources;
 }
 
 std::vector<surface::PointSource> sources_at_tets(const volume::VolumeMesh& mesh,
                                                   const std::vector<int>& tets,
-                                                  const surface::Spacing& h) {
+                                                  const surface::Spacing& h, double factor) {
   std::vector<surface::PointSource> sources;
-  for (int t : tets) sources.push_back(source_over(mesh.boundary.nodes, mesh.tets[t], h));
+  for (int t : tets) sources.push_back(source_over(mesh.boundary.nodes, mesh.tets[t], h, factor));
   return sources;
 }
 

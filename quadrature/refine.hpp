@@ -1,8 +1,8 @@
 // nefem — local refinement of the spacing where a tet has no valid cone decomposition.
 //
-// One point source per invalid tet: centred at its vertex centroid c, size h(c)/2, radius its
-// longest edge, ratio 2. The size is read from h as it is before the sources are added, so a
-// pass halves h at most once locally.
+// One point source per invalid tet: centred at its vertex centroid c, size factor * h(c) (0.5
+// unless asked), radius its longest edge, ratio 2. The size is read from h as it is before the
+// sources are added, so a pass refines h at most once locally.
 #pragma once
 
 #include <memory>
@@ -17,12 +17,13 @@ namespace nefem::quad {
 
 std::vector<surface::PointSource> sources_at_invalid_tets(const volume::VolumeMesh& mesh,
                                                           const ElementRules& rules,
-                                                          const surface::Spacing& h);
+                                                          const surface::Spacing& h,
+                                                          double factor = 0.5);
 
 /// The same at the given tets.
 std::vector<surface::PointSource> sources_at_tets(const volume::VolumeMesh& mesh,
                                                   const std::vector<int>& tets,
-                                                  const surface::Spacing& h);
+                                                  const surface::Spacing& h, double factor = 0.5);
 
 /// The same, one source per triangle of the straight surface that crosses another one (exact
 /// test, volume/plc_check.hpp; at most `limit` pairs): a coarse mesh of a thin feature, by Gmsh
