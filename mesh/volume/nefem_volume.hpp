@@ -61,8 +61,8 @@ namespace nefem::volume {
 struct LayerOptions {
   bool grow = true;                               ///< false: TetGen on the NEFEM surface alone
   bool grow_curved = false;  ///< also grow on triangles with a curved cell or a curved edge
-  /// Whether boundary edge (a, b) is curved (the element rules' test); empty: every edge of a
-  /// curved cell is. Used by grow_curved.
+  /// Whether boundary edge (a, b) is curved (the element rules' test). Used by grow_curved (a
+  /// triangle with a curved edge grows) and by the merges over curved edges; empty: neither.
   std::function<bool(int a, int b)> curved_edge;
   std::vector<int> also_grow;                     ///< further boundary faces to grow on
   double height = 0.5;                            ///< d = height * h(c_T)
