@@ -8,6 +8,7 @@
 #include <chrono>
 #include <map>
 #include <set>
+#include <utility>
 
 namespace nefem::quad {
 namespace {
@@ -125,15 +126,16 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
     for (const auto& [key, chain] : surface.chains) curved.insert(key);
     if (!lopt.curved_edge)
       lopt.curved_edge = [&](int a, int b) { return curved.count(surface::edge_key(a, b)) > 0; };
+    std::map<std::pair<int, int>, std::vector<int>> faces_at;  // boundary edge -> its faces
+    for (std::size_t f = 0; f < surface.faces.size(); ++f)
+      for (int k = 0; k < 3; ++k)
+        faces_at[surface::edge_key(surface.faces[f].nodes[k], surface.faces[f].nodes[(k + 1) % 3])]
+            .push_back(int(f));
+    bool fell_back = false;  // the layer over every curved face crossed itself: traversing only
     // One layer, its regrowth rounds and edge splits, into out (the weak tets too).
     const auto attempt = [&](volume::LayerOptions lopt) {
       std::set<int> extra;                   // faces to grow on
       std::set<std::pair<int, int>> pairs;   // and pairs of them to give one top first
-      std::map<std::pair<int, int>, std::vector<int>> faces_at;  // boundary edge -> its faces
-      for (std::size_t f = 0; f < surface.faces.size(); ++f)
-        for (int k = 0; k < 3; ++k)
-          faces_at[surface::edge_key(surface.faces[f].nodes[k], surface.faces[f].nodes[(k + 1) % 3])]
-              .push_back(int(f));
       for (int round = 0;; ++round) {
         // The tets the regrowth leaves as they were keep their results (same surface).
         ElementRulesCache previous;
@@ -148,6 +150,7 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
           // faces' layer clears: that one is tried before the failure stands.
           if (e.kind() != ErrorKind::MeshingFailure || !lopt.grow_curved) throw;
           lopt.grow_curved = false;
+          fell_back = true;
           out.mesh = std::make_unique<volume::VolumeMesh>(
               volume::nefem_volume(model, surface, h, lopt, topt, &out.volume));
         }
@@ -186,28 +189,26 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
       return out.rules->validity().invalid_tets + static_cast<int>(out.weak_tets.size());
     };
     int bad = attempt(lopt);
-    if (bad > 0 && lopt.grow_curved) {
+    if (bad > 0 && lopt.grow_curved && !fell_back) {
       // The layer over the traversing faces alone may be valid where the one over every curved
       // face is not (or the other way round): the better of the two is kept, and only then is
       // the spacing changed.
+      const auto swap_layer = [](NefemMesh& a, NefemMesh& b) {
+        std::swap(a.mesh, b.mesh);
+        std::swap(a.rules, b.rules);
+        std::swap(a.volume, b.volume);
+        std::swap(a.split_edges, b.split_edges);
+        std::swap(a.weak_tets, b.weak_tets);
+      };
       NefemMesh first;
-      first.mesh = std::move(out.mesh);
-      first.rules = std::move(out.rules);
-      first.volume = out.volume;
-      first.split_edges = out.split_edges;
-      first.weak_tets = out.weak_tets;
+      swap_layer(first, out);
       volume::LayerOptions traversing_only = lopt;
       traversing_only.grow_curved = false;
       const int second = attempt(traversing_only);
-      if (second < bad) {
+      if (second < bad)
         bad = second;
-      } else {
-        out.mesh = std::move(first.mesh);
-        out.rules = std::move(first.rules);
-        out.volume = first.volume;
-        out.split_edges = first.split_edges;
-        out.weak_tets = first.weak_tets;
-      }
+      else
+        swap_layer(out, first);
     }
     out.passes = pass;
     const bool valid = bad == 0;
