@@ -64,6 +64,7 @@ struct Gap {
   int g1, g2;  // grown tets
   int a, b;
   bool alive = true;
+  bool open = true;  // the tents leave a gap over (a, b) with the tops where they are now
 };
 
 struct Closing {
@@ -324,6 +325,21 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
   }
 
   // Second loop (the paper's Figure 8c): close the gap over each edge between two grown tets.
+  // The gap lies outside both tents: p2 across the plane (a, b, p1) from T1's third vertex c, and
+  // p1 across (a, b, p2) from T2's third vertex d. Otherwise the tents overlap there, and a tet
+  // (a, b, p1, p2) would lie inside them. Tested again whenever the repairs move a top.
+  const auto opens = [&](int i, int j, int a, int b) {
+    const auto third = [&](int g) {
+      for (int v : surface.faces[grown[g].face].nodes)
+        if (v != a && v != b) return nodes[v];
+      return Vec3(Vec3::Zero());
+    };
+    const Vec3 &xa = nodes[a], &xb = nodes[b], &p1 = nodes[grown[i].top],
+               &p2 = nodes[grown[j].top];
+    const int s1 = orientation(xa, xb, p1, p2), c1 = orientation(xa, xb, p1, third(i));
+    const int s2 = orientation(xa, xb, p2, p1), c2 = orientation(xa, xb, p2, third(j));
+    return s1 != 0 && s2 != 0 && s1 != c1 && s2 != c2;
+  };
   std::vector<Gap> gaps;
   {
     std::map<std::pair<int, int>, int> grown_on;  // directed edge of a grown triangle -> grown tet
@@ -336,20 +352,6 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
       if (it == grown_on.end() || e.first > e.second) continue;
       const int j = it->second;
       if (grown[i].top == grown[j].top) continue;
-      // The gap lies outside both tents: p2 across the plane (a, b, p1) from T1's third vertex c,
-      // and p1 across (a, b, p2) from T2's third vertex d. Otherwise the tents overlap there.
-      const Vec3 &a = nodes[e.first], &b = nodes[e.second], &p1 = nodes[grown[i].top],
-                 &p2 = nodes[grown[j].top];
-      // The edge is captured by value: C++20 allows capturing a structured binding, clang 14
-      // (the fuzz build's compiler) does not yet.
-      const auto third = [&, edge = e](int g) {
-        for (int v : surface.faces[grown[g].face].nodes)
-          if (v != edge.first && v != edge.second) return nodes[v];
-        return Vec3(Vec3::Zero());
-      };
-      const int s1 = orientation(a, b, p1, p2), c1 = orientation(a, b, p1, third(i));
-      const int s2 = orientation(a, b, p2, p1), c2 = orientation(a, b, p2, third(j));
-      if (s1 == 0 || s2 == 0 || s1 == c1 || s2 == c2) continue;
       gaps.push_back(Gap{i, j, e.first, e.second});
     }
   }
@@ -389,7 +391,10 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
     for (std::size_t i = 0; i < gaps.size(); ++i) {
       Gap& g = gaps[i];
       g.alive = g.alive && grown[g.g1].alive && grown[g.g2].alive;
-      if (!g.alive) continue;
+      // A shrunk top can turn a gap into an overlap of the two tents: their side faces over
+      // (a, b) then stay in the PLC, whose check sees them cross.
+      g.open = g.alive && opens(g.g1, g.g2, g.a, g.b);
+      if (!g.open) continue;
       const int p1 = grown[g.g1].top, p2 = grown[g.g2].top;
       // It takes the two side faces over (a, b) inside, and adds (a, p2, p1) and (b, p1, p2).
       const int gi = static_cast<int>(i);
@@ -594,7 +599,7 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
       add_tet({t[0], t[1], t[2], g.top});
     }
   for (const auto& g : gaps)
-    if (g.alive) {
+    if (g.open) {
       add_tet({g.a, g.b, grown[g.g1].top, grown[g.g2].top});
       ++rep.gap_tets;
     }

@@ -12,8 +12,8 @@
 #include <algorithm>
 #include <set>
 
-#include "mesh/cad/distance.hpp"
 #include "quadrature/nefem_mesh.hpp"
+#include "tests/support/flow_domain.hpp"
 
 using namespace nefem;
 
@@ -25,21 +25,12 @@ struct Count {
 };
 
 Count edge_only_tets(bool grow_curved) {
-  const cad::Model body = cad::load_model("builtin:cylinder");
-  const cad::Model model = cad::make_farfield(body, {cad::FarfieldShape::Box, 3});
-  const double H = 0.4;
-  const cad::DistanceField dist(body, 0.5 * H);
-  surface::Growth g;
-  g.size = H;
-  g.far = model.bbox().max_extent() / 10;
-  g.distance = [&](const Vec3& x) { return dist(x); };
-  surface::Spacing h(std::max(H, g.far));
-  h.set_growth(g);
+  const test::FlowDomain d = test::flow_domain("builtin:cylinder", 3, 0.4);
   quad::NefemMeshOptions o;
   o.max_passes = 0;  // the first pass as it is
   o.split_rounds = 0;
   o.layer.grow_curved = grow_curved;
-  const quad::NefemMesh nm = quad::nefem_mesh(model, h, o);
+  const quad::NefemMesh nm = quad::nefem_mesh(d.model, *d.h, o);
   const auto& m = *nm.mesh;
   std::set<std::array<int, 3>> boundary;
   for (const auto& f : m.boundary.faces) {

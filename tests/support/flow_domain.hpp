@@ -1,0 +1,34 @@
+// A body in a farfield box with the spacing `nefem mesh --farfield box:K --size H` gives it:
+// H on the body, growing with the distance to it (sampled at H / 2) up to a tenth of the box.
+#pragma once
+
+#include <algorithm>
+#include <memory>
+#include <string>
+
+#include "mesh/cad/distance.hpp"
+#include "mesh/surface/spacing.hpp"
+
+namespace nefem::test {
+
+struct FlowDomain {
+  cad::Model body, model;
+  std::unique_ptr<cad::DistanceField> distance;  // the spacing's growth reads it
+  std::unique_ptr<surface::Spacing> h;
+};
+
+inline FlowDomain flow_domain(const std::string& body, double box, double H) {
+  FlowDomain d;
+  d.body = cad::load_model(body);
+  d.model = cad::make_farfield(d.body, {cad::FarfieldShape::Box, box});
+  d.distance = std::make_unique<cad::DistanceField>(d.body, 0.5 * H);
+  surface::Growth g;
+  g.size = H;
+  g.far = d.model.bbox().max_extent() / 10;
+  g.distance = [dist = d.distance.get()](const Vec3& x) { return (*dist)(x); };
+  d.h = std::make_unique<surface::Spacing>(std::max(H, g.far));
+  d.h->set_growth(g);
+  return d;
+}
+
+}  // namespace nefem::test
