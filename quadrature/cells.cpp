@@ -586,8 +586,21 @@ std::vector<std::array<double, 2>> validity_points(const ConeCell& cone, const C
 }
 
 JacobianReport validity(const ConeCell& cone, const CellRules& rules) {
+  return validity(ConeBaseSamples(cone, rules), cone.apex);
+}
+
+ConeBaseSamples::ConeBaseSamples(const ConeCell& cone, const CellRules& rules) {
+  for (const auto& p : validity_points(cone, rules)) {
+    const ConeBasePoint b = cone.base_point(p[0], p[1]);
+    n.push_back(b.dxi.cross(b.deta));
+    x.push_back(b.x);
+    nx.push_back(n.back().dot(b.x));
+  }
+}
+
+JacobianReport validity(const ConeBaseSamples& samples, const Vec3& apex) {
   Sampler s;
-  for (const auto& p : validity_points(cone, rules)) s.add(cone.base_jacobian(p[0], p[1]));
+  for (std::size_t i = 0; i < samples.n.size(); ++i) s.add(samples.n[i].dot(samples.x[i] - apex));
   return s.report();
 }
 

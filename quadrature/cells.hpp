@@ -303,9 +303,21 @@ double volume(const ConeCell& cone, int order);
 JacobianReport validity(const ConeCell& cone, const CellRules& rules);
 /// The base reference points (xi,eta) at which validity() samples j: the base rule's points, then
 /// the lattice. j is affine in the apex, j = n.F - n.a with n = F_xi x F_eta, so callers that
-/// search for an apex sample n and F there once.
+/// search for an apex sample n and F there once (ConeBaseSamples).
 std::vector<std::array<double, 2>> validity_points(const ConeCell& cone, const CellRules& rules);
 JacobianReport validity(const ConeCell& cone, int order);
+
+/// A cone's base sampled once at validity_points: n = F_xi x F_eta, F, and n.F. For any apex a,
+/// validity(samples, a) is validity(cone with apex a, rules), bit for bit (j = n.(F - a) both
+/// ways), without evaluating the base again; j_affine(i, a) = n.F - n.a is the cheaper form that
+/// an apex search compares (equal up to round-off).
+struct ConeBaseSamples {
+  std::vector<Vec3> n, x;
+  std::vector<double> nx;
+  ConeBaseSamples(const ConeCell& cone, const CellRules& rules);
+  double j_affine(std::size_t i, const Vec3& a) const { return nx[i] - n[i].dot(a); }
+};
+JacobianReport validity(const ConeBaseSamples& samples, const Vec3& apex);
 
 /// Standard rule on a straight tetrahedron: x = v0 + xi (v1-v0) + eta (v2-v0) + zeta (v3-v0),
 /// w = w_ref |det| (unsigned: any vertex order), exact to degree rules.order().

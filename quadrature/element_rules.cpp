@@ -55,27 +55,11 @@ int check_cones(const std::vector<ConeCell>& cones, const CellRules& rules,
   return bad;
 }
 
-// A cone base sampled at validity_points: j(m) = nf - n.m.
-struct BaseSamples {
-  std::vector<Vec3> n;
-  std::vector<double> nf;
-};
-
-BaseSamples sample_base(const ConeCell& cone, const CellRules& rules) {
-  BaseSamples s;
-  for (const auto& p : validity_points(cone, rules)) {
-    const ConeBasePoint b = cone.base_point(p[0], p[1]);
-    s.n.push_back(b.dxi.cross(b.deta));
-    s.nf.push_back(s.n.back().dot(b.x));
-  }
-  return s;
-}
-
 // Ratio (min j / mean |j|, as validity() reports it) of one cone, for apex m.
-double ratio(const BaseSamples& b, const Vec3& m) {
+double ratio(const ConeBaseSamples& b, const Vec3& m) {
   double lo = std::numeric_limits<double>::infinity(), sum_abs = 0;
   for (std::size_t i = 0; i < b.n.size(); ++i) {
-    const double j = b.nf[i] - b.n[i].dot(m);
+    const double j = b.j_affine(i, m);
     lo = std::min(lo, j);
     sum_abs += std::abs(j);
   }
@@ -86,7 +70,7 @@ double ratio(const BaseSamples& b, const Vec3& m) {
 // returned (the smallest is <= floor too). Cone `first` is tried first and set to that cone: the
 // next candidate nearby likely fails there too. std::min skips NaN wherever it stands, so the
 // order changes at most the sign of a zero result, which the callers' `>` does not see.
-double score(const std::vector<BaseSamples>& bases, const Vec3& m,
+double score(const std::vector<ConeBaseSamples>& bases, const Vec3& m,
              double floor = -std::numeric_limits<double>::infinity(),
              std::size_t* first = nullptr) {
   double worst = std::numeric_limits<double>::infinity();
@@ -593,8 +577,8 @@ void ElementRules::build_split(int tet, Tet& t, JacobianReport& report, bool sea
   const CellRules& check = rules(options_.validity_order);
   const Vec3 centroid = 0.25 * (x[0] + x[1] + x[2] + x[3]);
   std::vector<ConeCell> cones = split_cones(tet, t, centroid);
-  std::vector<BaseSamples> bases;
-  for (const auto& c : cones) bases.push_back(sample_base(c, check));
+  std::vector<ConeBaseSamples> bases;
+  for (const auto& c : cones) bases.emplace_back(c, check);
 
   Vec3 best = centroid;
   double best_score = score(bases, centroid);
@@ -652,8 +636,15 @@ void ElementRules::build_split(int tet, Tet& t, JacobianReport& report, bool sea
       if (best == from) h *= 0.5;
     }
   }
-  for (auto& c : cones) c.apex = best;
-  t.bad = check_cones(cones, check, report);
+  // The validity at the chosen apex from the same samples (the base is not evaluated again).
+  report = {};
+  t.bad = 0;
+  for (std::size_t i = 0; i < cones.size(); ++i) {
+    cones[i].apex = best;
+    const JacobianReport r = quad::validity(bases[i], best);
+    merge(report, r);
+    t.bad += r.valid() ? 0 : 1;
+  }
   t.valid = t.bad == 0;
   t.cones = std::move(cones);
   t.m = best;
