@@ -44,6 +44,7 @@
 
 #include "core/error.hpp"
 #include "mesh/cad/heal.hpp"
+#include "mesh/cad/iges_precheck.hpp"
 #include "mesh/cad/occ_adapter.hpp"
 #include "mesh/cad/occ_geometry.hpp"
 
@@ -314,6 +315,13 @@ TopoDS_Shape read_file(const std::string& path) {
       throw_bad_input(path + ": the STEP file holds no shape that can be transferred");
     shape = reader.OneShape();
   } else if (ext == ".iges" || ext == ".igs") {
+    // OpenCASCADE's IGES parser writes through a stale pointer when parameter data come before
+    // any directory entry (iges_precheck.hpp); such a file holds no entity, so it is refused.
+    if (const int line = iges_parameters_before_directory(path); line > 0)
+      throw_bad_input(path + ": damaged IGES file, line " + std::to_string(line) +
+                      " starts the parameter data section (P) before any directory entry (D),"
+                      " so no entity can be read; the sections must run S, G, D, P, T: repair"
+                      " the file or re-export it");
     IGESControl_Reader reader;
     if (reader.ReadFile(path.c_str()) != IFSelect_RetDone)
       throw_bad_input(path + ": not a readable IGES file (parse failed)");
