@@ -15,14 +15,25 @@
 #include <BRep_Tool.hxx>
 #include <Bnd_Box.hxx>
 #include <GProp_GProps.hxx>
+#include <IFSelect_WorkLibrary.hxx>
 #include <IGESControl_Reader.hxx>
 #include <Interface_Check.hxx>
 #include <Interface_CheckIterator.hxx>
+#include <Interface_InterfaceModel.hxx>
 #include <Interface_Static.hxx>
 #include <Message.hxx>
 #include <Message_Messenger.hxx>
 #include <Message_PrinterOStream.hxx>
 #include <STEPControl_Reader.hxx>
+#include <StepGeom_BSplineCurveWithKnots.hxx>
+#include <StepGeom_BSplineCurveWithKnotsAndRationalBSplineCurve.hxx>
+#include <StepGeom_BSplineSurfaceWithKnots.hxx>
+#include <StepGeom_BSplineSurfaceWithKnotsAndRationalBSplineSurface.hxx>
+#include <StepGeom_Direction.hxx>
+#include <StepGeom_RationalBSplineCurve.hxx>
+#include <StepGeom_RationalBSplineSurface.hxx>
+#include <StepShape_BrepWithVoids.hxx>
+#include <StepShape_EdgeLoop.hxx>
 #include <Standard_Failure.hxx>
 #include <TopExp.hxx>
 #include <TopExp_Explorer.hxx>
@@ -36,11 +47,13 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <map>
 #include <mutex>
 #include <numbers>
 #include <set>
 #include <sstream>
+#include <utility>
 
 #include "core/error.hpp"
 #include "mesh/cad/heal.hpp"
@@ -275,8 +288,8 @@ std::string lower_ext(const std::filesystem::path& p) {
   return e;
 }
 
-// The failures OpenCASCADE's STEP parser recorded while loading (syntax errors, unresolved or
-// ill-typed references): how many, and the first one's text.
+// The failures of the session's complete check list (the parser's syntax errors, unresolved or
+// ill-typed references, and the semantic checks' failures): how many, and the first one's text.
 std::pair<int, std::string> load_failures(STEPControl_Reader& reader) {
   int n = 0;
   std::string first;
@@ -287,6 +300,109 @@ std::pair<int, std::string> load_failures(STEPControl_Reader& reader) {
     if (n++ == 0) first = c->CFail(1);
   }
   return {n, first};
+}
+
+// The list OpenCASCADE's semantic check of a STEP entity reads that the file left empty, or
+// nullptr. The parser records no failure for an empty list "()", but leaves the entity's array
+// handle null, and the checks that IFSelect_WorkSession::SetModel runs on every entity (those
+// RWStepAP214_GeneralModule::CheckCase dispatches to) dereference it: DIRECTION('',()) is a
+// SEGV in StepGeom_Direction::NbDirectionRatios under RWStepGeom_RWDirection::Check; an empty
+// EDGE_LOOP or knot list crashes the same way (StepShape_EdgeLoop::EdgeListValue,
+// StepGeom_BSplineCurveWithKnots::NbKnots).
+const char* empty_checked_list(const Handle(Standard_Transient)& e);
+
+// The name of the first list that is null, or nullptr.
+const char* first_null(std::initializer_list<std::pair<bool, const char*>> lists) {
+  for (const auto& [null, name] : lists)
+    if (null) return name;
+  return nullptr;
+}
+
+// A complex B-spline entity (with knots and rational): both parts, then the lists of each.
+const char* empty_in_parts(const Handle(Standard_Transient)& with_knots, const char* knots_name,
+                           const Handle(Standard_Transient)& rational, const char* rational_name) {
+  if (const char* part = first_null({{with_knots.IsNull(), knots_name},
+                                     {rational.IsNull(), rational_name}}))
+    return part;
+  const char* list = empty_checked_list(with_knots);
+  return list ? list : empty_checked_list(rational);
+}
+
+const char* empty_checked_list(const Handle(Standard_Transient)& e) {
+  if (const auto d = Handle(StepGeom_Direction)::DownCast(e))
+    return first_null({{d->DirectionRatios().IsNull(), "direction_ratios"}});
+  if (const auto l = Handle(StepShape_EdgeLoop)::DownCast(e))
+    return first_null({{l->EdgeList().IsNull(), "edge_list"}});
+  if (const auto v = Handle(StepShape_BrepWithVoids)::DownCast(e))
+    return first_null({{v->Voids().IsNull(), "voids"}});
+  if (const auto c = Handle(StepGeom_BSplineCurve)::DownCast(e)) {
+    if (c->ControlPointsList().IsNull()) return "control_points_list";
+    if (const auto k = Handle(StepGeom_BSplineCurveWithKnots)::DownCast(e))
+      return first_null({{k->KnotMultiplicities().IsNull(), "knot_multiplicities"},
+                         {k->Knots().IsNull(), "knots"}});
+    if (const auto r = Handle(StepGeom_RationalBSplineCurve)::DownCast(e))
+      return first_null({{r->WeightsData().IsNull(), "weights_data"}});
+    if (const auto kr = Handle(StepGeom_BSplineCurveWithKnotsAndRationalBSplineCurve)::DownCast(e))
+      return empty_in_parts(kr->BSplineCurveWithKnots(), "b_spline_curve_with_knots",
+                            kr->RationalBSplineCurve(), "rational_b_spline_curve");
+  } else if (const auto f = Handle(StepGeom_BSplineSurface)::DownCast(e)) {
+    if (f->ControlPointsList().IsNull()) return "control_points_list";
+    if (const auto k = Handle(StepGeom_BSplineSurfaceWithKnots)::DownCast(e))
+      return first_null({{k->UMultiplicities().IsNull(), "u_multiplicities"},
+                         {k->VMultiplicities().IsNull(), "v_multiplicities"},
+                         {k->UKnots().IsNull(), "u_knots"},
+                         {k->VKnots().IsNull(), "v_knots"}});
+    if (const auto r = Handle(StepGeom_RationalBSplineSurface)::DownCast(e))
+      return first_null({{r->WeightsData().IsNull(), "weights_data"}});
+    if (const auto kr =
+            Handle(StepGeom_BSplineSurfaceWithKnotsAndRationalBSplineSurface)::DownCast(e))
+      return empty_in_parts(kr->BSplineSurfaceWithKnots(), "b_spline_surface_with_knots",
+                            kr->RationalBSplineSurface(), "rational_b_spline_surface");
+  }
+  return nullptr;
+}
+
+// Reads a STEP file into the reader's session as XSControl_Reader::ReadFile does (the parse,
+// then IFSelect_WorkSession::SetModel, then InitTransferReader), but refuses the file between
+// the parse and SetModel, whose semantic checks of every entity dereference what the parser
+// left null: when the parser recorded failures (a syntax error or a bad reference nulls the
+// parameter: the fuzz finding was a SEGV in StepGeom_Direction::NbDirectionRatios under
+// RWStepGeom_RWDirection::Check), or a list such a check reads is empty (empty_checked_list).
+void read_step(STEPControl_Reader& reader, const std::string& path) {
+  const Handle(XSControl_WorkSession)& ws = reader.WS();
+  Handle(Interface_InterfaceModel) model;
+  if (ws->WorkLibrary()->ReadFile(path.c_str(), model, ws->Protocol()) != 0 || model.IsNull())
+    throw_bad_input(path + ": not a readable STEP file (parse failed); re-export it as AP203/AP214");
+  const auto label = [&](int i) {
+    return std::string(model->StringLabel(model->Value(i))->ToCString());
+  };
+  int n = 0;
+  std::string first;
+  for (int i = 0; i <= model->NbEntities(); ++i) {
+    const Handle(Interface_Check)& c = i == 0 ? model->GlobalCheck(true) : model->Check(i, true);
+    if (c.IsNull() || !c->HasFailed()) continue;
+    if (n++ == 0) first = (i > 0 ? "entity " + label(i) + ": " : std::string()) + c->CFail(1);
+  }
+  const auto refuse_failures = [&](int failures, const std::string& what) {
+    if (failures > 0)
+      throw_bad_input(path + ": damaged STEP file, " + std::to_string(failures) +
+                      " parse failure(s), the first: " + what +
+                      "; repair it or re-export it as AP203/AP214");
+  };
+  refuse_failures(n, first);
+  for (int i = 1; i <= model->NbEntities(); ++i)
+    if (const char* list = empty_checked_list(model->Value(i)))
+      throw_bad_input(path + ": damaged STEP file, entity " + label(i) + " (" +
+                      model->Value(i)->DynamicType()->Name() + ") leaves its list " + list +
+                      " empty; repair it or re-export it as AP203/AP214");
+  ws->SetModel(model);
+  ws->SetLoadedFile(path.c_str());
+  ws->InitTransferReader(4);
+  // OpenCASCADE's translator, too, dereferences the null entities of a failed parse (a segfault
+  // in StepToGeom / StepToTopoDS); the complete check list also holds the semantic failures.
+  // (IGES is not checked so: real files, like the ONERA wing's, carry benign parse failures.)
+  const auto [failures, what] = load_failures(reader);
+  refuse_failures(failures, what);
 }
 
 TopoDS_Shape read_file(const std::string& path) {
@@ -301,16 +417,7 @@ TopoDS_Shape read_file(const std::string& path) {
   TopoDS_Shape shape;
   if (ext == ".step" || ext == ".stp") {
     STEPControl_Reader reader;
-    if (reader.ReadFile(path.c_str()) != IFSelect_RetDone)
-      throw_bad_input(path + ": not a readable STEP file (parse failed); re-export it as AP203/AP214");
-    // OpenCASCADE reads on past syntax errors and bad references, leaving null entities that
-    // its translator then dereferences (a segfault in StepToGeom / StepToTopoDS, found by
-    // tests/fuzz/fuzz_cad.cpp). So a file whose parse recorded failures is refused before the
-    // transfer. (IGES is not: real files, like the ONERA wing's, carry benign parse failures.)
-    if (const auto [n, first] = load_failures(reader); n > 0)
-      throw_bad_input(path + ": damaged STEP file, " + std::to_string(n) +
-                      " parse failure(s), the first: " + first +
-                      "; repair it or re-export it as AP203/AP214");
+    read_step(reader, path);
     if (reader.TransferRoots() == 0 || reader.NbShapes() == 0)
       throw_bad_input(path + ": the STEP file holds no shape that can be transferred");
     shape = reader.OneShape();
