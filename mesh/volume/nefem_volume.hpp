@@ -30,7 +30,10 @@
 //
 // Second loop (the paper's Figure 8c): over each edge (a, b) between two grown tets with tops
 // p1 != p2, the gap tet {a, b, p1, p2} is added, so the interior mesher never sees the curved
-// (traversing) edge: only the layer's tets carry it.
+// (traversing) edge: only the layer's tets carry it. It is added only where the two tents leave
+// a gap (p2 across the plane (a, b, p1) from T1, and p1 across (a, b, p2) from T2), a test made
+// again in every repair round, since a repair moves tops: otherwise the tents overlap, and their
+// crossing side faces go to the repairs.
 //
 // Self-intersection. The PLC (the non-layer boundary triangles, the exterior faces of the layer
 // tets and of the closing tets) is checked exactly (plc_check.hpp). A layer tet in an
@@ -69,7 +72,9 @@ struct LayerOptions {
   double close_angle = 2 * std::numbers::pi / 3;  ///< close two triangles below this angle
   int shrink_steps = 3;                           ///< halvings of d per direction
   double min_apex_quality = 0.05;                 ///< bound on apex_quality
-  int max_repairs = 6;                            ///< self-intersection repair rounds
+  /// Self-intersection repair rounds: layer tets are shrunk in the first half, then removed
+  /// (6 left crank_arm.brep at 21.8 with crossings; 20 clear them).
+  int max_repairs = 20;
   /// Smallest Jacobian ratio of the cones from p over boundary face f's cells (> 0: valid).
   /// Empty: every top is accepted.
   std::function<double(int face, const Vec3& p)> apex_quality;
