@@ -38,7 +38,9 @@ struct NefemMeshOptions {
   volume::TetgenOptions tetgen;
   int local_rounds = 3;  ///< rounds that grow the layer over the faces at invalid tets, per pass
   int split_rounds = 4;  ///< rounds of interior edge splits at invalid tets (refine.hpp), per pass
-  int max_passes = 5;
+  /// Respacing passes after the first (5 left cone.brep in farfield at 17.2 and crank_arm.brep at
+  /// 12.5 with an invalid tet; both are valid after 6 and 8).
+  int max_passes = 8;
   /// The spacing around the invalid tets after the first pass is this times h (later passes:
   /// halved): most tets need little, and the mesh keeps more of the spacing asked for.
   double first_refinement = 0.7;
