@@ -40,6 +40,7 @@ struct MeshOptions {
   std::string command_line;
   std::string msh_file;  // --msh FILE: also a Gmsh 4.1 export
   surface::MeshLimits limits;  // --max-elements
+  int max_passes = quad::NefemMeshOptions{}.max_passes;  // --max-passes
 };
 
 std::string fmt_count(double n) {
@@ -296,6 +297,7 @@ int run_mesh(const MeshOptions& o) {
     // in its thin parts, and only the traversing faces grow (screw.step at 3.63: 0 invalid tets
     // after one respacing that way, 2 after five with every curved face).
     nopt.layer.grow_curved = lm.domain.has_value();
+    nopt.max_passes = o.max_passes;
     nm = quad::nefem_mesh(model, *h, nopt);
     if (nm.passes > 0)
       progress.say("surface", "meshed " + std::to_string(nm.passes) +
@@ -435,7 +437,10 @@ int run_mesh(const MeshOptions& o) {
                     " negative 3D cells, " + std::to_string(v.negative_surface_cells) +
                     " inverted surface cells, " + std::to_string(v.invalid_tets) + " invalid tets" +
                     (conforming ? std::string() : ", " + conf.first_problem) + ")" +
-                    (v.invalid_tets > 0 ? ": " + rules.describe_invalid(3) : std::string()) +
+                    (v.invalid_tets > 0 ? ": " + rules.describe_invalid(3) +
+                                              "; refine the spacing there (a smaller --size, "
+                                              "a point source, or more --max-passes)"
+                                        : std::string()) +
                     "; nothing written");
   }
   for (int t = 0; t < rules.num_tets(); ++t)
@@ -494,6 +499,10 @@ void register_mesh(CLI::App& app, Commands& cmds) {
       "nefem (default: remesher, layer, TetGen) or standard (Gmsh's volume mesh, curved)");
   sub->add_option("-o,--output", o->output, "output .nefem.h5 file")->required();
   sub->add_option("--msh", o->msh_file, "also write the straight mesh as a Gmsh 4.1 .msh file");
+  sub->add_option("--max-passes", o->max_passes,
+                  "times the model is meshed again with the spacing refined around invalid tets "
+                  "(--method nefem; default " + std::to_string(o->max_passes) + ")")
+      ->check(CLI::Range(0, 20));
   sub->add_option("--max-elements", o->limits.max_elements,
                   "refuse a run of more tets (triangles with --stage surface) than this: on the "
                   "estimate from the spacing before meshing and on the real count after; exit 2 "

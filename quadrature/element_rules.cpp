@@ -1,6 +1,7 @@
 #include "quadrature/element_rules.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -668,11 +669,28 @@ std::string ElementRules::describe(int tet) const {
              (volume::traversing(mesh_->boundary, f) ? "(traversing)" : "");
     for (const auto& c : mesh_->boundary.faces[f].cells) cad_faces.insert(c.face);
   }
+  // A tet that meets the boundary in curved edges alone: those edges, and the CAD faces of the
+  // boundary triangles on them.
+  const auto& v = mesh_->tets[tet];
+  std::string edges;
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j) {
+      if (!curved_edge(v[i], v[j])) continue;
+      edges += (edges.empty() ? "" : ",") + nodes_text(std::min(v[i], v[j]), std::max(v[i], v[j]));
+      for (const auto& bf : mesh_->boundary.faces)
+        if (std::count(bf.nodes.begin(), bf.nodes.end(), v[i]) &&
+            std::count(bf.nodes.begin(), bf.nodes.end(), v[j]))
+          for (const auto& c : bf.cells) cad_faces.insert(c.face);
+    }
   std::string cf;
   for (int f : cad_faces) cf += (cf.empty() ? "" : ",") + std::to_string(f);
+  const auto x = vertices(tet);
+  const Vec3 c = 0.25 * (x[0] + x[1] + x[2] + x[3]);
+  char at[96];
+  std::snprintf(at, sizeof at, "at (%.6g, %.6g, %.6g)", c.x(), c.y(), c.z());
   return "tet " + std::to_string(tet) + " (" + volume::to_string(kind(tet)) + ", boundary faces [" +
-         faces + "], CAD faces [" + cf + "], min Jacobian ratio " +
-         std::to_string(validity_.tets.at(tet).min_ratio) + ")";
+         faces + "], curved edges [" + edges + "], CAD faces [" + cf + "], " + at +
+         ", min Jacobian ratio " + std::to_string(validity_.tets.at(tet).min_ratio) + ")";
 }
 
 std::string ElementRules::describe_invalid(int limit) const {

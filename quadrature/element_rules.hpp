@@ -182,8 +182,9 @@ class ElementRules {
 
   const ElementValidity& validity() const { return validity_; }
   TetKindCounts counts() const { return counts_; }
-  /// "tet T (kind, boundary faces [F(traversing),...], CAD faces [..], min Jacobian ratio r)":
-  /// the CAD entities a failure at that tet involves.
+  /// "tet T (kind, boundary faces [F(traversing),...], curved edges [(a, b),...], CAD faces [..],
+  /// at (x, y, z), min Jacobian ratio r)": the CAD entities a failure at that tet involves (those
+  /// of its boundary faces and of the triangles on its curved edges) and its centroid.
   std::string describe(int tet) const;
   /// The first `limit` invalid tets, each described, "; "-separated (empty when all are valid).
   std::string describe_invalid(int limit = 3) const;

@@ -188,23 +188,26 @@ TEST_CASE("meshing failures on real CAD name the file and the CAD entities invol
           "[cli][limits]") {
   nefem::test::TempDir d("nefem_limits");
   struct Case {
-    std::string file, size, says, also;
+    std::string file, size, says, also, options;
   };
-  // Spacings far coarser than the parts: the straight surface crosses itself (Gmsh's triangles
-  // missed their face here before the entity map matched them by their corners), or a seam edge
-  // gets two different curves.
+  // With the spacing not refined where a pass fails (--max-passes 0): the straight surface
+  // crosses itself (a spacing far coarser than crank_arm's parts), or a tet has no valid cone
+  // split (cone.brep in its farfield: a tet on the cone whose apex does not see the face; the
+  // message names its curved edges and CAD faces); a seam edge gets two different curves.
   const std::vector<Case> cases = {
-      {"crank_arm.brep", "80", "intersects itself: ", "boundary triangle"},
-      {"screw.step", "20", "two different curves from its triangles (CAD face 7 uv", "CAD face"},
+      {"crank_arm.brep", "80", "intersects itself: ", "boundary triangle", " --max-passes 0"},
+      {"cone.brep", "17.2", "the mesh is not valid (", "curved edges [(",
+       " --farfield box:5 --max-passes 0"},
+      {"screw.step", "20", "two different curves from its triangles (CAD face 7 uv", "CAD face", ""},
   };
   for (const auto& c : cases) {
     const std::string path = nefem::test::cad_path(c.file);
-    INFO(c.file << " at " << c.size);
-    const auto r =
-        run_cli("mesh " + path + " --size " + c.size + " --quiet -o " + d / "x.nefem.h5");
+    INFO(c.file << " at " << c.size << c.options);
+    const auto r = run_cli("mesh " + path + " --size " + c.size + c.options + " --quiet -o " +
+                           d / "x.nefem.h5");
     INFO(r.err);
     CHECK(r.code == 4);
-    CHECK_THAT(r.err, Contains(path + ": ") && Contains(c.says) && Contains(c.also) &&
+    CHECK_THAT(r.err, Contains(path) && Contains(c.says) && Contains(c.also) &&
                           Contains("CAD face") && Contains("--size"));
     CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
     CHECK(d.files().empty());
