@@ -433,7 +433,7 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
     const auto shrink = [&](Grown& g) {
       const bool shared = std::count_if(grown.begin(), grown.end(),
                                         [&](const Grown& o) { return o.top == g.top; }) > 1;
-      if (shared || round + 1 >= opt.max_repairs / 2) return false;
+      if (shared || round >= opt.shrink_rounds) return false;
       g.d *= 0.5;
       nodes[g.top] = g.base - g.d * g.dir;
       return true;

@@ -72,9 +72,10 @@ struct LayerOptions {
   double close_angle = 2 * std::numbers::pi / 3;  ///< close two triangles below this angle
   int shrink_steps = 3;                           ///< halvings of d per direction
   double min_apex_quality = 0.05;                 ///< bound on apex_quality
-  /// Self-intersection repair rounds: layer tets are shrunk in the first half, then removed
-  /// (6 left crank_arm.brep at 21.8 with crossings; 20 clear them).
+  /// Self-intersection repair rounds (6 left crank_arm.brep at 21.8 with crossings; 20 clear
+  /// them). A crossing layer tet is shrunk in the first shrink_rounds rounds, then removed.
   int max_repairs = 20;
+  int shrink_rounds = 2;
   /// Smallest Jacobian ratio of the cones from p over boundary face f's cells (> 0: valid).
   /// Empty: every top is accepted.
   std::function<double(int face, const Vec3& p)> apex_quality;
