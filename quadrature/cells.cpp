@@ -585,8 +585,12 @@ std::vector<std::array<double, 2>> validity_points(const ConeCell& cone, const C
   return pts;
 }
 
+// Streams the samples (no vectors kept): apex_quality calls it for every candidate top. The
+// same j as validity(ConeBaseSamples(cone, rules), cone.apex), bit for bit.
 JacobianReport validity(const ConeCell& cone, const CellRules& rules) {
-  return validity(ConeBaseSamples(cone, rules), cone.apex);
+  Sampler s;
+  for (const auto& p : validity_points(cone, rules)) s.add(cone.base_jacobian(p[0], p[1]));
+  return s.report();
 }
 
 ConeBaseSamples::ConeBaseSamples(const ConeCell& cone, const CellRules& rules) {
