@@ -41,6 +41,7 @@ struct MeshOptions {
   std::string msh_file;  // --msh FILE: also a Gmsh 4.1 export
   surface::MeshLimits limits;  // --max-elements
   int max_passes = quad::NefemMeshOptions{}.max_passes;  // --max-passes
+  int threads = 0;                                        // --threads (0: every core)
 };
 
 std::string fmt_count(double n) {
@@ -298,6 +299,8 @@ int run_mesh(const MeshOptions& o) {
     // after one respacing that way, 2 after five with every curved face).
     nopt.layer.grow_curved = lm.domain.has_value();
     nopt.max_passes = o.max_passes;
+    nopt.threads = o.threads;
+    nopt.on_pass = [&](const std::string& line) { progress.say("surface", line); };
     nm = quad::nefem_mesh(model, *h, nopt);
     if (nm.passes > 0)
       progress.say("surface", "meshed " + std::to_string(nm.passes) +
@@ -503,6 +506,10 @@ void register_mesh(CLI::App& app, Commands& cmds) {
                   "times the model is meshed again with the spacing refined around invalid tets "
                   "(--method nefem; default " + std::to_string(o->max_passes) + ")")
       ->check(CLI::Range(0, 20));
+  sub->add_option("--threads", o->threads,
+                  "workers that build the element rules (default 0: one per core); the file is "
+                  "the same bytes for any count")
+      ->check(CLI::Range(0, 256));
   sub->add_option("--max-elements", o->limits.max_elements,
                   "refuse a run of more tets (triangles with --stage surface) than this: on the "
                   "estimate from the spacing before meshing and on the real count after; exit 2 "

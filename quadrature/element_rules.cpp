@@ -11,6 +11,7 @@
 #include <unordered_map>
 
 #include "core/error.hpp"
+#include "core/parallel.hpp"
 #include "mesh/volume/nefem_volume.hpp"
 
 namespace nefem::quad {
@@ -297,7 +298,9 @@ struct ElementRulesCache::Data {
 
   bool fits(const cad::Model& m, const ElementRulesOptions& o,
             const surface::BoundaryMesh& b) const {
-    return model == &m && options == o && faces == b.faces && edges == b.edges &&
+    ElementRulesOptions same = o;  // the worker count does not change the results
+    same.threads = options.threads;
+    return model == &m && options == same && faces == b.faces && edges == b.edges &&
            chains == b.chains;
   }
   bool take(const ElementRules::Key& k, ElementRules::Tet& t, JacobianReport& report) {
@@ -407,9 +410,15 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
   }
   validity_.breaks = splitter.stats();
 
-  // Tets.
+  // Tets: classified in order (and taken from `previous` where they match), then the ones with
+  // cones to build and check on options.threads workers, each writing only its own Tet and report.
   tets_.resize(mesh.tets.size());
   validity_.tets.resize(mesh.tets.size());
+  struct Pending {
+    int tet, opposite;
+    bool face_cone;  // one boundary face, no curved edge at its opposite vertex
+  };
+  std::vector<Pending> pending;
   for (std::size_t ti = 0; ti < mesh.tets.size(); ++ti) {
     const int tet = static_cast<int>(ti);
     const auto& v = mesh.tets[ti];
@@ -433,7 +442,7 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
           any_curved = true;
           apex_curved = apex_curved || i == opposite || j == opposite;
         }
-    JacobianReport report;
+    JacobianReport& report = validity_.tets[ti];
     if (reuse && (boundary > 0 || any_curved) && reuse->take(key(tet, t), t, report)) {
       ++reused_;
     } else if (boundary == 0 && !any_curved) {
@@ -445,15 +454,23 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
       report.samples = 1;
       t.valid = det > 0;
       t.bad = t.valid ? 0 : 1;
-    } else if (boundary == 1 && !apex_curved) {
+    } else {
+      pending.push_back({tet, opposite, boundary == 1 && !apex_curved});
+    }
+  }
+  parallel_for(pending.size(), options.threads, [&](std::size_t k) {
+    const Pending& p = pending[k];
+    Tet& t = tets_[p.tet];
+    JacobianReport& report = validity_.tets[p.tet];
+    if (p.face_cone) {
       t.kind = TetKind::FaceCone;
-      const Vec3 apex = nodes[v[opposite]];
-      for (const auto& cell : face_cells_[t.faces[opposite]])
+      const Vec3 apex = nodes[mesh.tets[p.tet][p.opposite]];
+      for (const auto& cell : face_cells_[t.faces[p.opposite]])
         t.cones.push_back(ConeCell{cell, apex});
       t.bad = check_cones(t.cones, check, report);
       t.valid = t.bad == 0;
-    } else if (t.misoriented || !options_.vertex_cones || !build_vertex_cone(tet, t, report)) {
-      build_split(tet, t, report, !t.misoriented);
+    } else if (t.misoriented || !options_.vertex_cones || !build_vertex_cone(p.tet, t, report)) {
+      build_split(p.tet, t, report, !t.misoriented);
     }
     if (t.misoriented) {
       t.valid = false;
@@ -461,7 +478,10 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
       report.negative_points = std::max(report.negative_points, 1);
       report.min_ratio = std::min(report.min_ratio, -1.0);
     }
-    validity_.tets[ti] = report;
+  });
+  for (std::size_t ti = 0; ti < mesh.tets.size(); ++ti) {
+    const Tet& t = tets_[ti];
+    const JacobianReport& report = validity_.tets[ti];
     validity_.cells += t.kind == TetKind::Straight ? 1 : static_cast<int>(t.cones.size());
     validity_.negative_cells += t.bad;
     validity_.min_ratio = std::min(validity_.min_ratio, report.min_ratio);

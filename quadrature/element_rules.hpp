@@ -50,10 +50,12 @@
 // the tet's results depend on only these, so they are bitwise those computed afresh.
 //
 // Lifetimes and threads: the Model and the VolumeMesh must outlive the ElementRules (cells point
-// into the model's geometry; straight tets read the mesh). Construction is single-threaded;
-// afterwards every const member is thread-safe (the caches are mutex-guarded) and deterministic:
-// the same input gives bitwise the same rules. Nothing prints. Bad input throws
-// Error(BadInput), an invalid tet's rule Error(MeshingFailure).
+// into the model's geometry; straight tets read the mesh). Construction builds the tets' cones
+// on Options::threads workers (the geometry's const evaluation must be thread-safe, as
+// cad::FaceGeometry's is); afterwards every const member is thread-safe (the caches are
+// mutex-guarded). Deterministic: the same input gives bitwise the same rules, for any thread
+// count. Nothing prints. Bad input throws Error(BadInput), an invalid tet's rule
+// Error(MeshingFailure).
 #pragma once
 
 #include <array>
@@ -120,6 +122,9 @@ struct ElementRulesOptions {
   /// measured edge gap (cad::Model::max_edge_gap): a node on one face and a curve on the other
   /// face's pcurve are that far apart in a file whose faces do not meet.
   double endpoint_tol = 1e-7;
+  /// Workers that build the tets' cones (0: one per core). The rules are the same bytes for
+  /// any count: each tet's results depend on that tet alone.
+  int threads = 0;
   bool operator==(const ElementRulesOptions&) const = default;
 };
 
@@ -181,6 +186,7 @@ class ElementRules {
   FaceRule boundary_face_rule(int face, int order) const;
 
   const ElementValidity& validity() const { return validity_; }
+  const ElementRulesOptions& options() const { return options_; }
   TetKindCounts counts() const { return counts_; }
   /// "tet T (kind, boundary faces [F(traversing),...], curved edges [(a, b),...], CAD faces [..],
   /// at (x, y, z), min Jacobian ratio r)": the CAD entities a failure at that tet involves (those

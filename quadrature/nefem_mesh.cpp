@@ -3,9 +3,11 @@
 #include "quadrature/refine.hpp"
 
 #include "core/error.hpp"
+#include "core/parallel.hpp"
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <map>
 #include <set>
 #include <utility>
@@ -19,37 +21,52 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
 
 // Tets whose rule at `order` has a non-positive weight (the rule throws for them), uncached.
 std::vector<int> tets_with_nonpositive_weights(const ElementRules& rules, int order) {
-  std::vector<int> weak;
-  for (int t = 0; t < rules.num_tets(); ++t) try {
-      if (rules.kind(t) != volume::TetKind::Straight) rules.compute_element_rule(t, order);
+  std::vector<char> weak(rules.num_tets(), 0);
+  parallel_for(weak.size(), rules.options().threads, [&](std::size_t t) {
+    if (rules.kind(int(t)) == volume::TetKind::Straight) return;
+    try {
+      rules.compute_element_rule(int(t), order);
     } catch (const Error&) {
-      weak.push_back(t);
+      weak[t] = 1;
     }
-  return weak;
+  });
+  std::vector<int> out;
+  for (std::size_t t = 0; t < weak.size(); ++t)
+    if (weak[t]) out.push_back(int(t));
+  return out;
 }
 
 }  // namespace
 
-double apex_quality(const std::vector<SurfaceCell>& cells, const Vec3& p, const CellRules& rules) {
-  double worst = cells.empty() ? -1.0 : 1.0;
-  for (const auto& c : cells) worst = std::min(worst, validity(ConeCell{c, p}, rules).min_ratio);
-  return worst;
+CellSamples sample_cells(const std::vector<SurfaceCell>& cells, const CellRules& rules) {
+  CellSamples out;
+  out.reserve(cells.size());
+  for (const auto& c : cells) out.emplace_back(ConeCell{c, Vec3::Zero()}, rules);  // base only
+  return out;
 }
 
-std::optional<Vec3> visible_apex(const std::vector<SurfaceCell>& cells, const Vec3& preferred,
-                                 double margin, const CellRules& rules, int sweeps) {
+double apex_quality(const std::vector<const CellSamples*>& faces, const Vec3& p) {
+  double worst = 1.0;
+  bool any = false;
+  for (const CellSamples* f : faces)
+    for (const auto& s : *f) {
+      worst = std::min(worst, validity(s, p).min_ratio);
+      any = true;
+    }
+  return any ? worst : -1.0;
+}
+
+std::optional<Vec3> visible_apex(const std::vector<const CellSamples*>& faces,
+                                 const Vec3& preferred, double margin, int sweeps) {
   std::vector<Vec3> n;
   std::vector<double> bound;  // n . a <= bound
-  for (const auto& c : cells) {
-    const ConeCell cone{c, preferred};
-    for (const auto& q : validity_points(cone, rules)) {
-      const ConeBasePoint b = cone.base_point(q[0], q[1]);
-      const Vec3 nk = b.dxi.cross(b.deta);
-      if (!(nk.norm() > 0)) continue;
-      n.push_back(nk);
-      bound.push_back(nk.dot(b.x) - margin * nk.norm());
-    }
-  }
+  for (const CellSamples* f : faces)
+    for (const auto& s : *f)
+      for (std::size_t k = 0; k < s.n.size(); ++k) {
+        if (!(s.n[k].norm() > 0)) continue;
+        n.push_back(s.n[k]);
+        bound.push_back(s.nx[k] - margin * s.n[k].norm());
+      }
   Vec3 a = preferred;
   for (int sweep = 0; sweep < sweeps; ++sweep) {
     bool moved = false;
@@ -62,7 +79,7 @@ std::optional<Vec3> visible_apex(const std::vector<SurfaceCell>& cells, const Ve
     }
     if (!moved) break;
   }
-  if (!(apex_quality(cells, a, rules) > 0)) return std::nullopt;
+  if (!(apex_quality(faces, a) > 0)) return std::nullopt;
   return a;
 }
 
@@ -70,6 +87,8 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
                      const NefemMeshOptions& options) {
   NefemMesh out;
   const CellRules check(options.check_order);
+  ElementRulesOptions rules_options;
+  rules_options.threads = options.threads;
   surface::RemeshOptions ropt = options.remesh;
   surface::GmshOptions gopt = options.gmsh;
   volume::TetgenOptions topt = options.tetgen;
@@ -78,8 +97,19 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
     ropt.cell_check = [&](const surface::CellSpec& c) {
       return orientation(make_cell(model, c), check).negative_points == 0;
     };
+  const auto tell = [&](int pass, const std::string& what, std::size_t sources,
+                        std::chrono::steady_clock::time_point since) {
+    if (!options.on_pass) return;
+    char secs[32];
+    std::snprintf(secs, sizeof secs, "%.1f s", seconds_since(since));
+    options.on_pass("pass " + std::to_string(pass + 1) + " of at most " +
+                    std::to_string(options.max_passes + 1) + ": " + what +
+                    ", the spacing refined at " + std::to_string(sources) +
+                    (sources == 1 ? " point, " : " points, ") + secs);
+  };
   for (int pass = 0;; ++pass) {
-    auto t = std::chrono::steady_clock::now();
+    const auto pass_start = std::chrono::steady_clock::now();
+    auto t = pass_start;
     const surface::RawSurface raw = surface::gmsh_mesh_raw(model, h, gopt);
     if (pass == 0) {  // the FEM figure: Gmsh's mesh of the spacing as given
       std::vector<std::array<int, 3>> tris;
@@ -98,27 +128,31 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
       if (!crossing.empty()) {
         for (const auto& s : crossing) h.add(s);
         out.refined_triangles += static_cast<int>(crossing.size());
+        tell(pass, "the straight surface crosses itself", crossing.size(), pass_start);
         continue;
       }
     }
 
-    // The layer's apex test on each face's cells (cut at knot lines as the rules cut them).
-    std::vector<std::vector<SurfaceCell>> cells(surface.faces.size());
+    // The layer's apex test on each face's cells (cut at knot lines as the rules cut them),
+    // sampled once per face.
+    std::vector<std::optional<CellSamples>> samples(surface.faces.size());
     CellSplitter splitter(check);
     volume::LayerOptions lopt = options.layer;
-    const auto cells_of = [&](int f) -> const std::vector<SurfaceCell>& {
-      if (cells[f].empty())
-        for (const auto& c : surface.faces[f].cells) splitter.split(make_cell(model, c), cells[f]);
-      return cells[f];
+    const auto samples_of = [&](int f) -> const CellSamples* {
+      if (!samples[f]) {
+        std::vector<SurfaceCell> cells;
+        for (const auto& c : surface.faces[f].cells) splitter.split(make_cell(model, c), cells);
+        samples[f] = sample_cells(cells, check);
+      }
+      return &*samples[f];
     };
     if (!lopt.apex_quality)
-      lopt.apex_quality = [&](int f, const Vec3& p) { return apex_quality(cells_of(f), p, check); };
+      lopt.apex_quality = [&](int f, const Vec3& p) { return apex_quality({samples_of(f)}, p); };
     if (!lopt.place_apex)
       lopt.place_apex = [&](const std::vector<int>& faces, const Vec3& p, double margin) {
-        if (faces.size() == 1) return visible_apex(cells_of(faces[0]), p, margin, check);
-        std::vector<SurfaceCell> all;
-        for (int f : faces) all.insert(all.end(), cells_of(f).begin(), cells_of(f).end());
-        return visible_apex(all, p, margin, check);
+        std::vector<const CellSamples*> of;
+        for (int f : faces) of.push_back(samples_of(f));
+        return visible_apex(of, p, margin);
       };
     std::set<std::pair<int, int>> curved;  // the element rules' curved boundary edges
     for (const auto& [key, spec] : surface.edges)
@@ -134,8 +168,8 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
     bool fell_back = false;  // the layer over every curved face crossed itself: traversing only
     // One layer, its regrowth rounds and edge splits, into out (the weak tets too).
     const auto attempt = [&](volume::LayerOptions lopt) {
-      std::set<int> extra;                   // faces to grow on
-      std::set<std::pair<int, int>> pairs;   // and pairs of them to give one top first
+      std::set<int> extra;                  // faces to grow on
+      std::set<std::pair<int, int>> pairs;  // and pairs of them to give one top first
       for (int round = 0;; ++round) {
         // The tets the regrowth leaves as they were keep their results (same surface).
         ElementRulesCache previous;
@@ -155,8 +189,8 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
               volume::nefem_volume(model, surface, h, lopt, topt, &out.volume));
         }
         t = std::chrono::steady_clock::now();
-        out.rules = std::make_unique<ElementRules>(model, *out.mesh, ElementRulesOptions{},
-                                                   std::move(previous));
+        out.rules =
+            std::make_unique<ElementRules>(model, *out.mesh, rules_options, std::move(previous));
         options.cancel.check("the element rules");
         out.rules_seconds = seconds_since(t);
         if (out.rules->validity().invalid_tets == 0 || round >= options.local_rounds) break;
@@ -219,6 +253,12 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
                               : sources_at_tets(*out.mesh, out.weak_tets, h, factor);
     for (const auto& s : sources) h.add(s);
     out.refined_tets += static_cast<int>(sources.size());
+    tell(pass,
+         out.weak_tets.empty()
+             ? std::to_string(out.rules->validity().invalid_tets) + " invalid of " +
+                   std::to_string(out.rules->num_tets()) + " tets"
+             : std::to_string(out.weak_tets.size()) + " tets with a negative weight",
+         sources.size(), pass_start);
   }
 }
 

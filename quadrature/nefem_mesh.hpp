@@ -18,7 +18,9 @@
 // at most max_passes times; the last attempt is returned either way (check rules->validity()).
 #pragma once
 
+#include <functional>
 #include <memory>
+#include <string>
 #include <optional>
 
 #include "core/cancel.hpp"
@@ -51,6 +53,12 @@ struct NefemMeshOptions {
   /// Every tet's rule at this order must have positive weights (nefem verify's default order): a
   /// cone can pass the validity samples and still be negative at a quadrature point between them.
   int weight_order = 20;
+  /// The element rules (ElementRulesOptions::threads; 0: one worker per core). The mesh is the
+  /// same bytes for any count.
+  int threads = 0;
+  /// Told one line after each pass that leads to another ("pass 2 of at most 9: 3 invalid tets,
+  /// the spacing refined at 3 points, 12.4 s"), for a progress display; may be empty.
+  std::function<void(const std::string&)> on_pass;
 };
 
 struct NefemMesh {
@@ -75,14 +83,21 @@ struct NefemMesh {
 NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
                      const NefemMeshOptions& options = {});
 
-/// Smallest validity ratio of the cones from p over cells (at `order`); -1 when there are none.
-double apex_quality(const std::vector<SurfaceCell>& cells, const Vec3& p, const CellRules& rules);
+/// The layer's apex search samples each face cell's base once (ConeBaseSamples, at the check
+/// order's validity points) and tests every candidate top against those samples: j is affine in
+/// the apex, so the result is bit for bit that of validity(ConeCell{cell, p}) per candidate.
+using CellSamples = std::vector<ConeBaseSamples>;
+CellSamples sample_cells(const std::vector<SurfaceCell>& cells, const CellRules& rules);
+
+/// Smallest validity ratio of the cones from p over the sampled cells of `faces`; -1 when there
+/// are none.
+double apex_quality(const std::vector<const CellSamples*>& faces, const Vec3& p);
 
 /// A point that sees every cell: the cone from it has j = (F_xi x F_eta) . (F - a) > 0 at the
 /// validity samples, each half-space n_k . a <= n_k . F_k - margin |n_k| (n_k = F_xi x F_eta),
 /// reached from `preferred` by cyclic projections onto the violated half-spaces (at most
 /// `sweeps` sweeps). Returns the point when every cone is valid, else nothing.
-std::optional<Vec3> visible_apex(const std::vector<SurfaceCell>& cells, const Vec3& preferred,
-                                 double margin, const CellRules& rules, int sweeps = 100);
+std::optional<Vec3> visible_apex(const std::vector<const CellSamples*>& faces,
+                                 const Vec3& preferred, double margin, int sweeps = 100);
 
 }  // namespace nefem::quad

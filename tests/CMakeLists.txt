@@ -22,6 +22,7 @@ function(nefem_test_folder name)
   catch_discover_tests(test_${name} TEST_PREFIX "${name}: " PROPERTIES TIMEOUT 600)
 endfunction()
 
+nefem_test_folder(core)
 nefem_test_folder(cad)
 nefem_test_folder(surface)
 nefem_test_folder(volume nlohmann_json::nlohmann_json)

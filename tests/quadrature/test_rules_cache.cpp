@@ -78,6 +78,21 @@ TEST_CASE("element rules reuse a previous build's unchanged tets, bitwise",
     check_identical(fresh, *m.rules);
   }
 
+  SECTION("one worker or several: the same bits, built afresh and from a cache") {
+    ElementRulesOptions one, two, three;
+    one.threads = 1;
+    two.threads = 2;
+    three.threads = 3;
+    const ElementRules a(model, *m.mesh, one), b(model, *m.mesh, two), c(model, *m.mesh, three);
+    REQUIRE(a.counts().split > 0);
+    check_identical(a, b);
+    check_identical(a, c);
+    REQUIRE(split_invalid_tets(model, *m.mesh, m.rules, 1) > 0);
+    const ElementRules d(model, *m.mesh, two, ElementRulesCache(ElementRules(model, *m.mesh, one)));
+    CHECK(d.reused() > 0);
+    check_identical(ElementRules(model, *m.mesh, one), d);
+  }
+
   SECTION("other options or another boundary: nothing is taken") {
     const volume::VolumeMesh mesh = *m.mesh;
     ElementRulesOptions other;
