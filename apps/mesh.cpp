@@ -337,6 +337,7 @@ int run_mesh(const MeshOptions& o) {
                   {"closing_tets", vr.closing_tets},
                   {"gap_tets", vr.gap_tets},
                   {"merged_tops", vr.merged_tops},
+                  {"collapsed", vr.collapsed},
                   {"unplaced", vr.unplaced},
                   {"repairs", vr.repairs},
                   {"interior_tets", vr.interior_tets},

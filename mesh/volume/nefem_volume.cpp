@@ -572,6 +572,9 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
   } catch (const TetgenFailure& e) {
     throw tetgen_failure(e);
   }
+  rep.collapsed = collapse_short_edges(tg.nodes, tg.tets, static_cast<int>(q.nodes.size()),
+                                       [&](const Vec3& x) { return h(x); }, opt.collapse)
+                      .collapsed;
   const int nq = static_cast<int>(q.nodes.size()), np = static_cast<int>(p.nodes.size());
   const auto back = [&](int v) { return v < nq ? from_q[v] : np + (v - nq); };
   rep.interior_seconds = tg.seconds;

@@ -41,7 +41,8 @@
 // a closing tet is removed at once; at most max_repairs rounds, then Error(MeshingFailure)
 // naming the triangles and their CAD faces.
 //
-// Interior: TetGen (tetgen_adapter.hpp) with sizes h at the PLC nodes. The result's nodes are
+// Interior: TetGen (tetgen_adapter.hpp) with sizes h at the PLC nodes, then its interior edges
+// shorter than collapse.min_edge h collapsed (improve.hpp). The result's nodes are
 // the boundary nodes (same ids, same classes), then the top nodes, then TetGen's interior
 // nodes (class Volume). Tets are positively oriented.
 #pragma once
@@ -56,6 +57,7 @@
 #include "mesh/cad/model.hpp"
 #include "mesh/surface/boundary_mesh.hpp"
 #include "mesh/surface/spacing.hpp"
+#include "mesh/volume/improve.hpp"
 #include "mesh/volume/tetgen_adapter.hpp"
 #include "mesh/volume/volume_mesh.hpp"
 
@@ -92,6 +94,8 @@ struct LayerOptions {
   /// as over a curved edge, whatever their distance: the caller's retry where the interior mesher
   /// made an invalid tet on their edge.
   std::set<std::pair<int, int>> merge_first;
+  /// TetGen's short interior edges, collapsed after it (improve.hpp).
+  CollapseOptions collapse;
 };
 
 struct NefemVolumeReport {
@@ -103,7 +107,8 @@ struct NefemVolumeReport {
   int repairs = 0;                    ///< layer tets shrunk or removed for self-intersection
   int merged_tops = 0;                ///< grown tets that share a neighbour's top
   int interior_tets = 0;              ///< TetGen's
-  int interior_nodes = 0;             ///< TetGen's new nodes
+  int interior_nodes = 0;             ///< TetGen's new nodes, after the collapses
+  int collapsed = 0;                  ///< TetGen's short interior edges collapsed
   int regions = 0, kept_regions = 0;  ///< regions TetGen found, and those inside the domain
   double layer_seconds = 0, interior_seconds = 0;
   std::vector<int> layer;  ///< ids of the layer tets in the result

@@ -1,7 +1,10 @@
 // mesh/volume: the TetGen adapter, the PLC check, and the NEFEM volume mesh (layer + interior).
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <map>
+#include <set>
 
 #include "mesh/cad/model.hpp"
 #include "mesh/volume/conformity.hpp"
@@ -38,6 +41,37 @@ void add_box(volume::Plc& plc, double lo, double hi, bool outward) {
     plc.triangles.push_back(a);
     plc.triangles.push_back(b);
   }
+}
+
+// The unit cube's surface as an n x n grid of squares per side, two triangles each, outward.
+volume::Plc grid_cube(int n) {
+  volume::Plc plc;
+  std::map<std::array<int, 3>, int> id;
+  const auto node = [&](std::array<int, 3> k) {
+    const auto [it, fresh] = id.emplace(k, static_cast<int>(plc.nodes.size()));
+    if (fresh) plc.nodes.emplace_back(double(k[0]) / n, double(k[1]) / n, double(k[2]) / n);
+    return it->second;
+  };
+  const Vec3 centre(0.5, 0.5, 0.5);
+  for (int axis = 0; axis < 3; ++axis)
+    for (int side : {0, n})
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+          std::array<int, 4> q;
+          for (int c = 0; c < 4; ++c) {
+            std::array<int, 3> k;
+            k[axis] = side;
+            k[(axis + 1) % 3] = i + (c == 1 || c == 2);
+            k[(axis + 2) % 3] = j + (c >= 2);
+            q[c] = node(k);
+          }
+          for (std::array<int, 3> t : {std::array<int, 3>{q[0], q[1], q[2]}, {q[0], q[2], q[3]}}) {
+            const Vec3 &a = plc.nodes[t[0]], &b = plc.nodes[t[1]], &c = plc.nodes[t[2]];
+            if ((b - a).cross(c - a).dot((a + b + c) / 3 - centre) < 0) std::swap(t[1], t[2]);
+            plc.triangles.push_back(t);
+          }
+        }
+  return plc;
 }
 
 }  // namespace
@@ -142,4 +176,74 @@ TEST_CASE(
   add_box(plc, 0, 1, true);
   const volume::TetgenResult r = volume::tetgen_mesh(plc);
   CHECK(std::abs(volume::straight_volume(r.nodes, r.tets) - 1) < 1e-14);
+}
+
+TEST_CASE("collapse: TetGen's short interior edges go, the cube stays tiled and bounded as it was",
+          "[volume][collapse]") {
+  volume::Plc plc = grid_cube(6);
+  plc.sizes.assign(plc.nodes.size(), 0.1);  // below the grid's 1/6: TetGen adds many points
+  const volume::TetgenResult r = volume::tetgen_mesh(plc);
+  const auto h = [](const Vec3&) { return 0.25; };
+  const int fixed = static_cast<int>(plc.nodes.size());
+  REQUIRE(int(r.nodes.size()) > fixed + 10);
+  // The shortest edge with a free end, against h.
+  const auto shortest_free = [&](const std::vector<Vec3>& x, const std::vector<std::array<int, 4>>& t) {
+    double s = 1e300;
+    for (const auto& v : t)
+      for (int i = 0; i < 4; ++i)
+        for (int j = i + 1; j < 4; ++j)
+          if (v[i] >= fixed && v[j] >= fixed) s = std::min(s, (x[v[i]] - x[v[j]]).norm() / 0.25);
+    return s;
+  };
+  volume::CollapseOptions opt;
+  opt.min_edge = 0.9;  // far above TetGen's edges here: many candidates
+  std::vector<Vec3> x = r.nodes;
+  std::vector<std::array<int, 4>> t = r.tets;
+  const volume::CollapseReport rep = volume::collapse_short_edges(x, t, fixed, h, opt);
+  REQUIRE(rep.candidates > 0);
+  REQUIRE(rep.collapsed > 0);
+  CHECK(x.size() == r.nodes.size() - rep.collapsed);
+  for (int i = 0; i < fixed; ++i) REQUIRE(x[i] == r.nodes[i]);
+  for (const auto& v : t) REQUIRE(volume::orientation(x[v[0]], x[v[1]], x[v[2]], x[v[3]]) > 0);
+  CHECK(std::abs(volume::straight_volume(x, t) - 1.0) < 1e-14);
+  CHECK(shortest_free(x, t) >= shortest_free(r.nodes, r.tets));
+  // Conformity: every face in one or two tets; the faces in one are the cube's triangles.
+  std::map<std::array<int, 3>, int> uses;
+  for (const auto& v : t)
+    for (int i = 0; i < 4; ++i) {
+      std::array<int, 3> f{v[(i + 1) % 4], v[(i + 2) % 4], v[(i + 3) % 4]};
+      std::sort(f.begin(), f.end());
+      ++uses[f];
+    }
+  std::set<std::array<int, 3>> outer;
+  for (const auto& [f, n] : uses) {
+    REQUIRE(n <= 2);
+    if (n == 1) outer.insert(f);
+  }
+  std::set<std::array<int, 3>> box;
+  for (auto f : plc.triangles) {
+    std::sort(f.begin(), f.end());
+    box.insert(f);
+  }
+  CHECK(outer == box);
+  // Deterministic: the same input gives the same nodes and tets.
+  std::vector<Vec3> x2 = r.nodes;
+  std::vector<std::array<int, 4>> t2 = r.tets;
+  volume::collapse_short_edges(x2, t2, fixed, h, opt);
+  CHECK(x2 == x);
+  CHECK(t2 == t);
+  // Off: nothing changes.
+  std::vector<Vec3> x3 = r.nodes;
+  std::vector<std::array<int, 4>> t3 = r.tets;
+  opt.enabled = false;
+  CHECK(volume::collapse_short_edges(x3, t3, fixed, h, opt).collapsed == 0);
+  CHECK(t3 == r.tets);
+}
+
+TEST_CASE("collapse: the mean ratio is 1 on the regular tet, 0 flat, negative inverted",
+          "[volume][collapse]") {
+  const Vec3 a(1, 1, 1), b(1, -1, -1), c(-1, 1, -1), d(-1, -1, 1);
+  CHECK(volume::mean_ratio(a, b, d, c) == Approx(1.0).epsilon(1e-14));
+  CHECK(volume::mean_ratio(a, b, c, d) == Approx(-1.0).epsilon(1e-14));
+  CHECK(volume::mean_ratio(Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(1, 1, 0)) == 0);
 }
