@@ -23,6 +23,7 @@ namespace {
 struct SolveArgs {
   std::string mesh, problem = "poisson", geometry = "nefem", preconditioner = "amg";
   int degree = 1, order = 0;
+  int threads = 0;  // --threads: the element rules' workers (0: one per core)
   double penalty = 10, tolerance = 1e-14;
   std::vector<int> neumann;
   std::string neumann_side;
@@ -52,7 +53,9 @@ int run_solve(const SolveArgs& a) {
   const io::NefemFile f = io::read(a.mesh);
   const cad::Model model = io::load_model(f, a.mesh);
   timings["read"] = progress.lap();
-  const quad::ElementRules rules(model, f.mesh);
+  quad::ElementRulesOptions ropt;
+  ropt.threads = a.threads;
+  const quad::ElementRules rules(model, f.mesh, ropt);
   if (rules.validity().invalid_tets > 0)
     throw Error(ErrorKind::MeshingFailure,
                 a.mesh + ": " + std::to_string(rules.validity().invalid_tets) +
@@ -120,6 +123,10 @@ void register_solve(CLI::App& app, Commands& cmds) {
   sub->add_option("--geometry", a->geometry,
                   "nefem (exact, default), straight (straight-sided baseline) or p2 (isoparametric "
                   "P2 baseline)");
+  sub->add_option("--threads", a->threads,
+                  "workers that build the element rules (default 0: one per core); the same "
+                  "rules for any count")
+      ->check(CLI::Range(0, 256));
   sub->add_option("--penalty", a->penalty, "Nitsche penalty gamma: gamma p^2 / h (default 10)");
   sub->add_option("--preconditioner", a->preconditioner, "amg (Trilinos ML, default) or ssor");
   sub->add_option("--tolerance", a->tolerance,
