@@ -45,15 +45,21 @@ CellSamples sample_cells(const std::vector<SurfaceCell>& cells, const CellRules&
   return out;
 }
 
+double apex_quality(const CellSamples& cells, const Vec3& p) {
+  double worst = cells.empty() ? -1.0 : 1.0;
+  for (const auto& s : cells) worst = std::min(worst, validity(s, p).min_ratio);
+  return worst;
+}
+
 double apex_quality(const std::vector<const CellSamples*>& faces, const Vec3& p) {
-  double worst = 1.0;
+  double worst = -1.0;
   bool any = false;
   for (const CellSamples* f : faces)
-    for (const auto& s : *f) {
-      worst = std::min(worst, validity(s, p).min_ratio);
+    if (!f->empty()) {
+      worst = any ? std::min(worst, apex_quality(*f, p)) : apex_quality(*f, p);
       any = true;
     }
-  return any ? worst : -1.0;
+  return worst;
 }
 
 std::optional<Vec3> visible_apex(const std::vector<const CellSamples*>& faces,
@@ -147,7 +153,7 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
       return &*samples[f];
     };
     if (!lopt.apex_quality)
-      lopt.apex_quality = [&](int f, const Vec3& p) { return apex_quality({samples_of(f)}, p); };
+      lopt.apex_quality = [&](int f, const Vec3& p) { return apex_quality(*samples_of(f), p); };
     if (!lopt.place_apex)
       lopt.place_apex = [&](const std::vector<int>& faces, const Vec3& p, double margin) {
         std::vector<const CellSamples*> of;

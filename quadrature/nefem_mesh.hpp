@@ -89,8 +89,9 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
 using CellSamples = std::vector<ConeBaseSamples>;
 CellSamples sample_cells(const std::vector<SurfaceCell>& cells, const CellRules& rules);
 
-/// Smallest validity ratio of the cones from p over the sampled cells of `faces`; -1 when there
+/// Smallest validity ratio of the cones from p over the sampled cells (of `faces`); -1 when there
 /// are none.
+double apex_quality(const CellSamples& cells, const Vec3& p);
 double apex_quality(const std::vector<const CellSamples*>& faces, const Vec3& p);
 
 /// A point that sees every cell: the cone from it has j = (F_xi x F_eta) . (F - a) > 0 at the

@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <set>
 #include <tuple>
 #include <utility>
 
+#include "mesh/surface/boundary_mesh.hpp"
 #include "mesh/volume/plc_check.hpp"
 
 namespace nefem::volume {
@@ -27,7 +29,7 @@ using Edge = std::pair<int, int>;
 using Tri = std::array<int, 3>;
 
 Edge edge(int a, int b) {
-  return {std::min(a, b), std::max(a, b)};
+  return surface::edge_key(a, b);
 }
 Tri tri(int a, int b, int c) {
   Tri t{a, b, c};
@@ -123,36 +125,51 @@ std::pair<double, double> star_quality(const Mesh& m, const std::vector<Tet>& te
   return {shortest, worst};
 }
 
-// Collapses b into a, a moving to `to`; false (nothing changed) unless every test holds.
-bool try_collapse(Mesh& m, int a, int b, const Vec3& to, const CollapseOptions& opt) {
-  const std::vector<int> sa = m.star(a), sb = m.star(b);
+// What a collapse of b into a changes, whatever a's new position: the stars, the tets before
+// (the two stars) and after (b renamed a, the tets on (a, b) gone), and the old star's quality.
+struct Plan {
+  int a, b;
+  std::vector<int> sa, changed;  // a's star; b's tets without a (b becomes a)
+  std::vector<Tet> after;
+  double old_short, old_worst;
+};
+
+std::optional<Plan> plan(const Mesh& m, int a, int b) {
+  Plan p{a, b, m.star(a), {}, {}, 0, 0};
+  const std::vector<int> sb = m.star(b);
   bool joined = false;
-  for (int t : sa) joined = joined || has(m.tets[t], b);
-  if (!joined || !link_condition(m, a, b, sa, sb)) return false;
-  std::vector<Tet> before, after;
-  std::vector<int> changed;  // tets of b without a: b becomes a
-  for (int t : sa) before.push_back(m.tets[t]);
+  for (int t : p.sa) joined = joined || has(m.tets[t], b);
+  if (!joined || !link_condition(m, a, b, p.sa, sb)) return std::nullopt;
+  std::vector<Tet> before;
+  for (int t : p.sa) before.push_back(m.tets[t]);
   for (int t : sb)
     if (!has(m.tets[t], a)) before.push_back(m.tets[t]);
-  for (int t : sa)
-    if (!has(m.tets[t], b)) after.push_back(m.tets[t]);
+  for (int t : p.sa)
+    if (!has(m.tets[t], b)) p.after.push_back(m.tets[t]);
   for (int t : sb)
     if (!has(m.tets[t], a)) {
       Tet v = m.tets[t];
       std::replace(v.begin(), v.end(), b, a);
-      after.push_back(v);
-      changed.push_back(t);
+      p.after.push_back(v);
+      p.changed.push_back(t);
     }
+  std::tie(p.old_short, p.old_worst) = star_quality(m, before, -1, Vec3::Zero());
+  return p;
+}
+
+// Carries out the plan with a at `to`; false (nothing changed) unless every test holds.
+bool try_collapse(Mesh& m, const Plan& p, const Vec3& to, const CollapseOptions& opt) {
+  const int a = p.a, b = p.b;
   const auto pos = [&](int v) -> const Vec3& { return v == a ? to : m.x[v]; };
-  for (const Tet& t : after)
+  for (const Tet& t : p.after)
     if (orientation(pos(t[0]), pos(t[1]), pos(t[2]), pos(t[3])) <= 0) return false;
-  const auto [old_short, old_worst] = star_quality(m, before, -1, to);
-  const auto [new_short, new_worst] = star_quality(m, after, a, to);
-  if (!(new_short > old_short) || new_worst < std::min(old_worst, opt.min_quality)) return false;
+  const auto [new_short, new_worst] = star_quality(m, p.after, a, to);
+  if (!(new_short > p.old_short) || new_worst < std::min(p.old_worst, opt.min_quality))
+    return false;
   m.x[a] = to;
-  for (int t : sa)
+  for (int t : p.sa)
     if (has(m.tets[t], b)) m.dead_tet[t] = 1;
-  for (int t : changed) {
+  for (int t : p.changed) {
     std::replace(m.tets[t].begin(), m.tets[t].end(), b, a);
     m.around[a].push_back(t);
   }
@@ -164,10 +181,12 @@ bool try_collapse(Mesh& m, int a, int b, const Vec3& to, const CollapseOptions& 
 // The edge (a, b), a < b, b free: into the fixed end where a is fixed; else at the midpoint, at
 // a, or at b, the first that passes.
 bool collapse(Mesh& m, int a, int b, int first_free, const CollapseOptions& opt) {
-  if (a < first_free) return try_collapse(m, a, b, m.x[a], opt);
+  const std::optional<Plan> p = plan(m, a, b);
+  if (!p) return false;
+  if (a < first_free) return try_collapse(m, *p, m.x[a], opt);
   const Vec3 xa = m.x[a], xb = m.x[b];
-  return try_collapse(m, a, b, 0.5 * (xa + xb), opt) || try_collapse(m, a, b, xa, opt) ||
-         try_collapse(m, a, b, xb, opt);
+  return try_collapse(m, *p, 0.5 * (xa + xb), opt) || try_collapse(m, *p, xa, opt) ||
+         try_collapse(m, *p, xb, opt);
 }
 
 }  // namespace
