@@ -183,7 +183,12 @@ int run_mesh(const MeshOptions& o) {
     g.size = H;
     g.rate = o.growth;
     g.far = model.bbox().max_extent() / 10;
-    if (o.spacing_file.empty()) h = std::make_unique<surface::Spacing>(std::max(H, g.far));
+    // The body's size grows away from it up to h_far, whether H is --size or the background
+    // of a spacing file (whose sources are kept).
+    if (o.spacing_file.empty())
+      h = std::make_unique<surface::Spacing>(std::max(H, g.far));
+    else
+      h->set_background(std::max(H, g.far));
     // The limits first, on the distance to the body's box (no farther than the body, so the
     // estimate errs high): the distance field below costs in proportion to the spacing.
     surface::Spacing probe = *h;

@@ -69,7 +69,11 @@ TopoDS_Wire wing_section(double x_le, double y, double chord, double te) {
       pts->SetValue(i + 1, gp_Pnt(x_le + chord * s, y, sign * chord * half_thickness(s, te)));
     }
     GeomAPI_Interpolate interp(pts, false, 1e-9);
-    interp.Load(gp_Vec(0, 0, sign), gp_Vec(pts->Value(n + 1).XYZ() - pts->Value(n).XYZ()), true);
+    // Unit end tangents, not scaled: the parameter is the chord length, so |C'| is about 1.
+    // (Scaling the last chord's vector instead made the curve loop past the trailing edge, to
+    // x = 824 at the root: regression test in tests/cad/test_model.cpp.)
+    const gp_Vec te_dir(pts->Value(n).XYZ(), pts->Value(n + 1).XYZ());
+    interp.Load(gp_Vec(0, 0, sign), te_dir.Normalized(), false);
     interp.Perform();
     if (!interp.IsDone()) throw Error(ErrorKind::Internal, "builtin: wing section failed");
     return interp.Curve();

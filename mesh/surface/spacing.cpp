@@ -24,10 +24,13 @@ void check_source(double h, double r, double ratio, const std::string& what) {
 
 }  // namespace
 
-Spacing::Spacing(double background) : background_(background) {
+Spacing::Spacing(double background) { set_background(background); }
+
+void Spacing::set_background(double background) {
   if (!(background > 0) || !std::isfinite(background))
     throw_bad_usage("spacing: the size H must be a positive number (got " +
                     std::to_string(background) + ")");
+  background_ = background;
 }
 
 void Spacing::add(const PointSource& s) {

@@ -47,6 +47,10 @@ class Spacing {
   void add(const PointSource& s);
   void add(const LineSource& s);
   void set_growth(Growth g);
+  /// Replaces the background size (same check as the constructor), keeping the sources. A
+  /// farfield domain raises a spacing file's background (the body's size) to the cap h_far, so
+  /// that h grows away from the body as with a uniform --size.
+  void set_background(double background);
 
   double operator()(const Vec3& x) const;
   double background() const { return background_; }

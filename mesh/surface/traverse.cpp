@@ -327,15 +327,100 @@ std::optional<Path> Atlas::trace_on(int a, int b, const Vec3& n, std::string* wh
     return static_cast<int>(std::find(t.v.begin(), t.v.end(), v) - t.v.begin());
   };
 
-  Path path;
-  path.nodes.push_back(SubNode{SubNode::Kind::Node, a, -1, 0, xa});
-  // Start: a triangle at a that holds b, or the one the plane leaves toward b.
-  int cur = -1, exit_side = -1;
-  double best = 0;  // any crossing ahead of a (cornered stars: b lies round a bend)
+  // Walks from fan triangle `cur` at a, leaving it through side exit_side, to b.
+  auto walk = [&](int cur, int exit_side, std::string* why) -> std::optional<Path> {
+    Path path;
+    path.nodes.push_back(SubNode{SubNode::Kind::Node, a, -1, 0, xa});
+    Vec2 uv_cur = tris_[cur].uv[corner(tris_[cur], a)];
+    for (int step = 0; step < 4000; ++step) {
+      const Tri& t = tris_[cur];
+      if (t.pole) return fail(why, "it passes a singular point of a face"), std::nullopt;
+      const int p = t.v[exit_side], q = t.v[(exit_side + 1) % 3];
+      const int nxt = t.next[exit_side];
+      if (nxt < 0) return fail(why, "it reaches an open boundary of the surface"), std::nullopt;
+      const Tri& tn = tris_[nxt];
+      {
+        const double fp = f(x(p)), fq = f(x(q));
+        const double lam = fp == fq ? 0.5 : std::clamp(fp / (fp - fq), 0.0, 1.0);
+        if (far_off(x(p) + lam * (x(q) - x(p))))
+          return fail(why, "its plane leaves the neighbourhood of the edge"), std::nullopt;
+      }
+      if (const int e = t.cad_edge[exit_side]; e >= 0) {
+        // A GS-point: the root of f(C(t)) in the atlas edge's bracket.
+        const auto& curve = *m_.edge(e).geometry;
+        double t0 =
+            edge_parameter(m_, cls(p), e, cls(q).on == NodeOn::Edge ? cls(q).t : curve.bounds().lo);
+        double t1 = edge_parameter(m_, cls(q), e, t0);
+        double f0 = f(curve.eval(t0).x), f1 = f(curve.eval(t1).x);
+        double tr = 0.5 * (t0 + t1);
+        if (f0 == 0 || f1 == 0 || (f0 < 0) == (f1 < 0)) {
+          tr = std::abs(f0) <= std::abs(f1) ? t0 : t1;  // the plane meets the edge at an end
+        } else {
+          for (int it = 0; it < 200 && std::abs(t1 - t0) > 1e-15 * (1 + std::abs(t0)); ++it) {
+            // False position, with a bisection every fourth step as a guard.
+            double tm = t1 - f1 * (t1 - t0) / (f1 - f0);
+            if (!(std::min(t0, t1) < tm && tm < std::max(t0, t1)) || it % 4 == 3)
+              tm = 0.5 * (t0 + t1);
+            const double fm = f(curve.eval(tm).x);
+            tr = tm;
+            if (fm == 0) break;
+            if ((fm < 0) == (f0 < 0))
+              t0 = tm, f0 = fm;
+            else
+              t1 = tm, f1 = fm;
+          }
+        }
+        const Vec3 xg = curve.eval(tr).x;
+        if ((xg - path.nodes.back().x).norm() < 1e-9 * m_.tolerances().size)
+          return fail(why, "a GS-point coincides with the previous sub-node"), std::nullopt;
+        const int u_here =
+            nearest_use(m_, e, t.face, edge_parameter(m_, cls(p), e, tr), t.uv[exit_side]);
+        const int k_next = corner(tn, p);
+        const int u_there =
+            nearest_use(m_, e, tn.face, edge_parameter(m_, cls(p), e, tr), tn.uv[k_next]);
+        if (u_here < 0 || u_there < 0)
+          return fail(why, "a CAD edge without a pcurve on its face"), std::nullopt;
+        PathPiece piece;
+        piece.face = t.face;
+        piece.uv0 = uv_cur;
+        piece.uv1 = m_.edge(e).uses[u_here].pcurve->eval(tr);
+        path.pieces.push_back(piece);
+        path.nodes.push_back(SubNode{SubNode::Kind::Gs, -1, e, tr, xg});
+        uv_cur = m_.edge(e).uses[u_there].pcurve->eval(tr);
+      }
+      cur = nxt;
+      const int kb = corner(tn, b);
+      if (kb < 3) {
+        PathPiece piece;
+        piece.face = tn.face;
+        piece.uv0 = uv_cur;
+        piece.uv1 = tn.uv[kb];
+        path.pieces.push_back(piece);
+        path.nodes.push_back(SubNode{SubNode::Kind::Node, b, -1, 0, xb});
+        return path;
+      }
+      // Leave through the other side whose ends lie on both sides of the plane.
+      int entry = -1;
+      for (int k = 0; k < 3; ++k)
+        if (edge_key(tn.v[k], tn.v[(k + 1) % 3]) == edge_key(p, q)) entry = k;
+      if (entry < 0) return fail(why, "the atlas is not conforming"), std::nullopt;
+      const int w = tn.v[(entry + 2) % 3];
+      exit_side = sign(w) != sign(tn.v[(entry + 1) % 3]) ? (entry + 1) % 3 : (entry + 2) % 3;
+    }
+    return fail(why, "its path does not reach the second node"), std::nullopt;
+  };
+
+  // Start: a triangle at a that holds b, or one the plane leaves ahead of a through its side
+  // opposite a. At a crease (a node on a CAD edge) the plane's section of the star can leave
+  // ahead of a more than once, e.g. along the upper face and down a trailing-edge strip toward a
+  // node on the lower face: each such start is walked, the straightest first.
+  std::vector<std::pair<double, int>> starts;  // (-score, fan triangle)
   for (int ti : fan_[a]) {
     const Tri& t = tris_[ti];
     const int k = corner(t, a);
     if (t.v[(k + 1) % 3] == b || t.v[(k + 2) % 3] == b) {
+      Path path;
+      path.nodes.push_back(SubNode{SubNode::Kind::Node, a, -1, 0, xa});
       PathPiece piece;
       piece.face = t.face;
       piece.uv0 = t.uv[k];
@@ -350,86 +435,19 @@ std::optional<Path> Atlas::trace_on(int a, int b, const Vec3& n, std::string* wh
     const double lam = fp == fq ? 0.5 : std::clamp(fp / (fp - fq), 0.0, 1.0);
     const Vec3 c = x(p) + lam * (x(q) - x(p));
     const double score = (c - xa).dot(ab) / std::max((c - xa).norm() * std::sqrt(L2), 1e-300);
-    if (score > best) best = score, cur = ti, exit_side = (k + 1) % 3;
+    if (score > 0) starts.push_back({-score, ti});
   }
-  if (cur < 0) return fail(why, "no triangle at its first node faces the second"), std::nullopt;
-  Vec2 uv_cur = tris_[cur].uv[corner(tris_[cur], a)];
-  for (int step = 0; step < 4000; ++step) {
-    const Tri& t = tris_[cur];
-    if (t.pole) return fail(why, "it passes a singular point of a face"), std::nullopt;
-    const int p = t.v[exit_side], q = t.v[(exit_side + 1) % 3];
-    const int nxt = t.next[exit_side];
-    if (nxt < 0) return fail(why, "it reaches an open boundary of the surface"), std::nullopt;
-    const Tri& tn = tris_[nxt];
-    {
-      const double fp = f(x(p)), fq = f(x(q));
-      const double lam = fp == fq ? 0.5 : std::clamp(fp / (fp - fq), 0.0, 1.0);
-      if (far_off(x(p) + lam * (x(q) - x(p))))
-        return fail(why, "its plane leaves the neighbourhood of the edge"), std::nullopt;
-    }
-    if (const int e = t.cad_edge[exit_side]; e >= 0) {
-      // A GS-point: the root of f(C(t)) in the atlas edge's bracket.
-      const auto& curve = *m_.edge(e).geometry;
-      double t0 =
-          edge_parameter(m_, cls(p), e, cls(q).on == NodeOn::Edge ? cls(q).t : curve.bounds().lo);
-      double t1 = edge_parameter(m_, cls(q), e, t0);
-      double f0 = f(curve.eval(t0).x), f1 = f(curve.eval(t1).x);
-      double tr = 0.5 * (t0 + t1);
-      if (f0 == 0 || f1 == 0 || (f0 < 0) == (f1 < 0)) {
-        tr = std::abs(f0) <= std::abs(f1) ? t0 : t1;  // the plane meets the edge at an end
-      } else {
-        for (int it = 0; it < 200 && std::abs(t1 - t0) > 1e-15 * (1 + std::abs(t0)); ++it) {
-          // False position, with a bisection every fourth step as a guard.
-          double tm = t1 - f1 * (t1 - t0) / (f1 - f0);
-          if (!(std::min(t0, t1) < tm && tm < std::max(t0, t1)) || it % 4 == 3)
-            tm = 0.5 * (t0 + t1);
-          const double fm = f(curve.eval(tm).x);
-          tr = tm;
-          if (fm == 0) break;
-          if ((fm < 0) == (f0 < 0))
-            t0 = tm, f0 = fm;
-          else
-            t1 = tm, f1 = fm;
-        }
-      }
-      const Vec3 xg = curve.eval(tr).x;
-      if ((xg - path.nodes.back().x).norm() < 1e-9 * m_.tolerances().size)
-        return fail(why, "a GS-point coincides with the previous sub-node"), std::nullopt;
-      const int u_here =
-          nearest_use(m_, e, t.face, edge_parameter(m_, cls(p), e, tr), t.uv[exit_side]);
-      const int k_next = corner(tn, p);
-      const int u_there =
-          nearest_use(m_, e, tn.face, edge_parameter(m_, cls(p), e, tr), tn.uv[k_next]);
-      if (u_here < 0 || u_there < 0)
-        return fail(why, "a CAD edge without a pcurve on its face"), std::nullopt;
-      PathPiece piece;
-      piece.face = t.face;
-      piece.uv0 = uv_cur;
-      piece.uv1 = m_.edge(e).uses[u_here].pcurve->eval(tr);
-      path.pieces.push_back(piece);
-      path.nodes.push_back(SubNode{SubNode::Kind::Gs, -1, e, tr, xg});
-      uv_cur = m_.edge(e).uses[u_there].pcurve->eval(tr);
-    }
-    cur = nxt;
-    const int kb = corner(tn, b);
-    if (kb < 3) {
-      PathPiece piece;
-      piece.face = tn.face;
-      piece.uv0 = uv_cur;
-      piece.uv1 = tn.uv[kb];
-      path.pieces.push_back(piece);
-      path.nodes.push_back(SubNode{SubNode::Kind::Node, b, -1, 0, xb});
-      return path;
-    }
-    // Leave through the other side whose ends lie on both sides of the plane.
-    int entry = -1;
-    for (int k = 0; k < 3; ++k)
-      if (edge_key(tn.v[k], tn.v[(k + 1) % 3]) == edge_key(p, q)) entry = k;
-    if (entry < 0) return fail(why, "the atlas is not conforming"), std::nullopt;
-    const int w = tn.v[(entry + 2) % 3];
-    exit_side = sign(w) != sign(tn.v[(entry + 1) % 3]) ? (entry + 1) % 3 : (entry + 2) % 3;
+  if (starts.empty())
+    return fail(why, "no triangle at its first node faces the second"), std::nullopt;
+  std::sort(starts.begin(), starts.end());
+  std::string first_why;
+  for (std::size_t s = 0; s < starts.size(); ++s) {
+    const int ti = starts[s].second;
+    std::string w;
+    if (auto path = walk(ti, (corner(tris_[ti], a) + 1) % 3, &w)) return path;
+    if (s == 0) first_why = w;
   }
-  return fail(why, "its path does not reach the second node"), std::nullopt;
+  return fail(why, first_why), std::nullopt;
 }
 
 bool normals_compatible(const std::vector<Vec3>& target, const std::vector<Vec3>& others,

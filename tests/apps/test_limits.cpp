@@ -125,6 +125,26 @@ TEST_CASE("a spacing a million times below the model size is refused at once, fa
   }
 }
 
+TEST_CASE("regression: a spacing file in a farfield grows away from the body as --size does",
+          "[cli][spacing]") {
+  // A spacing file's background used to stay the size everywhere, farfield included: the
+  // blunt wing in a box with line sources gave 720k tets where it needs a few tens of thousands.
+  nefem::test::TempDir d("nefem_limits");
+  const std::string spacing = d / "uniform.json";
+  std::ofstream(spacing) << R"({"background": 0.4})";
+  nlohmann::json j[2];
+  const std::string sizes[2] = {"--size 0.4", "--spacing " + spacing};
+  for (int k = 0; k < 2; ++k) {
+    const auto r = run_cli("mesh builtin:sphere --farfield box:10 --stage surface --json --quiet " +
+                           sizes[k] + " -o " + d / "s.nefem.h5");
+    REQUIRE(r.code == 0);
+    j[k] = nlohmann::json::parse(r.out);
+  }
+  CHECK(j[1]["estimate"]["tets"] == j[0]["estimate"]["tets"]);
+  CHECK(j[1]["fem_surface"]["triangles"] == j[0]["fem_surface"]["triangles"]);
+  CHECK(j[0]["fem_surface"]["triangles"].get<int>() < 3000);
+}
+
 TEST_CASE("unwritable outputs are refused before any meshing, exit 2", "[cli][limits]") {
   nefem::test::TempDir d("nefem_limits");
   fs::create_directory(d.dir / "dir.nefem.h5");

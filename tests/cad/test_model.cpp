@@ -79,6 +79,36 @@ TEST_CASE("built-in blunt-wing matches the paper's Table 3", "[cad][builtin]") {
   CHECK(m.reference().volume > 0);
 }
 
+TEST_CASE("regression: blunt-wing section curves do not loop past the trailing edge",
+          "[cad][builtin]") {
+  // The section's B-spline interpolation once scaled its end tangents and looped near the
+  // trailing edge (x up to 824 at the root, whose trailing edge is at 805.9): Gmsh's cap
+  // triangles there then had inverted cells. A section curve runs from the leading edge to the
+  // trailing edge, so x along it is monotone and stays between the ends' x.
+  const cad::Model m = cad::load_model("builtin:blunt-wing");
+  int sections = 0;
+  for (int e = 0; e < m.num_edges(); ++e) {
+    const auto& g = *m.edge(e).geometry;
+    if (m.edge(e).degenerate || g.is_straight()) continue;
+    const auto r = g.bounds();
+    const Vec3 a = g.eval(r.lo).x, b = g.eval(r.hi).x;
+    if (std::abs(a.y() - b.y()) > 1e-6) continue;  // the leading edge runs root to tip
+    ++sections;
+    const double sign = b.x() > a.x() ? 1 : -1;
+    double prev = a.x(), backwards = 0, outside = 0;
+    for (int i = 1; i <= 4000; ++i) {
+      const double x = g.eval(r.lo + (r.hi - r.lo) * i / 4000).x.x();
+      backwards = std::max(backwards, sign * (prev - x));
+      outside = std::max({outside, x - std::max(a.x(), b.x()), std::min(a.x(), b.x()) - x});
+      prev = x;
+    }
+    INFO("edge " << e);
+    CHECK(backwards <= 1e-9);
+    CHECK(outside <= 1e-9);
+  }
+  CHECK(sections == 4);  // upper and lower, at the root and at the tip
+}
+
 TEST_CASE("analytic built-ins: closed-form figures agree with BRepGProp", "[cad][builtin]") {
   const std::string name = GENERATE("sphere", "torus", "cylinder");
   INFO(name);

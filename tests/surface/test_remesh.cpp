@@ -145,6 +145,44 @@ TEST_CASE("remesh: smooth models without small features keep every face whole",
   CHECK(r.report.min_normalized_edge >= 0.5);
 }
 
+TEST_CASE("regression: a path from a trailing-edge line runs down the strip to the far face",
+          "[surface][traverse]") {
+  // The blunt wing's trailing-edge strip (7.27 to 12.9 wide) against a spacing of 120 there:
+  // collapsing a strip edge makes edges from a node on one of the strip's lines to nodes of the
+  // face beyond the other line. The plane of such an edge leaves the node ahead along the near
+  // face as well as down the strip; only the first was walked, and it wandered off along the
+  // near face ("its plane leaves the neighbourhood of the edge").
+  const cad::Model model = cad::load_model("builtin:blunt-wing");
+  surface::Spacing h(120);
+  h.add(surface::LineSource{Vec3(0, 0, 0), Vec3(690.69, 1196.3, 0), 20, 20, 5});
+  surface::GmshOptions o;
+  o.dim = 2;
+  const surface::RawSurface raw = surface::gmsh_mesh_raw(model, h, o);
+  const surface::Atlas atlas(model, raw);
+  using surface::NodeOn;
+  int traced = 0;
+  std::set<std::pair<int, int>> seen;
+  for (const auto& t : atlas.triangles())
+    for (int k = 0; k < 3; ++k) {
+      const int a = t.v[k], b = t.v[(k + 1) % 3];
+      const auto &ca = atlas.cls(a), &cb = atlas.cls(b);
+      if (ca.on != NodeOn::Edge || cb.on != NodeOn::Edge || ca.entity == cb.entity) continue;
+      if ((atlas.x(a) - atlas.x(b)).norm() > 0.15 * h(atlas.x(a))) continue;  // strip edges
+      if (!seen.insert(surface::edge_key(a, b)).second) continue;
+      // b stays, a goes: b's new edges to a's neighbours inside a face.
+      for (int ti : atlas.fan(a))
+        for (int c : atlas.triangles()[ti].v) {
+          if (atlas.cls(c).on != NodeOn::Face) continue;
+          std::string why;
+          const bool ok = atlas.trace(b, c, &why).has_value();
+          INFO("edge (" << b << ", " << c << "): " << why);
+          CHECK(ok);
+          ++traced;
+        }
+    }
+  CHECK(traced >= 10);
+}
+
 TEST_CASE("Algorithm 1: normals that turn by more than 120 degrees fail", "[surface][remesh]") {
   const Vec3 up(0, 0, 1), side(1, 0, 0), down(0, 0, -1);
   auto at = [](double deg) {
