@@ -38,10 +38,10 @@ struct MeshOptions {
   bool baseline = false, json = false, quiet = false;
   bool heal = false;
   std::string command_line;
-  std::string msh_file;  // --msh FILE: also a Gmsh 4.1 export
-  surface::MeshLimits limits;  // --max-elements
+  std::string msh_file;                                  // --msh FILE: also a Gmsh 4.1 export
+  surface::MeshLimits limits;                            // --max-elements
   int max_passes = quad::NefemMeshOptions{}.max_passes;  // --max-passes
-  int threads = 0;                                        // --threads (0: every core)
+  int threads = 0;                                       // --threads (0: every core)
 };
 
 std::string fmt_count(double n) {
@@ -499,9 +499,10 @@ void register_mesh(CLI::App& app, Commands& cmds) {
   sub->add_option("--growth", o->growth, "farfield growth rate g of h = H + g d (default 0.2)");
   sub->add_option("--order", o->order, "also store element and face rules of order Q in the file");
   sub->add_flag("--baseline", o->baseline, "report the standard Gmsh mesh's figures too");
-  sub->add_flag("--heal", o->heal,
-                "close the slits of a B-rep whose faces disagree on an edge: where one face's trace "
-                "lies on the other's surface, it becomes the edge of both (off: the file as it is)");
+  sub->add_flag(
+      "--heal", o->heal,
+      "close the slits of a B-rep whose faces disagree on an edge: where one face's trace "
+      "lies on the other's surface, it becomes the edge of both (off: the file as it is)");
   sub->add_option("--stage", o->stage, "surface or volume (default volume)");
   sub->add_option(
       "--method", o->method,
@@ -510,7 +511,8 @@ void register_mesh(CLI::App& app, Commands& cmds) {
   sub->add_option("--msh", o->msh_file, "also write the straight mesh as a Gmsh 4.1 .msh file");
   sub->add_option("--max-passes", o->max_passes,
                   "times the model is meshed again with the spacing refined around invalid tets "
-                  "(--method nefem; default " + std::to_string(o->max_passes) + ")")
+                  "(--method nefem; default " +
+                      std::to_string(o->max_passes) + ")")
       ->check(CLI::Range(0, 20));
   sub->add_option("--threads", o->threads,
                   "workers that build the element rules (default 0: one per core); the mesh and "

@@ -27,7 +27,8 @@ using std::numbers::pi;
 
 TopoDS_Shape fuse(const TopoDS_Shape& a, const TopoDS_Shape& b) {
   BRepAlgoAPI_Fuse f(a, b);
-  if (!f.IsDone() || f.HasErrors()) throw Error(ErrorKind::Internal, "builtin: boolean fuse failed");
+  if (!f.IsDone() || f.HasErrors())
+    throw Error(ErrorKind::Internal, "builtin: boolean fuse failed");
   return f.Shape();
 }
 
@@ -42,7 +43,8 @@ TopoDS_Shape plate_cylinders(std::optional<ReferenceFigures>& ref) {
       BRepPrimAPI_MakeCylinder(gp_Ax2(gp_Pnt(1.5, 0.5, -len / 2), gp::DZ()), r, len).Shape();
   ReferenceFigures f;
   f.volume = 2.0 * 1.0 * t + 2 * pi * r * r * (len - t);
-  f.area = 2 * (2.0 - 2 * pi * r * r) + 2 * (2.0 + 1.0) * t + 2 * (2 * pi * r * (len - t) + 2 * pi * r * r);
+  f.area = 2 * (2.0 - 2 * pi * r * r) + 2 * (2.0 + 1.0) * t +
+           2 * (2 * pi * r * (len - t) + 2 * pi * r * r);
   f.closed_form = true;
   ref = f;
   return fuse(fuse(plate, c1), c2);
@@ -52,8 +54,9 @@ TopoDS_Shape plate_cylinders(std::optional<ReferenceFigures>& ref) {
 // term that opens the trailing edge to a total thickness of `te` chords. x in [0,1].
 double half_thickness(double x, double te) {
   const double t = 0.098;
-  const double naca = 5 * t * (0.2969 * std::sqrt(x) - 0.1260 * x - 0.3516 * x * x +
-                               0.2843 * x * x * x - 0.1015 * x * x * x * x);
+  const double naca = 5 * t *
+                      (0.2969 * std::sqrt(x) - 0.1260 * x - 0.3516 * x * x + 0.2843 * x * x * x -
+                       0.1015 * x * x * x * x);
   const double naca_te = 5 * t * (0.2969 - 0.1260 - 0.3516 + 0.2843 - 0.1015);
   return naca + x * (0.5 * te - naca_te);
 }

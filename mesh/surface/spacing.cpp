@@ -24,7 +24,9 @@ void check_source(double h, double r, double ratio, const std::string& what) {
 
 }  // namespace
 
-Spacing::Spacing(double background) { set_background(background); }
+Spacing::Spacing(double background) {
+  set_background(background);
+}
 
 void Spacing::set_background(double background) {
   if (!(background > 0) || !std::isfinite(background))

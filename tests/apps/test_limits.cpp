@@ -218,7 +218,8 @@ TEST_CASE("meshing failures on real CAD name the file and the CAD entities invol
       {"crank_arm.brep", "80", "intersects itself: ", "boundary triangle", " --max-passes 0"},
       {"cone.brep", "17.2", "the mesh is not valid (", "curved edges [(",
        " --farfield box:5 --max-passes 0"},
-      {"screw.step", "20", "two different curves from its triangles (CAD face 7 uv", "CAD face", ""},
+      {"screw.step", "20", "two different curves from its triangles (CAD face 7 uv", "CAD face",
+       ""},
   };
   for (const auto& c : cases) {
     const std::string path = nefem::test::cad_path(c.file);

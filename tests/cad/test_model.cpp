@@ -14,7 +14,9 @@ using namespace nefem;
 using Catch::Matchers::Contains;
 
 namespace {
-double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
+double rel(double a, double b) {
+  return std::abs(a - b) / std::abs(b);
+}
 }  // namespace
 
 TEST_CASE("shared CAD files reproduce the README's counts, volume and area to 1e-9", "[cad]") {
@@ -151,9 +153,7 @@ TEST_CASE("an open shell is refused where a volume is needed, and summarised wit
   // Three faces of the cube, written by the library itself as BREP text.
   const cad::Model box = cad::load_model(test::cad_path("box.brep"));
   const std::string path = "open_shell_test.brep";
-  {
-    std::ofstream(path) << cad::brep_text(box, {0, 1, 2});
-  }
+  { std::ofstream(path) << cad::brep_text(box, {0, 1, 2}); }
   try {
     (void)cad::load_model(path);
     FAIL("open shell accepted");
@@ -176,13 +176,16 @@ TEST_CASE("NURBS conversion keeps the figures of analytic models", "[cad]") {
   cad::LoadOptions lo;
   lo.convert_to_nurbs = true;
   const cad::Model m = cad::load_model(test::cad_path("cylinder.brep"), lo);
-  for (int f = 0; f < m.num_faces(); ++f) CHECK(m.face(f).geometry->kind() == cad::SurfaceKind::BSpline);
+  for (int f = 0; f < m.num_faces(); ++f)
+    CHECK(m.face(f).geometry->kind() == cad::SurfaceKind::BSpline);
   CHECK(rel(m.reference().volume, 9424777.96076938) < 1e-9);
   CHECK(rel(m.reference().area, 251327.412287183) < 1e-9);
 }
 
 TEST_CASE("unknown built-in names and bad files give BadInput naming the entity", "[cad]") {
-  CHECK_THROWS_WITH(cad::load_model("builtin:nope"), Contains("builtin:nope") && Contains("plate-cylinders"));
-  CHECK_THROWS_WITH(cad::load_model("/nonexistent/x.step"), Contains("/nonexistent/x.step") && Contains("no such file"));
+  CHECK_THROWS_WITH(cad::load_model("builtin:nope"),
+                    Contains("builtin:nope") && Contains("plate-cylinders"));
+  CHECK_THROWS_WITH(cad::load_model("/nonexistent/x.step"),
+                    Contains("/nonexistent/x.step") && Contains("no such file"));
   CHECK_THROWS_WITH(cad::load_model(test::cad_path("README.md")), Contains("unknown extension"));
 }
