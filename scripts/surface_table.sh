@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The NEFEM surface remesher against Gmsh's standard surface mesh, one row per model:
 #   scripts/surface_table.sh [build/bin/nefem] > table.md
-# Each row is `nefem mesh MODEL --size H --stage surface --json`.
+# Each row is `nefem mesh MODEL --size H --stage surface --json` (H ending in .json: --spacing H).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 nefem=${1:-build/bin/nefem}
@@ -21,13 +21,18 @@ rows=(
   "tests/data/cad/pump_nut.brep 8"
   "tests/data/cad/pump_nut.brep 4"
   "builtin:blunt-wing 100"
+  "builtin:blunt-wing examples/spacing/blunt_wing.json"
+  "builtin:blunt-wing examples/spacing/blunt_wing.json --farfield box:5"
 )
 echo "| model | H | Gmsh min | nefem min | nefem max | triangles FEM -> NEFEM | traversing | GS-points | area rel. error | short edges left |"
 echo "|---|---|---|---|---|---|---|---|---|---|"
 for r in "${rows[@]}"; do
   read -r model size rest <<<"$r"
+  # H is --size H, or a spacing file (--spacing FILE) when it ends in .json.
+  sizearg=(--size "$size")
+  [[ $size == *.json ]] && sizearg=(--spacing "$size")
   # shellcheck disable=SC2086
-  if "$nefem" mesh "$model" --size "$size" $rest --stage surface --json --quiet -o "$out/m.nefem.h5" >"$out/j.json" 2>"$out/err.txt"; then
+  if "$nefem" mesh "$model" "${sizearg[@]}" $rest --stage surface --json --quiet -o "$out/m.nefem.h5" >"$out/j.json" 2>"$out/err.txt"; then
     python3 - "$out/j.json" "$model $rest" "$size" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1])); n = d["nefem_surface"]; f = d["fem_surface"]

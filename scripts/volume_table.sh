@@ -2,7 +2,7 @@
 # The NEFEM volume mesh (remesher + layer + TetGen) against Gmsh's standard volume mesh of the
 # same CAD and spacing, one row per model:
 #   scripts/volume_table.sh [build/bin/nefem] > table.md
-# Each row is `nefem mesh MODEL --size H [--farfield ...] --method nefem --baseline --json`, then
+# Each row is `nefem mesh MODEL --size H [--farfield ...] --method nefem --baseline --json` (H ending in .json: --spacing H), then
 # `nefem verify` on the file. Min normalised edges are against the spacing as given (not the one
 # refined around invalid tets).
 set -uo pipefail
@@ -19,13 +19,17 @@ rows=(
   "builtin:sphere 0.35"
   "tests/data/cad/pump_nut.brep 8"
   "tests/data/cad/screw.step 3"
+  "builtin:blunt-wing examples/spacing/blunt_wing.json --farfield box:5"
 )
 echo "| model | H | Gmsh tets | Gmsh min | nefem tets | layer tets | traversing | nefem min | factor | respaced tets | volume rel. error | min Jacobian ratio | time (s) |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 for r in "${rows[@]}"; do
   read -r model size rest <<<"$r"
+  # H is --size H, or a spacing file (--spacing FILE) when it ends in .json.
+  sizearg=(--size "$size")
+  [[ $size == *.json ]] && sizearg=(--spacing "$size")
   # shellcheck disable=SC2086
-  if "$nefem" mesh "$model" --size "$size" $rest --method nefem --baseline --json --quiet -o "$out/m.nefem.h5" \
+  if "$nefem" mesh "$model" "${sizearg[@]}" $rest --method nefem --baseline --json --quiet -o "$out/m.nefem.h5" \
     >"$out/j.json" 2>"$out/err.txt" && "$nefem" verify "$out/m.nefem.h5" --json --quiet >"$out/v.json" 2>>"$out/err.txt"; then
     python3 - "$model" "$size $rest" "$out/j.json" "$out/v.json" <<'PY'
 import json, sys
