@@ -373,6 +373,11 @@ std::optional<Path> Atlas::trace_on(int a, int b, const Vec3& n, std::string* wh
         const Vec3 xg = curve.eval(tr).x;
         if ((xg - path.nodes.back().x).norm() < 1e-9 * m_.tolerances().size)
           return fail(why, "a GS-point coincides with the previous sub-node"), std::nullopt;
+        // A plane through a CAD vertex: the crossing is the vertex, not a point of the edge (the
+        // face on the path's other side need not hold it); another plane or start is tried.
+        if (const cad::Interval r = curve.bounds();
+            std::min(tr - r.lo, r.hi - tr) <= 1e-9 * (1 + r.length()))
+          return fail(why, "it passes through a CAD vertex"), std::nullopt;
         const int u_here =
             nearest_use(m_, e, t.face, edge_parameter(m_, cls(p), e, tr), t.uv[exit_side]);
         const int k_next = corner(tn, p);
