@@ -8,6 +8,7 @@
 #include "mesh/surface/remesh.hpp"
 #include "mesh/surface/traverse.hpp"
 #include "tests/support/cad_files.hpp"
+#include "tests/support/remeshed.hpp"
 #include "tests/support/temp_dir.hpp"
 #include "verification/verify.hpp"
 
@@ -15,26 +16,11 @@ using namespace nefem;
 
 namespace {
 
-struct Remeshed {
-  cad::Model model;
-  surface::RawSurface raw;
-  surface::BoundaryMesh standard, nefem;
-  surface::RemeshReport report;
-};
+using test::Remeshed;
 
 Remeshed run(const std::string& spec, double size) {
-  Remeshed r{cad::load_model(spec.rfind("builtin:", 0) == 0 ? spec : test::cad_path(spec)),
-             {},
-             {},
-             {},
-             {}};
-  const surface::Spacing h(size);
-  surface::GmshOptions o;
-  o.dim = 2;
-  r.raw = surface::gmsh_mesh_raw(r.model, h, o);
-  r.standard = surface::build_boundary(r.model, r.raw);
-  r.nefem = surface::remesh(r.model, r.raw, h, {}, &r.report);
-  return r;
+  return test::remeshed(
+      cad::load_model(spec.rfind("builtin:", 0) == 0 ? spec : test::cad_path(spec)), size);
 }
 
 const Remeshed& plate() {

@@ -11,32 +11,18 @@
 #include <string>
 
 #include "mesh/surface/remesh.hpp"
+#include "tests/support/remeshed.hpp"
 #include "verification/verify.hpp"
 
 using namespace nefem;
 
 namespace {
 
-struct Case {
-  cad::Model model;
-  surface::RawSurface raw;
-  surface::BoundaryMesh standard, nefem;
-  surface::RemeshReport report;
-};
+using Case = test::Remeshed;
 
 Case run(const std::string& file, double H) {
-  Case c{cad::load_model(std::string(NEFEM_SOURCE_DIR) + "/tests/data/shapes/" + file),
-         {},
-         {},
-         {},
-         {}};
-  const surface::Spacing h(H);
-  surface::GmshOptions o;
-  o.dim = 2;
-  c.raw = surface::gmsh_mesh_raw(c.model, h, o);
-  c.standard = surface::build_boundary(c.model, c.raw);
-  c.nefem = surface::remesh(c.model, c.raw, h, {}, &c.report);
-  return c;
+  return test::remeshed(
+      cad::load_model(std::string(NEFEM_SOURCE_DIR) + "/tests/data/shapes/" + file), H);
 }
 
 }  // namespace
