@@ -1,6 +1,7 @@
 // mesh/cad: the sampled distance field used by spacing functions.
 #include <catch2/catch.hpp>
 
+#include <limits>
 #include <random>
 
 #include "mesh/cad/distance.hpp"
@@ -21,5 +22,24 @@ TEST_CASE("distance field to the unit sphere is within one sample spacing", "[ca
     INFO(x.transpose());
     CHECK(got >= exact - 1e-12);
     CHECK(got <= exact + s);
+  }
+}
+
+TEST_CASE("distance field: the ring search gives the nearest sample exactly, far points included",
+          "[cad][distance]") {
+  // The search stops as soon as no unvisited bucket can hold a nearer sample (distance.hpp);
+  // that bound must never stop it early: the result equals a brute-force minimum bit for bit,
+  // near the body, inside its holes and out to a farfield 50 times its size, diagonals included.
+  const cad::Model m = cad::load_model("builtin:plate-cylinders");
+  const cad::DistanceField d(m, 0.1);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int i = 0; i < 3000; ++i) {
+    const double scale = i % 3 == 0 ? 1.5 : i % 3 == 1 ? 10 : 100;
+    const Vec3 x = m.bbox().centre() + scale * Vec3(u(rng), u(rng), u(rng));
+    double brute = std::numeric_limits<double>::infinity();
+    for (const Vec3& p : d.sample_points()) brute = std::min(brute, (p - x).norm());
+    INFO(x.transpose());
+    CHECK(d(x) == brute);
   }
 }
