@@ -448,12 +448,24 @@ void add_uv_areas(const cad::Model& m, const std::vector<CellSpec>& cells,
         a += 0.5 * (p0.x() * p1.y() - p0.y() * p1.x());
         continue;
       }
+      // Piece by piece between the pcurve's knots: on a B-spline pcurve one rule over the
+      // whole side errs by 1e-5 of a cap's area (the blunt wing's sections), and the remesher's
+      // area test then refused collapses that keep the area.
       const auto& pc = *m.edge(s.edge).uses[s.use].pcurve;
-      for (int i = 0; i < 5; ++i) {
-        const double t = s.t0 + x[i] * (s.t1 - s.t0);
-        const Vec2 p = pc.eval(t), d = pc.deriv(t) * (s.t1 - s.t0);
-        a += 0.5 * w[i] * (p.x() * d.y() - p.y() * d.x());
-      }
+      std::vector<double> ts{s.t0};
+      const double lo = std::min(s.t0, s.t1), hi = std::max(s.t0, s.t1);
+      std::vector<double> inner;
+      for (double b : pc.breaks())
+        if (b > lo && b < hi) inner.push_back(b);
+      if (s.t1 < s.t0) std::reverse(inner.begin(), inner.end());
+      ts.insert(ts.end(), inner.begin(), inner.end());
+      ts.push_back(s.t1);
+      for (std::size_t j = 0; j + 1 < ts.size(); ++j)
+        for (int i = 0; i < 5; ++i) {
+          const double t = ts[j] + x[i] * (ts[j + 1] - ts[j]);
+          const Vec2 p = pc.eval(t), d = pc.deriv(t) * (ts[j + 1] - ts[j]);
+          a += 0.5 * w[i] * (p.x() * d.y() - p.y() * d.x());
+        }
     }
     per_face[c.face] += sigma * a;
   }
