@@ -514,10 +514,7 @@ void register_mesh(CLI::App& app, Commands& cmds) {
                   "(--method nefem; default " +
                       std::to_string(o->max_passes) + ")")
       ->check(CLI::Range(0, 20));
-  sub->add_option("--threads", o->threads,
-                  "workers that build the element rules (default 0: one per core); the mesh and "
-                  "its rules are the same for any count")
-      ->check(CLI::Range(0, 256));
+  add_threads_option(sub, o->threads, "the mesh and its rules are the same for any count");
   sub->add_option("--max-elements", o->limits.max_elements,
                   "refuse a run of more tets (triangles with --stage surface) than this: on the "
                   "estimate from the spacing before meshing and on the real count after; exit 2 "

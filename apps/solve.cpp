@@ -123,10 +123,7 @@ void register_solve(CLI::App& app, Commands& cmds) {
   sub->add_option("--geometry", a->geometry,
                   "nefem (exact, default), straight (straight-sided baseline) or p2 (isoparametric "
                   "P2 baseline)");
-  sub->add_option("--threads", a->threads,
-                  "workers that build the element rules (default 0: one per core); the same "
-                  "rules for any count")
-      ->check(CLI::Range(0, 256));
+  add_threads_option(sub, a->threads, "the same rules for any count");
   sub->add_option("--penalty", a->penalty, "Nitsche penalty gamma: gamma p^2 / h (default 10)");
   sub->add_option("--preconditioner", a->preconditioner, "amg (Trilinos ML, default) or ssor");
   sub->add_option("--tolerance", a->tolerance,

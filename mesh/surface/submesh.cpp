@@ -452,14 +452,12 @@ void add_uv_areas(const cad::Model& m, const std::vector<CellSpec>& cells,
       // whole side errs by 1e-5 of a cap's area (the blunt wing's sections), and the remesher's
       // area test then refused collapses that keep the area.
       const auto& pc = *m.edge(s.edge).uses[s.use].pcurve;
-      std::vector<double> ts{s.t0};
       const double lo = std::min(s.t0, s.t1), hi = std::max(s.t0, s.t1);
-      std::vector<double> inner;
+      std::vector<double> ts{lo, hi};
       for (double b : pc.breaks())
-        if (b > lo && b < hi) inner.push_back(b);
-      if (s.t1 < s.t0) std::reverse(inner.begin(), inner.end());
-      ts.insert(ts.end(), inner.begin(), inner.end());
-      ts.push_back(s.t1);
+        if (b > lo && b < hi) ts.push_back(b);
+      std::sort(ts.begin(), ts.end());
+      if (s.t1 < s.t0) std::reverse(ts.begin(), ts.end());  // from t0 to t1
       for (std::size_t j = 0; j + 1 < ts.size(); ++j)
         for (int i = 0; i < 5; ++i) {
           const double t = ts[j] + x[i] * (ts[j + 1] - ts[j]);
