@@ -98,6 +98,8 @@ nlohmann::json nefem_surface_json(const surface::RemeshReport& rep,
           {"min_cell_jacobian_ratio", fig.min_jacobian_ratio},
           {"collapses", rep.collapses},
           {"flips", rep.flips},
+          {"moves", rep.moves},
+          {"splits", rep.splits},
           {"blocked", rep.blocked}};
 }
 
@@ -248,7 +250,8 @@ int run_mesh(const MeshOptions& o) {
     surface::check_element_count(model, vm.boundary.faces.size(), o.limits, false);
     timings["remesh"] = progress.lap();
     progress.say("remesh", std::to_string(rep.collapses) + " collapses, " +
-                               std::to_string(rep.flips) + " flips; " +
+                               std::to_string(rep.flips) + " flips, " + std::to_string(rep.moves) +
+                               " moves, " + std::to_string(rep.splits) + " splits; " +
                                std::to_string(rep.traversing) + " traversing triangles, " +
                                std::to_string(rep.gs_points) + " GS-points, min normalised edge " +
                                std::to_string(rep.min_normalized_edge));

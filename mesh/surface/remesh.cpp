@@ -17,6 +17,10 @@ namespace {
 
 using Tri = std::array<int, 3>;
 
+// A move may make a triangle see its cells worse only down to this (n_straight . n_exact, about
+// 35 degrees): smoothing must not make the layer's tetrahedra harder to place.
+constexpr double kMoveSight = 0.8;
+
 double quality(const Vec3& a, const Vec3& b, const Vec3& c) {
   const double l = (b - a).squaredNorm() + (c - b).squaredNorm() + (a - c).squaredNorm();
   return l > 0 ? 2 * std::sqrt(3.0) * (b - a).cross(c - a).norm() / l : 0;
@@ -89,10 +93,12 @@ class Remesher {
   BoundaryMesh run(RemeshReport& rep) {
     for (int pass = 0; pass < o_.passes; ++pass) {
       o_.cancel.check("the NEFEM remesher");
-      const int before = rep.collapses + rep.flips;
+      const int before = rep.collapses + rep.flips + rep.moves + rep.splits;
+      if (o_.split) split_pass(rep);
       collapse_pass(rep);
       flip_pass(rep);
-      if (rep.collapses + rep.flips == before) break;
+      if (o_.smooth) smooth_pass(rep);
+      if (rep.collapses + rep.flips + rep.moves + rep.splits == before) break;
     }
     return output(rep);
   }
@@ -256,18 +262,10 @@ class Remesher {
     // A refused split leaves its node in the atlas: a later try at the same point reuses it.
     const bool on_edge = q.kind == SideKind::CadEdge;
     const Vec2 mid = on_edge ? Vec2(0.5 * (q.t0 + q.t1), 0) : Vec2(0.5 * (q.uv0 + q.uv1));
-    const auto key = std::tuple{on_edge, on_edge ? q.edge : q.face, mid.x(), mid.y()};
-    int v = -1;
-    if (auto it = inserted_.find(key); it != inserted_.end()) {
-      if (it->second < static_cast<int>(node_tris_.size()) && !node_tris_[it->second].empty())
-        return *why = "its midpoint is already a node of the mesh", std::nullopt;
-      v = it->second;
-    } else {
-      v = on_edge ? atlas_.insert_on_edge(q.edge, mid.x()) : atlas_.insert(q.face, mid);
-      if (v < 0) return *why = "its midpoint is in no atlas triangle", std::nullopt;
-      inserted_[key] = v;
-    }
-    node_tris_.resize(atlas_.num_nodes());
+    const int v = node_at({{on_edge, on_edge ? q.edge : q.face, mid.x(), mid.y()}, Vec3()});
+    if (v < 0) return *why = "its midpoint is in no atlas triangle", std::nullopt;
+    if (!node_tris_[v].empty())
+      return *why = "its midpoint is already a node of the mesh", std::nullopt;
     Change c;
     for (int t : shared) {
       Tri x = tris_[t];
@@ -375,12 +373,164 @@ class Remesher {
     return c;
   }
 
+  // The point of v's CAD face or edge nearest y, as a (kind, entity, parameter) key and its
+  // position; nothing for a CAD vertex, a pole or a point outside the face's trimming loops.
+  struct Place {
+    std::tuple<bool, int, double, double> key;
+    Vec3 x;
+  };
+  std::optional<Place> place_near(int v, const Vec3& y) const {
+    const NodeClass& c = atlas_.cls(v);
+    if (c.on == NodeOn::Face) {
+      const auto& g = *m_.face(c.entity).geometry;
+      const Vec2 uv = g.project(y, c.uv).uv;
+      if (!std::isfinite(uv.x()) || !g.contains(uv)) return std::nullopt;
+      return Place{{false, c.entity, uv.x(), uv.y()}, g.eval(uv).x};
+    }
+    if (c.on == NodeOn::Edge) {
+      const auto& g = *m_.edge(c.entity).geometry;
+      const double t = g.invert(y, c.t);
+      if (!std::isfinite(t)) return std::nullopt;
+      return Place{{true, c.entity, t, 0.0}, g.eval(t).x};
+    }
+    return std::nullopt;
+  }
+
+  // The atlas node at a place (inserted once; a refused move leaves it for a later try).
+  int node_at(const Place& p) {
+    if (auto it = inserted_.find(p.key); it != inserted_.end()) return it->second;
+    const auto [on_edge, entity, s, t] = p.key;
+    const int v = on_edge ? atlas_.insert_on_edge(entity, s) : atlas_.insert(entity, Vec2(s, t));
+    node_tris_.resize(atlas_.num_nodes());
+    return inserted_[p.key] = v;
+  }
+
+  // How well node v's star fits the spacing with v at x: the worst of l and 1/l over its edges
+  // (l normalised), and its worst straight triangle quality.
+  std::pair<double, double> star_fit(int v, const Vec3& x) const {
+    double fit = 1, q = 1;
+    for (int t : node_tris_[v]) {
+      std::array<Vec3, 3> p;
+      for (int k = 0; k < 3; ++k) {
+        const int w = tris_[t][k];
+        p[k] = w == v ? x : atlas_.x(w);
+        if (w != v) {
+          const double l = (x - p[k]).norm() / h_(0.5 * (x + p[k]));
+          fit = std::min({fit, l, 1 / l});
+        }
+      }
+      q = std::min(q, quality(p[0], p[1], p[2]));
+    }
+    return {fit, q};
+  }
+
+  // The worst n_straight . n_exact over the cell corners of triangle t.
+  double sight(const Tri& t, const SubMesh& s) const {
+    const Vec3 &x0 = atlas_.x(t[0]), &x1 = atlas_.x(t[1]), &x2 = atlas_.x(t[2]);
+    const Vec3 ns = (x1 - x0).cross(x2 - x0).normalized();
+    double worst = 1;
+    for (const Vec3& n : s.corner_normals) worst = std::min(worst, ns.dot(n));
+    return worst;
+  }
+
+  // Smoothing: node v moves to a better place on its CAD face (in (u,v)) or along its CAD edge,
+  // a new atlas node that takes v's place in every triangle of its star. Tried toward the mean
+  // of its neighbours and toward the point where each neighbour would see it at distance h, at
+  // full, half and quarter steps; the best fitting candidates go through every check.
+  bool relocate(int v, std::string* why) {
+    if (atlas_.pole(v) || atlas_.cls(v).on == NodeOn::Vertex || atlas_.cls(v).on == NodeOn::Volume)
+      return *why = "a CAD vertex or a singular point does not move", false;
+    const Vec3 xv = atlas_.x(v);
+    const auto nb = link(v);
+    Vec3 mean(0, 0, 0), spring(0, 0, 0);
+    for (int w : nb) {
+      const Vec3& xw = atlas_.x(w);
+      mean += xw;
+      spring += xw + (xv - xw).normalized() * h_(0.5 * (xv + xw));
+    }
+    mean /= double(nb.size());
+    spring /= double(nb.size());
+    const auto [fit0, q0] = star_fit(v, xv);
+    std::vector<std::pair<double, Place>> cand;
+    for (const Vec3& goal : {spring, mean})
+      for (double step : {1.0, 0.5, 0.25})
+        if (auto p = place_near(v, xv + step * (goal - xv))) {
+          const auto [fit, q] = star_fit(v, p->x);
+          if (fit > 1.02 * fit0 && q >= std::min(q0, 0.3)) cand.push_back({fit, *p});
+        }
+    std::stable_sort(cand.begin(), cand.end(),
+                     [](const auto& a, const auto& b) { return a.first > b.first; });
+    *why = "no place of its face or edge fits its star better";
+    for (std::size_t i = 0; i < cand.size() && i < 3; ++i) {
+      const int w = node_at(cand[i].second);
+      if (w < 0 || w == v || !node_tris_[w].empty()) continue;
+      Change c;
+      for (int t : node_tris_[v]) {
+        Tri y = tris_[t];
+        std::replace(y.begin(), y.end(), v, w);
+        c.changed.push_back(t);
+        c.new_tris.push_back(y);
+      }
+      if (!check(c, {w}, why)) continue;
+      // A move must not make its triangles harder to grow a tetrahedron on (§4.3).
+      double seen_before = 1, seen_after = 1;
+      for (std::size_t k = 0; k < c.changed.size(); ++k) {
+        seen_before = std::min(seen_before, sight(tris_[c.changed[k]], sub_[c.changed[k]]));
+        seen_after = std::min(seen_after, sight(c.new_tris[k], c.new_subs[k]));
+      }
+      if (seen_after < std::min(seen_before, kMoveSight)) {
+        *why = "its triangles would see their cells less well";
+        continue;
+      }
+      apply(c);
+      return true;
+    }
+    return false;
+  }
+
+  // Moves the ends of edges still shorter than collapse_below (the shortest first).
+  void smooth_pass(RemeshReport& rep) {
+    for (const auto& e : edges_where([&](double l) { return l < o_.collapse_below; })) {
+      const auto [a, b] = e;
+      if (!has_edge(a, b) || length(a, b) >= o_.collapse_below) continue;
+      std::string why_a, why_b;
+      if (relocate(a, &why_a) || relocate(b, &why_b)) {
+        ++rep.moves;
+        blocked_.erase(e);
+      } else if (auto it = blocked_.find(e); it != blocked_.end()) {
+        it->second += "; moving its ends: " + why_a + (why_b.empty() ? "" : "; " + why_b);
+      }
+    }
+  }
+
+  // Splits edges longer than max_length (the standard mesh's, the longest first).
+  void split_pass(RemeshReport& rep) {
+    auto queue = edges_where([&](double l) { return l > o_.max_length; });
+    std::reverse(queue.begin(), queue.end());
+    for (const auto& e : queue) {
+      std::string why;
+      if (has_edge(e.first, e.second) && split(e.first, e.second, &why, true)) ++rep.splits;
+    }
+  }
+
   std::vector<std::pair<int, int>> edges() const {
     std::set<std::pair<int, int>> e;
     for (std::size_t t = 0; t < tris_.size(); ++t)
       if (alive_[t])
         for (int k = 0; k < 3; ++k) e.insert(edge_key(tris_[t][k], tris_[t][(k + 1) % 3]));
     return {e.begin(), e.end()};
+  }
+
+  // The edges whose normalised length passes `keep`, the shortest first (ties by their nodes).
+  template <class Keep>
+  std::vector<std::pair<int, int>> edges_where(Keep keep) const {
+    std::vector<std::pair<double, std::pair<int, int>>> queue;
+    for (const auto& e : edges())
+      if (const double l = length(e.first, e.second); keep(l)) queue.push_back({l, e});
+    std::sort(queue.begin(), queue.end());
+    std::vector<std::pair<int, int>> out;
+    for (const auto& q : queue) out.push_back(q.second);
+    return out;
   }
 
   bool has_edge(int a, int b) const {
@@ -390,12 +540,7 @@ class Remesher {
   }
 
   void collapse_pass(RemeshReport& rep) {
-    std::vector<std::pair<double, std::pair<int, int>>> queue;
-    for (const auto& e : edges())
-      if (const double l = length(e.first, e.second); l < o_.collapse_below)
-        queue.push_back({l, e});
-    std::sort(queue.begin(), queue.end());
-    for (const auto& [l, e] : queue) {
+    for (const auto& e : edges_where([&](double l) { return l < o_.collapse_below; })) {
       const auto [a, b] = e;
       if (!has_edge(a, b)) continue;
       std::string why_ab, why_ba;
@@ -506,7 +651,7 @@ class Remesher {
   std::map<std::pair<int, int>, std::optional<Path>> paths_;
   std::map<std::pair<int, int>, std::string> reasons_;
   std::map<Tri, std::pair<std::optional<SubMesh>, std::string>> subs_;
-  std::map<std::tuple<bool, int, double, double>, int> inserted_;  // split nodes in the atlas
+  std::map<std::tuple<bool, int, double, double>, int> inserted_;  // nodes added to the atlas
   std::map<std::pair<int, int>, std::string> blocked_;
 };
 

@@ -1,8 +1,14 @@
 // nefem — the NEFEM surface remesher (DESIGN.md §3, the paper's §3).
 //
 // It starts from the standard surface mesh (the atlas, traverse.hpp) and brings it to the
-// spacing h(x): mesh edges far shorter than h are collapsed even across CAD curves and narrow
-// faces, and flips restore quality. Every triangle keeps its sub-mesh of integration cells, so
+// spacing h(x). Each pass: edges longer than max_length are split at the middle of their longest
+// sub-edge; edges far shorter than h are collapsed even across CAD curves and narrow faces;
+// flips restore quality; the ends of edges still short are moved (smoothing) over their CAD face
+// in (u,v) or along their CAD edge, toward the mean of their neighbours or the point where each
+// neighbour sees them at distance h, if that fits their star to h better (the worst of l and 1/l
+// over its edges) and does not make a triangle see its cells worse than n . n_exact = 0.8. A
+// moved or added node is a new node of the atlas, so it is a point of the B-rep. CAD vertices
+// and poles never move. Every triangle keeps its sub-mesh of integration cells, so
 // it still lies exactly on the B-rep. An operation is accepted only if all of these hold:
 //   - the link condition (the surface stays a closed 2-manifold);
 //   - every new edge has a path over the atlas (its GS-points found) and every new triangle a
@@ -36,7 +42,9 @@ struct RemeshOptions {
       0.08;  ///< no new straight triangle below this (4 sqrt3 A / sum l^2, 1 = equilateral)
   double normal_limit = -0.5;  ///< Algorithm 1's bound on n_i . n_j
   double visibility = 0.0;     ///< bound on n_straight . n_exact at cell corners (0: no fold)
-  int passes = 6;              ///< rounds of collapse then flip
+  int passes = 6;              ///< rounds of split, collapse, flip and smoothing
+  bool split = true;           ///< split edges longer than max_length at their middle
+  bool smooth = true;          ///< move the ends of edges still short to a better place (smoothing)
   /// A further test every new cell must pass, given by the caller: the quadrature's Jacobian
   /// check, say (mesh/surface cannot depend on quadrature/). Empty: the remesher's own test only.
   std::function<bool(const CellSpec&)> cell_check;
@@ -44,7 +52,7 @@ struct RemeshOptions {
 };
 
 struct RemeshReport {
-  int collapses = 0, flips = 0;
+  int collapses = 0, flips = 0, moves = 0, splits = 0;
   int triangles = 0, traversing = 0, gs_points = 0;
   double min_normalized_edge = 0, max_normalized_edge = 0;
   /// Edges left below 0.5 h, each with its nodes' CAD entities and why it could not go.

@@ -15,16 +15,21 @@ struct Remeshed {
   surface::RemeshReport report;
 };
 
-/// Meshes `model` with Gmsh at spacing H and remeshes it with the default options.
-inline Remeshed remeshed(cad::Model model, double H) {
+/// Meshes `model` with Gmsh at spacing h and remeshes it with `options`.
+inline Remeshed remeshed(cad::Model model, const surface::Spacing& h,
+                         const surface::RemeshOptions& options) {
   Remeshed r{std::move(model), {}, {}, {}, {}};
-  const surface::Spacing h(H);
   surface::GmshOptions o;
   o.dim = 2;
   r.raw = surface::gmsh_mesh_raw(r.model, h, o);
   r.standard = surface::build_boundary(r.model, r.raw);
-  r.nefem = surface::remesh(r.model, r.raw, h, {}, &r.report);
+  r.nefem = surface::remesh(r.model, r.raw, h, options, &r.report);
   return r;
+}
+
+/// Meshes `model` with Gmsh at a uniform spacing H and remeshes it with the default options.
+inline Remeshed remeshed(cad::Model model, double H) {
+  return remeshed(std::move(model), surface::Spacing(H), {});
 }
 
 }  // namespace nefem::test
