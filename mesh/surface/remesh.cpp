@@ -100,6 +100,9 @@ class Remesher {
       if (o_.smooth) smooth_pass(rep);
       if (rep.collapses + rep.flips + rep.moves + rep.splits == before) break;
     }
+    // Moves and collapses can leave short edges that no collapse has tried yet: try them, so
+    // that every edge left short has its reason.
+    for (int round = 0; round < 4 && untried_short(); ++round) collapse_pass(rep);
     return output(rep);
   }
 
@@ -363,6 +366,8 @@ class Remesher {
       return *why = "inconsistent orientation", std::nullopt;
     const int cc = rotate_to(tris_[i1], a)[2], d = rotate_to(tris_[i2], b)[2];
     if (cc == d || link(cc).count(d)) return *why = "the flipped edge exists", std::nullopt;
+    if (length(cc, d) < std::min(length(a, b), o_.collapse_below))
+      return *why = "the flipped edge would be short", std::nullopt;
     const double old_q = std::min(quality(atlas_.x(a), atlas_.x(b), atlas_.x(cc)),
                                   quality(atlas_.x(b), atlas_.x(a), atlas_.x(d)));
     Change c;
@@ -405,10 +410,13 @@ class Remesher {
     return inserted_[p.key] = v;
   }
 
-  // How well node v's star fits the spacing with v at x: the worst of l and 1/l over its edges
-  // (l normalised), and its worst straight triangle quality.
-  std::pair<double, double> star_fit(int v, const Vec3& x) const {
-    double fit = 1, q = 1;
+  // How node v's star fits the spacing with v at x: the worst of l and 1/l over its edges (l
+  // normalised), its shortest edge, and its worst straight triangle quality.
+  struct Fit {
+    double fit = 1, shortest = 1e300, quality = 1;
+  };
+  Fit star_fit(int v, const Vec3& x) const {
+    Fit f;
     for (int t : node_tris_[v]) {
       std::array<Vec3, 3> p;
       for (int k = 0; k < 3; ++k) {
@@ -416,12 +424,13 @@ class Remesher {
         p[k] = w == v ? x : atlas_.x(w);
         if (w != v) {
           const double l = (x - p[k]).norm() / h_(0.5 * (x + p[k]));
-          fit = std::min({fit, l, 1 / l});
+          f.fit = std::min({f.fit, l, 1 / l});
+          f.shortest = std::min(f.shortest, l);
         }
       }
-      q = std::min(q, quality(p[0], p[1], p[2]));
+      f.quality = std::min(f.quality, quality(p[0], p[1], p[2]));
     }
-    return {fit, q};
+    return f;
   }
 
   // The worst n_straight . n_exact over the cell corners of triangle t.
@@ -450,13 +459,16 @@ class Remesher {
     }
     mean /= double(nb.size());
     spring /= double(nb.size());
-    const auto [fit0, q0] = star_fit(v, xv);
+    const Fit old = star_fit(v, xv);
     std::vector<std::pair<double, Place>> cand;
     for (const Vec3& goal : {spring, mean})
       for (double step : {1.0, 0.5, 0.25})
         if (auto p = place_near(v, xv + step * (goal - xv))) {
-          const auto [fit, q] = star_fit(v, p->x);
-          if (fit > 1.02 * fit0 && q >= std::min(q0, 0.3)) cand.push_back({fit, *p});
+          // Better fitting, no shorter edge, and no triangle flatter than min(old, 0.3).
+          const Fit f = star_fit(v, p->x);
+          if (f.fit > 1.02 * old.fit && f.shortest >= old.shortest &&
+              f.quality >= std::min(old.quality, 0.3))
+            cand.push_back({f.fit, *p});
         }
     std::stable_sort(cand.begin(), cand.end(),
                      [](const auto& a, const auto& b) { return a.first > b.first; });
@@ -519,6 +531,12 @@ class Remesher {
       if (alive_[t])
         for (int k = 0; k < 3; ++k) e.insert(edge_key(tris_[t][k], tris_[t][(k + 1) % 3]));
     return {e.begin(), e.end()};
+  }
+
+  bool untried_short() const {
+    for (const auto& e : edges_where([](double l) { return l < 0.5; }))
+      if (!blocked_.count(e)) return true;
+    return false;
   }
 
   // The edges whose normalised length passes `keep`, the shortest first (ties by their nodes).
@@ -631,11 +649,13 @@ class Remesher {
     }
     rep.triangles = static_cast<int>(out.faces.size());
     rep.gs_points = static_cast<int>(out.gs_points.size());
-    for (const auto& [e, why] : blocked_)
-      if (has_edge(e.first, e.second) && length(e.first, e.second) < 0.5)
-        rep.blocked.push_back("edge between " + describe(atlas_.cls(e.first)) + " and " +
-                              describe(atlas_.cls(e.second)) + " (normalised length " +
-                              std::to_string(length(e.first, e.second)) + "): " + why);
+    for (const auto& e : edges_where([](double l) { return l < 0.5; })) {
+      const auto it = blocked_.find(e);
+      rep.blocked.push_back("edge between " + describe(atlas_.cls(e.first)) + " and " +
+                            describe(atlas_.cls(e.second)) + " (normalised length " +
+                            std::to_string(length(e.first, e.second)) + "): " +
+                            (it != blocked_.end() ? it->second : "made by the last operations"));
+    }
     return out;
   }
 
