@@ -55,7 +55,9 @@ TEST_CASE("regression: smoothing lifts the blunt wing with line sources above 0.
   CHECK(before.report.min_normalized_edge < 0.5);
   CHECK_FALSE(before.report.blocked.empty());
   CHECK(after.report.moves > 0);
-  for (const auto& b : after.report.blocked) INFO(b);
+  std::string left;  // the edges left short, with their reasons, if any
+  for (const auto& b : after.report.blocked) left += b + "\n";
+  INFO(left);
   CHECK(after.report.min_normalized_edge >= 0.5);
   CHECK(after.report.max_normalized_edge <= 1.5);
   CHECK(after.report.blocked.empty());
