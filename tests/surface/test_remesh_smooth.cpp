@@ -66,7 +66,7 @@ TEST_CASE("regression: smoothing lifts the blunt wing with line sources above 0.
 
 TEST_CASE("remesh: splits bring the standard mesh's long edges under max_length",
           "[surface][remesh]") {
-  // Gmsh's edges on the step block at H = 0.3 reach 1.26 h; with a bound of 1.1 h the splits
+  // The remeshed step block at H = 0.3 has edges up to 1.26 h; with a bound of 1.1 h the splits
   // must take every edge above it that the collapses do not, and nothing else may change the
   // exactness.
   surface::RemeshOptions o;
