@@ -265,7 +265,7 @@ class Remesher {
     // A refused split leaves its node in the atlas: a later try at the same point reuses it.
     const bool on_edge = q.kind == SideKind::CadEdge;
     const Vec2 mid = on_edge ? Vec2(0.5 * (q.t0 + q.t1), 0) : Vec2(0.5 * (q.uv0 + q.uv1));
-    const int v = node_at({{on_edge, on_edge ? q.edge : q.face, mid.x(), mid.y()}, Vec3()});
+    const int v = node_at({on_edge, on_edge ? q.edge : q.face, mid.x(), mid.y()});
     if (v < 0) return *why = "its midpoint is in no atlas triangle", std::nullopt;
     if (!node_tris_[v].empty())
       return *why = "its midpoint is already a node of the mesh", std::nullopt;
@@ -401,13 +401,14 @@ class Remesher {
     return std::nullopt;
   }
 
-  // The atlas node at a place (inserted once; a refused move leaves it for a later try).
-  int node_at(const Place& p) {
-    if (auto it = inserted_.find(p.key); it != inserted_.end()) return it->second;
-    const auto [on_edge, entity, s, t] = p.key;
+  // The atlas node at a place key (inserted once; a refused move or split leaves it for a
+  // later try), or -1 when no atlas triangle holds it.
+  int node_at(const std::tuple<bool, int, double, double>& key) {
+    if (auto it = inserted_.find(key); it != inserted_.end()) return it->second;
+    const auto [on_edge, entity, s, t] = key;
     const int v = on_edge ? atlas_.insert_on_edge(entity, s) : atlas_.insert(entity, Vec2(s, t));
     node_tris_.resize(atlas_.num_nodes());
-    return inserted_[p.key] = v;
+    return inserted_[key] = v;
   }
 
   // How node v's star fits the spacing with v at x: the worst of l and 1/l over its edges (l
@@ -474,7 +475,7 @@ class Remesher {
                      [](const auto& a, const auto& b) { return a.first > b.first; });
     *why = "no place of its face or edge fits its star better";
     for (std::size_t i = 0; i < cand.size() && i < 3; ++i) {
-      const int w = node_at(cand[i].second);
+      const int w = node_at(cand[i].second.key);
       if (w < 0 || w == v || !node_tris_[w].empty()) continue;
       Change c;
       for (int t : node_tris_[v]) {

@@ -6,10 +6,10 @@
 // flips restore quality; the ends of edges still short are moved (smoothing) over their CAD face
 // in (u,v) or along their CAD edge, toward the mean of their neighbours or the point where each
 // neighbour sees them at distance h, if that fits their star to h better (the worst of l and 1/l
-// over its edges) and does not make a triangle see its cells worse than n . n_exact = 0.8. A
-// moved or added node is a new node of the atlas, so it is a point of the B-rep. CAD vertices
-// and poles never move. Every triangle keeps its sub-mesh of integration cells, so
-// it still lies exactly on the B-rep. An operation is accepted only if all of these hold:
+// over its edges) and does not lower its triangles' worst n_straight . n_exact at the cell
+// corners below min(the old worst, 0.8). A moved or added node is a new node of the atlas, so it
+// is a point of the B-rep. CAD vertices and poles never move. Every triangle keeps its sub-mesh
+// of integration cells, so it still lies exactly on the B-rep. An operation is accepted only if all of these hold:
 //   - the link condition (the surface stays a closed 2-manifold);
 //   - every new edge has a path over the atlas (its GS-points found) and every new triangle a
 //     sub-mesh with positively oriented cells;

@@ -10,6 +10,7 @@
 #include "mesh/surface/remesh.hpp"
 #include "mesh/surface/standard_mesh.hpp"
 #include "tests/support/cad_files.hpp"
+#include "tests/support/tiling.hpp"
 #include "verification/verify.hpp"
 
 using namespace nefem;
@@ -118,15 +119,9 @@ TEST_CASE(
   // cells along its strongly bent rims are cut finer.
   CHECK(rep.min_normalized_edge >= 0.4);
   CHECK(closed_manifold(b));
-  const auto ours = verification::verify_surface(m, b);
-  const auto theirs = verification::verify_surface(m, surface::build_boundary(m, raw));
+  const auto ours = test::check_face_tiling(m, b, surface::build_boundary(m, raw));
   INFO(ours.problem);
   CHECK(ours.valid());
-  const double A = m.reference().area;
-  for (int f = 0; f < m.num_faces(); ++f) {
-    INFO("face " << f);
-    CHECK(std::abs(ours.face_area[f] - theirs.face_area[f]) <= 1e-12 * A);
-  }
   CHECK(ours.area_rel_error <= 1e-12);
 }
 

@@ -10,6 +10,7 @@
 #include "tests/support/cad_files.hpp"
 #include "tests/support/remeshed.hpp"
 #include "tests/support/temp_dir.hpp"
+#include "tests/support/tiling.hpp"
 #include "verification/verify.hpp"
 
 using namespace nefem;
@@ -46,18 +47,11 @@ TEST_CASE(
 
 TEST_CASE("remesh: the cells tile every CAD face exactly, none inverted", "[surface][remesh]") {
   const Remeshed& r = plate();
-  const auto nefem = verification::verify_surface(r.model, r.nefem);
-  const auto& ours = nefem.face_area;
-  const auto theirs = verification::verify_surface(r.model, r.standard).face_area;
-  const int inverted = nefem.inverted_cells;
+  const auto nefem = test::check_face_tiling(r.model, r.nefem, r.standard);
   double total = 0;
-  for (int f = 0; f < r.model.num_faces(); ++f) {
-    INFO("face " << f);
-    CHECK(std::abs(ours[f] - theirs[f]) <= 1e-12 * r.model.reference().area);
-    total += ours[f];
-  }
+  for (int f = 0; f < r.model.num_faces(); ++f) total += nefem.face_area[f];
   CHECK(std::abs(total - r.model.reference().area) <= 1e-12 * r.model.reference().area);
-  CHECK(inverted == 0);
+  CHECK(nefem.inverted_cells == 0);
 }
 
 TEST_CASE("remesh: a closed 2-manifold, every edge in two triangles with opposite orientation",

@@ -12,6 +12,7 @@
 
 #include "mesh/surface/remesh.hpp"
 #include "tests/support/remeshed.hpp"
+#include "tests/support/tiling.hpp"
 #include "verification/verify.hpp"
 
 using namespace nefem;
@@ -35,13 +36,8 @@ TEST_CASE("remesh cases: step, U-channel and hole keep an exact, closed, named s
   const Case c = run(file, H);
   const auto& b = c.nefem;
   // Exact tiling, face by face, against the standard mesh's cells and the B-rep's area.
-  const auto ours = verification::verify_surface(c.model, b);
-  const auto theirs = verification::verify_surface(c.model, c.standard);
+  const auto ours = test::check_face_tiling(c.model, b, c.standard);
   const double A = c.model.reference().area;
-  for (int f = 0; f < c.model.num_faces(); ++f) {
-    INFO("face " << f);
-    CHECK(std::abs(ours.face_area[f] - theirs.face_area[f]) <= 1e-12 * A);
-  }
   CHECK(std::abs(ours.area_nefem - A) <= 1e-12 * A);
   CHECK(ours.inverted_cells == 0);
   CHECK(ours.problem.empty());  // closed, consistently oriented, one curve per edge

@@ -7,7 +7,7 @@
 
 #include "mesh/surface/remesh.hpp"
 #include "tests/support/remeshed.hpp"
-#include "verification/verify.hpp"
+#include "tests/support/tiling.hpp"
 
 using namespace nefem;
 
@@ -26,13 +26,7 @@ void check_exact(const test::Remeshed& r) {
     if (c.on == surface::NodeOn::Edge)
       CHECK((r.model.edge(c.entity).geometry->eval(c.t).x - b.nodes[i]).norm() <= 1e-12 * L);
   }
-  const auto ours = verification::verify_surface(r.model, b);
-  const auto theirs = verification::verify_surface(r.model, r.standard);
-  const double A = r.model.reference().area;
-  for (int f = 0; f < r.model.num_faces(); ++f) {
-    INFO("face " << f);
-    CHECK(std::abs(ours.face_area[f] - theirs.face_area[f]) <= 1e-12 * A);
-  }
+  const auto ours = test::check_face_tiling(r.model, b, r.standard);
   CHECK(ours.inverted_cells == 0);
   CHECK(ours.problem.empty());
 }
