@@ -280,7 +280,9 @@ Affine affine(const CellIt& cell) {
   }
   const double det = determinant(J);
   if (!(std::abs(det) > 0)) bad_input("a tet has zero volume");
+  a.jacobian = J;
   a.inverse = invert(J);
+  a.inverse_transpose = transpose(a.inverse);
   a.abs_det = std::abs(det);
   return a;
 }
@@ -291,22 +293,6 @@ dealii::Point<3> reference_point(const Affine& a, const bridge::Point& x) {
   return dealii::Point<3>(a.inverse * d);
 }
 }  // namespace
-
-Quadrature<3> cell_quadrature(const Affine& a, const CellRule& r) {
-  std::vector<dealii::Point<3>> p(r.points.size());
-  std::vector<double> w(r.points.size());
-  for (std::size_t q = 0; q < p.size(); ++q) {
-    p[q] = reference_point(a, r.points[q]);
-    w[q] = r.weights[q] / a.abs_det;
-  }
-  return Quadrature<3>(p, w);
-}
-
-Quadrature<3> face_points_quadrature(const Affine& a, const std::vector<bridge::Point>& points) {
-  std::vector<dealii::Point<3>> p(points.size());
-  for (std::size_t q = 0; q < p.size(); ++q) p[q] = reference_point(a, points[q]);
-  return Quadrature<3>(p, std::vector<double>(p.size(), 1.0));
-}
 
 // ---------------------------------------------------------------------------------------------
 // The finite element. FE_SimplexP<3>(p) for p = 1, 2. Debian's deal.II 9.4.1 has no cubic
@@ -503,15 +489,35 @@ Discretisation::Discretisation(const Mesh& m, const Grid& g, int degree, Geometr
       fe(*fe_ptr),
       fe_linear(1),
       affine_mapping(fe_linear),
+      basis(fe),
       dofs(number_dofs(g, fe)),
       cell_quad(kStraightPoints),
       face_quad(kStraightPoints) {
+  if (!basis.valid())
+    internal("the degree-" + std::to_string(degree) +
+             " element's shape functions are not the monomial basis of P_p (dealii_basis.hpp)");
   if (geo == Geometry::P2) make_p2_geometry(*this);
 }
 
 Discretisation::~Discretisation() {
   p2_mapping.reset();  // it subscribes to the geometry's DoFHandler
   geometry_dofs.reset();
+}
+
+void shapes_at(const Discretisation& d, const Affine& a, const std::vector<bridge::Point>& x,
+               std::vector<double>& phi, std::vector<Tensor<1, 3>>& grad,
+               std::vector<dealii::Point<3>>* mapped) {
+  const unsigned int n = d.fe.n_dofs_per_cell();
+  phi.resize(x.size() * n);
+  grad.resize(x.size() * n);
+  if (mapped) mapped->resize(x.size());
+  for (std::size_t q = 0; q < x.size(); ++q) {
+    const dealii::Point<3> xi = reference_point(a, x[q]);
+    Tensor<1, 3>* g = &grad[q * n];
+    d.basis.evaluate(xi, &phi[q * n], g);
+    for (unsigned int i = 0; i < n; ++i) g[i] = a.inverse_transpose * g[i];
+    if (mapped) (*mapped)[q] = a.v0 + a.jacobian * Tensor<1, 3>(xi);
+  }
 }
 
 const Mapping<3>& Discretisation::mapping() const {

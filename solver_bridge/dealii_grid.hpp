@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "solver_bridge/bridge.hpp"
+#include "solver_bridge/dealii_basis.hpp"
 
 namespace dealii {
 template <int dim, int spacedim>
@@ -88,15 +89,11 @@ void distribute(Grid& g, const Mesh& m, Geometry geometry, MPI_Comm comm);
 /// The straight tet's affine map, inverted: physical NEFEM points -> reference coordinates.
 struct Affine {
   dealii::Point<3> v0;
-  dealii::Tensor<2, 3> inverse;
+  dealii::Tensor<2, 3> jacobian, inverse;  // x = v0 + J xi
+  dealii::Tensor<2, 3> inverse_transpose;  // grad_x = J^{-T} grad_xi
   double abs_det = 0;
 };
 Affine affine(const CellIt& cell);
-/// The NEFEM rule of a curved cell as a Quadrature<3> on its straight tet's reference cell.
-dealii::Quadrature<3> cell_quadrature(const Affine& a, const CellRule& r);
-/// Face points in the cell's reference coordinates (weights unused: the face rule's are).
-dealii::Quadrature<3> face_points_quadrature(const Affine& a,
-                                             const std::vector<bridge::Point>& points);
 
 /// Global dofs of the continuous Lagrange space, numbered by support point (see
 /// dealii_grid.cpp), renumbered so that each process owns a contiguous range.
@@ -115,6 +112,7 @@ struct Discretisation {
   const dealii::FiniteElement<3>& fe;
   dealii::FE_SimplexP<3> fe_linear;
   dealii::MappingFE<3> affine_mapping;
+  ReferenceBasis basis;  // fe's shape functions as polynomials (the constructor checks valid())
   Numbering dofs;
   dealii::QGaussSimplex<3> cell_quad;
   dealii::QGaussSimplex<2> face_quad;
@@ -128,5 +126,13 @@ struct Discretisation {
   /// MappingFE(FE_SimplexP(1)) for Nefem and Straight, the MappingFEField for P2.
   const dealii::Mapping<3>& mapping() const;
 };
+
+/// The shape functions of a cell, through its straight tet's affine map `a`, at physical points x_q
+/// (Geometry::Nefem and Straight): phi[q * n + i] = phi_i(x_q), grad[q * n + i] = grad_x phi_i(x_q)
+/// = J^{-T} grad_xi phi_i(xi_q), by d.basis.
+/// `mapped`, when given, receives v0 + J xi_q (the round trip of the map, for its check).
+void shapes_at(const Discretisation& d, const Affine& a, const std::vector<bridge::Point>& x,
+               std::vector<double>& phi, std::vector<dealii::Tensor<1, 3>>& grad,
+               std::vector<dealii::Point<3>>* mapped = nullptr);
 
 }  // namespace nefem::bridge::detail

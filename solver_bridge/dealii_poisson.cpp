@@ -42,30 +42,57 @@ double since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-/// One cell's FEValues: on the NEFEM rule (a curved cell, Geometry::Nefem) or QGaussSimplex
-/// through the geometry's mapping. The curved FEValues is built per cell, since its quadrature is
-/// the cell's own.
+/// One cell's values at its quadrature points. A curved cell under Geometry::Nefem: its NEFEM
+/// rule, the shape functions at the rule's own points by shapes_at (no FEValues, whose shape
+/// tables would be rebuilt for every cell). Every other cell: QGaussSimplex through the
+/// geometry's mapping, an FEValues whose tables are built once.
 class CellValues {
  public:
   CellValues(const Discretisation& d, UpdateFlags flags)
       : d_(d), flags_(flags), straight_(d.mapping(), d.fe, d.cell_quad, flags) {}
-  const FEValues<3>& reinit(std::size_t tet) {
+  void reinit(std::size_t tet) {
     const CellIt& cell = d_.grid.cells[tet];
-    if (d_.geometry == Geometry::Nefem && d_.mesh.curved[tet]) {
-      curved_ = std::make_unique<FEValues<3>>(
-          d_.mapping(), d_.fe, cell_quadrature(affine(cell), d_.mesh.cell_rules[tet]), flags_);
-      curved_->reinit(cell);
-      return *curved_;
+    curved_ = d_.geometry == Geometry::Nefem && d_.mesh.curved[tet];
+    if (!curved_) {
+      straight_.reinit(cell);
+      return;
     }
-    straight_.reinit(cell);
-    return straight_;
+    rule_ = &d_.mesh.cell_rules[tet];
+    if (flags_ & (update_values | update_gradients | update_quadrature_points))
+      shapes_at(d_, affine(cell), rule_->points, phi_, grad_, &mapped_);
+  }
+  unsigned int n_points() const {
+    return curved_ ? static_cast<unsigned int>(rule_->weights.size())
+                   : straight_.n_quadrature_points;
+  }
+  double JxW(unsigned int q) const { return curved_ ? rule_->weights[q] : straight_.JxW(q); }
+  /// The point, mapped from the reference cell (a curved cell: the rule's point, round trip).
+  const dealii::Point<3>& point(unsigned int q) const {
+    return curved_ ? mapped_[q] : straight_.quadrature_point(q);
+  }
+  /// phi_i and grad phi_i at point q, i < n_dofs_per_cell.
+  void shape(unsigned int q, double* phi, Tensor<1, 3>* grad) const {
+    const unsigned int n = d_.fe.n_dofs_per_cell();
+    if (curved_) {
+      std::copy_n(&phi_[std::size_t(q) * n], n, phi);
+      std::copy_n(&grad_[std::size_t(q) * n], n, grad);
+      return;
+    }
+    for (unsigned int i = 0; i < n; ++i) {
+      phi[i] = straight_.shape_value(i, q);
+      grad[i] = straight_.shape_grad(i, q);
+    }
   }
 
  private:
   const Discretisation& d_;
   UpdateFlags flags_;
   FEValues<3> straight_;
-  std::unique_ptr<FEValues<3>> curved_;
+  bool curved_ = false;
+  const CellRule* rule_ = nullptr;
+  std::vector<double> phi_;
+  std::vector<Tensor<1, 3>> grad_;
+  std::vector<dealii::Point<3>> mapped_;
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -97,6 +124,8 @@ Assembly assemble(const Discretisation& d, const PoissonProblem& pb, const Solve
   Vector<double> bk(n);
   std::vector<double> phi(n);
   std::vector<Tensor<1, 3>> grad(n);
+  std::vector<double> face_phi;
+  std::vector<Tensor<1, 3>> face_grad;
 
   // One boundary point's Nitsche or Neumann contribution.
   auto boundary_point = [&](double w, const Tensor<1, 3>& normal, bool is_neumann, double g,
@@ -117,32 +146,34 @@ Assembly assemble(const Discretisation& d, const PoissonProblem& pb, const Solve
   for (std::size_t t = 0; t < m.tets.size(); ++t) {
     if (!grid.owned[t]) continue;
     const CellIt& cell = grid.cells[t];
-    const FEValues<3>& fv = values.reinit(t);
+    values.reinit(t);
     Ak = 0;
     bk = 0;
     double cell_measure = 0;
     const bool curved_rule = nefem && m.curved[t];
     if (curved_rule) ++out.curved_cells;
     bool folded = false;  // a mapping whose Jacobian is not positive at every point
-    for (unsigned int q = 0; q < fv.n_quadrature_points; ++q) {
-      const double w = fv.JxW(q);
-      const dealii::Point<3>& x = fv.quadrature_point(q);
+    const unsigned int nq = values.n_points();
+    for (unsigned int q = 0; q < nq; ++q) {
+      const double w = values.JxW(q);
+      const dealii::Point<3>& x = values.point(q);
       if (curved_rule)
         out.max_point_error =
             std::max(out.max_point_error, x.distance(to_dealii(m.cell_rules[t].points[q])));
       const double fx = pb.f(to_plain(x));
       folded = folded || !(w > 0);
       cell_measure += w;
+      values.shape(q, phi.data(), grad.data());
       for (unsigned int i = 0; i < n; ++i) {
-        const Tensor<1, 3> gi = fv.shape_grad(i, q);
-        for (unsigned int j = 0; j < n; ++j) Ak(i, j) += w * (gi * fv.shape_grad(j, q));
-        bk(i) += w * fx * fv.shape_value(i, q);
+        const Tensor<1, 3> gi = w * grad[i];
+        for (unsigned int j = 0; j < n; ++j) Ak(i, j) += gi * grad[j];
+        bk(i) += w * fx * phi[i];
       }
     }
     out.volume += cell_measure;
     out.folded_cells += folded;
     measure[t] = cell_measure;
-    out.quadrature_points += fv.n_quadrature_points;
+    out.quadrature_points += nq;
 
     for (unsigned int f = 0; f < 4; ++f) {
       const int bi = grid.face_of[t][f];
@@ -153,14 +184,10 @@ Assembly assemble(const Discretisation& d, const PoissonProblem& pb, const Solve
         for (double w : b.weights) face_area += w;
         out.area += face_area;
         const double sigma = o.penalty * p2 * face_area / (3.0 * cell_measure);  // h_F = 3|K|/|F|
-        FEValues<3> fb(d.mapping(), d.fe, face_points_quadrature(affine(cell), b.points),
-                       update_values | update_gradients);
-        fb.reinit(cell);
-        for (unsigned int q = 0; q < fb.n_quadrature_points; ++q) {
-          for (unsigned int i = 0; i < n; ++i) {
-            phi[i] = fb.shape_value(i, q);
-            grad[i] = fb.shape_grad(i, q);
-          }
+        shapes_at(d, affine(cell), b.points, face_phi, face_grad);
+        for (std::size_t q = 0; q < b.points.size(); ++q) {
+          std::copy_n(&face_phi[q * n], n, phi.begin());
+          std::copy_n(&face_grad[q * n], n, grad.begin());
           const bridge::Point& x = b.points[q];
           const bool is_neumann = neumann_at(b.point_cad_face[q], x);
           const Tensor<1, 3> normal = to_tensor(b.normals[q]);
@@ -214,7 +241,8 @@ Assembly assemble(const Discretisation& d, const PoissonProblem& pb, const Solve
   FullMatrix<double> Af(2 * n, 2 * n);
   std::vector<types::global_dof_index> both(2 * n);
   std::vector<double> jump(2 * n), avg_dn(2 * n);
-  std::vector<double> other_measure;
+  std::vector<double> side_phi[2];
+  std::vector<Tensor<1, 3>> side_grad[2];
   for (const InteriorFace& F : m.interior_faces) {
     if (!grid.owned[F.tets[0]]) continue;
     if (!grid.relevant[F.tets[1]])
@@ -224,19 +252,15 @@ Assembly assemble(const Discretisation& d, const PoissonProblem& pb, const Solve
     double m1 = measure[F.tets[1]];
     if (!grid.owned[F.tets[1]]) {  // a ghost: measure it here
       CellValues ghost(d, update_JxW_values);
-      const FEValues<3>& fv = ghost.reinit(F.tets[1]);
+      ghost.reinit(F.tets[1]);
       m1 = 0;
-      for (unsigned int q = 0; q < fv.n_quadrature_points; ++q) m1 += fv.JxW(q);
+      for (unsigned int q = 0; q < ghost.n_points(); ++q) m1 += ghost.JxW(q);
     }
     const double h = 3.0 * std::min(measure[F.tets[0]], m1) / area;
     const double sigma = o.penalty * p2 / h;
-    std::unique_ptr<FEValues<3>> side[2];
     for (int s = 0; s < 2; ++s) {
       const CellIt& cell = grid.cells[F.tets[s]];
-      side[s] = std::make_unique<FEValues<3>>(d.mapping(), d.fe,
-                                              face_points_quadrature(affine(cell), F.points),
-                                              update_values | update_gradients);
-      side[s]->reinit(cell);
+      shapes_at(d, affine(cell), F.points, side_phi[s], side_grad[s]);
       const auto& dofs = d.dofs.cell_dofs[F.tets[s]];
       std::copy(dofs.begin(), dofs.end(), both.begin() + s * n);
     }
@@ -244,10 +268,10 @@ Assembly assemble(const Discretisation& d, const PoissonProblem& pb, const Solve
     for (unsigned int q = 0; q < F.points.size(); ++q) {
       const Tensor<1, 3> normal = to_tensor(F.normals[q]);
       for (unsigned int i = 0; i < n; ++i) {
-        jump[i] = side[0]->shape_value(i, q);
-        jump[n + i] = -side[1]->shape_value(i, q);
-        avg_dn[i] = 0.5 * (side[0]->shape_grad(i, q) * normal);
-        avg_dn[n + i] = 0.5 * (side[1]->shape_grad(i, q) * normal);
+        jump[i] = side_phi[0][q * n + i];
+        jump[n + i] = -side_phi[1][q * n + i];
+        avg_dn[i] = 0.5 * (side_grad[0][q * n + i] * normal);
+        avg_dn[n + i] = 0.5 * (side_grad[1][q * n + i] * normal);
       }
       const double w = F.weights[q];
       for (unsigned int i = 0; i < 2 * n; ++i)
@@ -279,30 +303,30 @@ struct Errors {
 Errors errors(const Discretisation& d, const PoissonProblem& pb, const DistVector& uh) {
   CellValues values(
       d, update_values | update_gradients | update_quadrature_points | update_JxW_values);
-  std::vector<double> v;
-  std::vector<Tensor<1, 3>> gv;
+  const unsigned int n = d.fe.n_dofs_per_cell();
+  std::vector<double> U(n), phi(n);
+  std::vector<Tensor<1, 3>> grad(n);
   Errors e;
   for (std::size_t t = 0; t < d.mesh.tets.size(); ++t) {
     if (!d.grid.owned[t]) continue;
-    const FEValues<3>& fv = values.reinit(t);
-    v.assign(fv.n_quadrature_points, 0.0);
-    gv.assign(fv.n_quadrature_points, Tensor<1, 3>());
+    values.reinit(t);
     // u_h = sum_i U_i phi_i, with the nodal numbering (no DoFHandler: see Numbering).
     const std::vector<types::global_dof_index>& dofs = d.dofs.cell_dofs[t];
-    for (unsigned int i = 0; i < dofs.size(); ++i) {
-      const double U = uh(dofs[i]);
-      for (unsigned int q = 0; q < fv.n_quadrature_points; ++q) {
-        v[q] += U * fv.shape_value(i, q);
-        gv[q] += U * fv.shape_grad(i, q);
+    for (unsigned int i = 0; i < n; ++i) U[i] = uh(dofs[i]);
+    for (unsigned int q = 0; q < values.n_points(); ++q) {
+      values.shape(q, phi.data(), grad.data());
+      double v = 0;
+      Tensor<1, 3> gv;
+      for (unsigned int i = 0; i < n; ++i) {
+        v += U[i] * phi[i];
+        gv += U[i] * grad[i];
       }
-    }
-    for (unsigned int q = 0; q < fv.n_quadrature_points; ++q) {
-      const bridge::Point x = to_plain(fv.quadrature_point(q));
+      const bridge::Point x = to_plain(values.point(q));
       const double u = pb.u(x);
       const Tensor<1, 3> gu = to_tensor(pb.grad_u(x));
-      const double w = fv.JxW(q);
-      e.l2 += w * (u - v[q]) * (u - v[q]);
-      e.h1 += w * (gu - gv[q]).norm_square();
+      const double w = values.JxW(q);
+      e.l2 += w * (u - v) * (u - v);
+      e.h1 += w * (gu - gv).norm_square();
       e.l2_norm += w * u * u;
       e.h1_norm += w * gu.norm_square();
     }
@@ -457,10 +481,10 @@ Integrals integrate(const Mesh& mesh, const ScalarFunction& g, Geometry geometry
   r.cells = mesh.tets.size();
   r.boundary_faces = mesh.faces.size();
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
-    const FEValues<3>& fv = values.reinit(t);
-    for (unsigned int q = 0; q < fv.n_quadrature_points; ++q) {
-      r.volume += fv.JxW(q);
-      if (g) r.integral += fv.JxW(q) * g(to_plain(fv.quadrature_point(q)));
+    values.reinit(t);
+    for (unsigned int q = 0; q < values.n_points(); ++q) {
+      r.volume += values.JxW(q);
+      if (g) r.integral += values.JxW(q) * g(to_plain(values.point(q)));
     }
     for (unsigned int f = 0; f < 4; ++f) {
       const int bi = grid->face_of[t][f];
