@@ -295,6 +295,7 @@ int run_mesh(const MeshOptions& o) {
   const quad::ElementRules* rules_ptr = nullptr;
   quad::CurvedStandardMesh cm;
   quad::NefemMesh nm;
+  double rules_seconds = 0;  // the element rules built inside nefem_mesh
   int layer_tets = 0;
   if (o.method == "nefem") {
     // Standard surface -> NEFEM remesher -> layer + TetGen -> rules (quadrature/nefem_mesh.hpp).
@@ -316,10 +317,14 @@ int run_mesh(const MeshOptions& o) {
                                   " tets with no valid cone split and " +
                                   std::to_string(nm.refined_triangles) +
                                   " surface triangles that cross another");
+    // Each stage's time summed over the passes (quadrature/nefem_mesh.hpp); the rules built
+    // inside nefem_mesh count under quadrature, with the checks below.
     timings["surface"] = nm.surface_seconds;
     timings["remesh"] = nm.remesh_seconds;
-    timings["layer"] = nm.volume.layer_seconds;
-    timings["interior"] = nm.volume.interior_seconds;
+    timings["layer"] = nm.layer_seconds;
+    timings["interior"] = nm.interior_seconds;
+    timings["respace"] = nm.respace_seconds;
+    rules_seconds = nm.rules_seconds;
     progress.lap();
     if (!nm.weak_tets.empty())
       throw Error(ErrorKind::MeshingFailure,
@@ -442,7 +447,7 @@ int run_mesh(const MeshOptions& o) {
                    {"conforming", conforming}};
   io::NefemFile file;
   if (o.order > 0 && o.stage == "volume") file.rules.push_back(precompute(rules, o.order));
-  timings["quadrature"] = progress.lap();
+  timings["quadrature"] = rules_seconds + progress.lap();
   if (!v.valid() || !conforming) {
     throw Error(ErrorKind::MeshingFailure,
                 model.name() + ": the mesh is not valid (" + std::to_string(v.negative_cells) +

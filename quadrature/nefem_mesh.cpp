@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <map>
 #include <set>
+#include <tuple>
 #include <utility>
 
 namespace nefem::quad {
@@ -123,10 +124,9 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
       out.fem_surface = volume::normalized_edge_lengths(raw.nodes, tris, h);
       out.fem_triangles = static_cast<int>(tris.size());
     }
-    out.surface_seconds = seconds_since(t);
+    out.surface_seconds += seconds_since(t);
     t = std::chrono::steady_clock::now();
     surface::BoundaryMesh surface = surface::remesh(model, raw, h, ropt, &out.remesh);
-    out.remesh_seconds = seconds_since(t);
     if (pass < options.max_passes) {
       // A straight surface that crosses itself has no interior mesh: refine there first (the
       // last pass goes on, and the layer's check names the triangles).
@@ -134,10 +134,14 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
       if (!crossing.empty()) {
         for (const auto& s : crossing) h.add(s);
         out.refined_triangles += static_cast<int>(crossing.size());
+        out.remesh_seconds += seconds_since(t);
+        out.respace_seconds += seconds_since(pass_start);
         tell(pass, "the straight surface crosses itself", crossing.size(), pass_start);
         continue;
       }
     }
+    out.remesh_seconds += seconds_since(t);
+    t = std::chrono::steady_clock::now();
 
     // The layer's apex test on each face's cells (cut at knot lines as the rules cut them),
     // sampled once per face.
@@ -154,11 +158,17 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
     };
     if (!lopt.apex_quality)
       lopt.apex_quality = [&](int f, const Vec3& p) { return apex_quality(*samples_of(f), p); };
+    // The layer's regrowth rounds place the same shared tops again (same faces, same start):
+    // those results are kept for the pass, keyed by the exact arguments.
+    std::map<std::tuple<std::vector<int>, double, double, double, double>, std::optional<Vec3>>
+        placed;
     if (!lopt.place_apex)
       lopt.place_apex = [&](const std::vector<int>& faces, const Vec3& p, double margin) {
+        const auto key = std::make_tuple(faces, p.x(), p.y(), p.z(), margin);
+        if (const auto it = placed.find(key); it != placed.end()) return it->second;
         std::vector<const CellSamples*> of;
         for (int f : faces) of.push_back(samples_of(f));
-        return visible_apex(of, p, margin);
+        return placed[key] = visible_apex(of, p, margin);
       };
     std::set<std::pair<int, int>> curved;  // the element rules' curved boundary edges
     for (const auto& [key, spec] : surface.edges)
@@ -182,6 +192,7 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
         if (round > 0) previous = ElementRulesCache(std::move(*out.rules));
         out.rules.reset();  // it points into the mesh it replaces
         options.cancel.check("the NEFEM layer");
+        t = std::chrono::steady_clock::now();
         try {
           out.mesh = std::make_unique<volume::VolumeMesh>(
               volume::nefem_volume(model, surface, h, lopt, topt, &out.volume));
@@ -194,11 +205,13 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
           out.mesh = std::make_unique<volume::VolumeMesh>(
               volume::nefem_volume(model, surface, h, lopt, topt, &out.volume));
         }
+        out.interior_seconds += out.volume.interior_seconds;
+        out.layer_seconds += seconds_since(t) - out.volume.interior_seconds;
         t = std::chrono::steady_clock::now();
         out.rules =
             std::make_unique<ElementRules>(model, *out.mesh, rules_options, std::move(previous));
         options.cancel.check("the element rules");
-        out.rules_seconds = seconds_since(t);
+        out.rules_seconds += seconds_since(t);
         if (out.rules->validity().invalid_tets == 0 || round >= options.local_rounds) break;
         // Grow the layer over the boundary faces that share an edge with an invalid tet.
         const std::size_t before = extra.size() + pairs.size();
@@ -221,11 +234,13 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
         ++out.local_rounds;
       }
       // Slivers the layer did not take: split their longest interior edge (the boundary is kept).
+      t = std::chrono::steady_clock::now();
       out.split_edges = split_invalid_tets(model, *out.mesh, out.rules, options.split_rounds);
       options.cancel.check("the interior edge splits");
       out.weak_tets.clear();
       if (out.rules->validity().invalid_tets == 0)
         out.weak_tets = tets_with_nonpositive_weights(*out.rules, options.weight_order);
+      out.rules_seconds += seconds_since(t);
       return out.rules->validity().invalid_tets + static_cast<int>(out.weak_tets.size());
     };
     int bad = attempt(lopt);
@@ -259,6 +274,7 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
                               : sources_at_tets(*out.mesh, out.weak_tets, h, factor);
     for (const auto& s : sources) h.add(s);
     out.refined_tets += static_cast<int>(sources.size());
+    out.respace_seconds += seconds_since(pass_start);
     tell(pass,
          out.weak_tets.empty()
              ? std::to_string(out.rules->validity().invalid_tets) + " invalid of " +

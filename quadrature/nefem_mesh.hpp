@@ -20,8 +20,8 @@
 
 #include <functional>
 #include <memory>
-#include <string>
 #include <optional>
+#include <string>
 
 #include "core/cancel.hpp"
 #include "mesh/cad/model.hpp"
@@ -76,7 +76,14 @@ struct NefemMesh {
   /// Valid tets whose rule at weight_order has a non-positive weight, last pass: the mesh is not
   /// valid unless this is empty.
   std::vector<int> weak_tets;
-  double surface_seconds = 0, remesh_seconds = 0, rules_seconds = 0;  ///< last pass
+  /// Wall time of each stage, summed over every pass and layer round: surface = Gmsh's
+  /// standard surface mesh (and the FEM figure); remesh = the NEFEM remesher and the surface's
+  /// self-crossing check; layer = nefem_volume less its interior (the layer, the PLC checks, the
+  /// stitching); interior = TetGen and the short-edge collapse; rules = the element rules, the
+  /// interior edge splits and the weight check. respace = the whole of the passes whose mesh was
+  /// not kept (already in the stages' sums).
+  double surface_seconds = 0, remesh_seconds = 0, layer_seconds = 0, interior_seconds = 0,
+         rules_seconds = 0, respace_seconds = 0;
 };
 
 /// Throws what the stages throw (Error(MeshingFailure) from the layer or TetGen, ...).

@@ -193,23 +193,41 @@ bool collapse(Mesh& m, int a, int b, int first_free, const CollapseOptions& opt)
 
 CollapseReport collapse_short_edges(std::vector<Vec3>& nodes, std::vector<Tet>& tets,
                                     int first_free, const std::function<double(const Vec3&)>& h,
-                                    const CollapseOptions& options) {
+                                    const CollapseOptions& options, double h_slope) {
   CollapseReport rep;
   if (!options.enabled || first_free >= static_cast<int>(nodes.size())) return rep;
   Mesh m(nodes, tets, h);
+  std::vector<Edge> edges;
+  std::vector<double> node_h;
   for (int round = 0; round < options.rounds; ++round) {
-    std::vector<std::tuple<double, int, int>> shorts;
-    std::set<Edge> seen;
+    edges.clear();
     for (std::size_t t = 0; t < tets.size(); ++t) {
       if (m.dead_tet[t]) continue;
       const Tet& v = tets[t];
       for (int i = 0; i < 4; ++i)
         for (int j = i + 1; j < 4; ++j) {
           const Edge e = edge(v[i], v[j]);
-          if (e.second < first_free || !seen.insert(e).second) continue;
-          const double l = m.normalized(nodes[e.first], nodes[e.second]);
-          if (l < options.min_edge) shorts.emplace_back(l, e.first, e.second);
+          if (e.second >= first_free) edges.push_back(e);
         }
+    }
+    std::sort(edges.begin(), edges.end());
+    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    // With a slope bound L, h(m) <= h(x_a) + L l / 2 (and the same from b): an edge with
+    // l >= min_edge (min(h_a, h_b) + L l / 2) is not short, whatever h(m) is.
+    node_h.assign(h_slope >= 0 ? nodes.size() : 0, -1.0);
+    const auto size_at = [&](int v) {
+      if (node_h[v] < 0) node_h[v] = h(nodes[v]);
+      return node_h[v];
+    };
+    std::vector<std::tuple<double, int, int>> shorts;
+    for (const auto& [a, b] : edges) {
+      if (h_slope >= 0) {
+        const double l = (nodes[b] - nodes[a]).norm();
+        const double bound = std::min(size_at(a), size_at(b)) + 0.5 * h_slope * l;
+        if (l >= options.min_edge * bound * (1 + 1e-9)) continue;
+      }
+      const double l = m.normalized(nodes[a], nodes[b]);
+      if (l < options.min_edge) shorts.emplace_back(l, a, b);
     }
     std::sort(shorts.begin(), shorts.end());
     if (round == 0) rep.candidates = static_cast<int>(shorts.size());

@@ -39,10 +39,12 @@ struct CollapseReport {
 };
 
 /// Collapses the short edges at free nodes of a positively oriented tet mesh in place (see above).
-/// `h` is the wanted edge length at a point.
+/// `h` is the wanted edge length at a point. `h_slope`, when >= 0, is a Lipschitz bound of h
+/// (Spacing::max_slope): the sweeps then skip, by the sizes at their ends, the edges that cannot
+/// be short, and evaluate h at the midpoints of the others only. The result is the same.
 CollapseReport collapse_short_edges(std::vector<Vec3>& nodes, std::vector<std::array<int, 4>>& tets,
                                     int first_free, const std::function<double(const Vec3&)>& h,
-                                    const CollapseOptions& options = {});
+                                    const CollapseOptions& options = {}, double h_slope = -1);
 
 /// The mean ratio of a tet, 12 (3 |V|)^(2/3) / sum of its six squared edge lengths, signed as V:
 /// 1 for the regular tet, 0 for a flat one.

@@ -149,7 +149,8 @@ void merge_tops(const surface::BoundaryMesh& surface, const surface::Spacing& h,
     const auto nearest = [&](const Vec3& y) {
       double best = std::numeric_limits<double>::infinity();
       for (int m : members)
-        for (int v : surface.faces[grown[m].face].nodes) best = std::min(best, (nodes[v] - y).norm());
+        for (int v : surface.faces[grown[m].face].nodes)
+          best = std::min(best, (nodes[v] - y).norm());
       return best / h(y);
     };
     if (n.norm() > 0)
@@ -334,8 +335,7 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
         if (v != a && v != b) return nodes[v];
       return Vec3(Vec3::Zero());
     };
-    const Vec3 &xa = nodes[a], &xb = nodes[b], &p1 = nodes[grown[i].top],
-               &p2 = nodes[grown[j].top];
+    const Vec3 &xa = nodes[a], &xb = nodes[b], &p1 = nodes[grown[i].top], &p2 = nodes[grown[j].top];
     const int s1 = orientation(xa, xb, p1, p2), c1 = orientation(xa, xb, p1, third(i));
     const int s2 = orientation(xa, xb, p2, p1), c2 = orientation(xa, xb, p2, third(j));
     return s1 != 0 && s2 != 0 && s1 != c1 && s2 != c2;
@@ -572,12 +572,16 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
   } catch (const TetgenFailure& e) {
     throw tetgen_failure(e);
   }
-  rep.collapsed = collapse_short_edges(tg.nodes, tg.tets, static_cast<int>(q.nodes.size()),
-                                       [&](const Vec3& x) { return h(x); }, opt.collapse)
+  const auto collapse_start = std::chrono::steady_clock::now();
+  rep.collapsed = collapse_short_edges(
+                      tg.nodes, tg.tets, static_cast<int>(q.nodes.size()),
+                      [&](const Vec3& x) { return h(x); }, opt.collapse, h.max_slope())
                       .collapsed;
+  const double collapse_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - collapse_start).count();
   const int nq = static_cast<int>(q.nodes.size()), np = static_cast<int>(p.nodes.size());
   const auto back = [&](int v) { return v < nq ? from_q[v] : np + (v - nq); };
-  rep.interior_seconds = tg.seconds;
+  rep.interior_seconds = tg.seconds + collapse_seconds;
   rep.interior_tets = static_cast<int>(tg.tets.size());
   rep.interior_nodes = static_cast<int>(tg.nodes.size()) - nq;
   rep.regions = tg.regions;

@@ -64,7 +64,7 @@
 namespace nefem::volume {
 
 struct LayerOptions {
-  bool grow = true;                               ///< false: TetGen on the NEFEM surface alone
+  bool grow = true;          ///< false: TetGen on the NEFEM surface alone
   bool grow_curved = false;  ///< also grow on triangles with a curved cell or a curved edge
   /// Whether boundary edge (a, b) is curved (the element rules' test). Used by grow_curved (a
   /// triangle with a curved edge grows) and by the merges over curved edges; empty: neither.
@@ -85,10 +85,10 @@ struct LayerOptions {
   /// nothing (quadrature's visible_apex). Empty: p itself.
   std::function<std::optional<Vec3>(const std::vector<int>& faces, const Vec3& p, double margin)>
       place_apex;
-  double margin = 0.05;           ///< of the placement, times d
-  double min_top_distance = 0.8;  ///< top to its triangle's corners, times d
-  double merge_below = 0.6;       ///< merge neighbouring tops closer than this h
-  double merge_curved_below = 1.2;  ///< the same over a curved edge (needs curved_edge)
+  double margin = 0.05;              ///< of the placement, times d
+  double min_top_distance = 0.8;     ///< top to its triangle's corners, times d
+  double merge_below = 0.6;          ///< merge neighbouring tops closer than this h
+  double merge_curved_below = 1.2;   ///< the same over a curved edge (needs curved_edge)
   double min_shared_top_edge = 0.6;  ///< a shared top nearer a corner moves in, if it can (h)
   /// Pairs of boundary faces (f1 < f2, sharing an edge) whose tops merge before any other pair,
   /// as over a curved edge, whatever their distance: the caller's retry where the interior mesher
@@ -110,8 +110,9 @@ struct NefemVolumeReport {
   int interior_nodes = 0;             ///< TetGen's new nodes, after the collapses
   int collapsed = 0;                  ///< TetGen's short interior edges collapsed
   int regions = 0, kept_regions = 0;  ///< regions TetGen found, and those inside the domain
-  double layer_seconds = 0, interior_seconds = 0;
-  std::vector<int> layer;  ///< ids of the layer tets in the result
+  double layer_seconds = 0;           ///< the layer and the PLC checks, up to TetGen
+  double interior_seconds = 0;        ///< TetGen and the short-edge collapse
+  std::vector<int> layer;             ///< ids of the layer tets in the result
 };
 
 /// Throws Error(MeshingFailure) when the PLC cannot be made valid or TetGen fails.

@@ -187,7 +187,8 @@ TEST_CASE("collapse: TetGen's short interior edges go, the cube stays tiled and 
   const int fixed = static_cast<int>(plc.nodes.size());
   REQUIRE(int(r.nodes.size()) > fixed + 10);
   // The shortest edge with a free end, against h.
-  const auto shortest_free = [&](const std::vector<Vec3>& x, const std::vector<std::array<int, 4>>& t) {
+  const auto shortest_free = [&](const std::vector<Vec3>& x,
+                                 const std::vector<std::array<int, 4>>& t) {
     double s = 1e300;
     for (const auto& v : t)
       for (int i = 0; i < 4; ++i)
@@ -238,6 +239,35 @@ TEST_CASE("collapse: TetGen's short interior edges go, the cube stays tiled and 
   opt.enabled = false;
   CHECK(volume::collapse_short_edges(x3, t3, fixed, h, opt).collapsed == 0);
   CHECK(t3 == r.tets);
+}
+
+TEST_CASE("collapse: a slope bound of h skips edges by their end sizes, with the same result",
+          "[volume][collapse]") {
+  volume::Plc plc = grid_cube(6);
+  plc.sizes.assign(plc.nodes.size(), 0.1);
+  const volume::TetgenResult r = volume::tetgen_mesh(plc);
+  const int fixed = static_cast<int>(plc.nodes.size());
+  // A graded h, 0.1 at the corner (0,0,0) growing at slope 0.3: Lipschitz with L = 0.3.
+  int evaluations = 0;
+  const auto h = [&](const Vec3& x) {
+    ++evaluations;
+    return 0.1 + 0.3 * x.norm();
+  };
+  volume::CollapseOptions opt;
+  opt.min_edge = 0.5;
+  std::vector<Vec3> x1 = r.nodes, x2 = r.nodes;
+  std::vector<std::array<int, 4>> t1 = r.tets, t2 = r.tets;
+  const auto plain = volume::collapse_short_edges(x1, t1, fixed, h, opt);
+  const int plain_evaluations = evaluations;
+  evaluations = 0;
+  const auto screened = volume::collapse_short_edges(x2, t2, fixed, h, opt, 0.3);
+  REQUIRE(plain.collapsed > 0);
+  CHECK(screened.collapsed == plain.collapsed);
+  CHECK(screened.candidates == plain.candidates);
+  CHECK(x2 == x1);
+  CHECK(t2 == t1);
+  INFO("h evaluations: " << plain_evaluations << " plain, " << evaluations << " screened");
+  CHECK(evaluations < plain_evaluations);
 }
 
 TEST_CASE("collapse: the mean ratio is 1 on the regular tet, 0 flat, negative inverted",
