@@ -1,10 +1,10 @@
 #include "quadrature/element_rules.hpp"
 
 #include <algorithm>
-#include <cstdio>
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <set>
 #include <string>
@@ -295,6 +295,9 @@ struct ElementRulesCache::Data {
   std::map<std::pair<int, int>, surface::EdgeCurveSpec> edges;
   std::map<std::pair<int, int>, surface::EdgeChain> chains;
   std::unordered_map<ElementRules::Key, Entry, Hash> tets;
+  // The boundary faces' cells and their figures: they depend on the faces and options alone.
+  std::vector<std::vector<SurfaceCell>> face_cells;
+  ElementValidity surface;  // surface_cells, negative_surface_cells, min_surface_ratio, breaks
 
   bool fits(const cad::Model& m, const ElementRulesOptions& o,
             const surface::BoundaryMesh& b) const {
@@ -320,13 +323,16 @@ ElementRulesCache& ElementRulesCache::operator=(ElementRulesCache&&) noexcept = 
 
 ElementRulesCache::ElementRulesCache(ElementRules&& rules) : data_(std::make_unique<Data>()) {
   const surface::BoundaryMesh& b = rules.mesh_->boundary;
-  *data_ = {rules.model_, rules.options_, b.faces, b.edges, b.chains, {}};
+  *data_ = {rules.model_, rules.options_, b.faces, b.edges, b.chains, {}, {}, {}};
   for (int tet = 0; tet < rules.num_tets(); ++tet) {
     ElementRules::Tet& t = rules.tets_[tet];
     if (t.kind == TetKind::Straight) continue;
     data_->tets.emplace(rules.key(tet, t), Data::Entry{std::move(t), rules.validity_.tets[tet]});
   }
   rules.tets_.clear();
+  data_->face_cells = std::move(rules.face_cells_);
+  data_->surface = rules.validity_;
+  data_->surface.tets.clear();
 }
 
 int ElementRulesCache::size() const {
@@ -398,6 +404,7 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
       throw_bad_input("boundary face " + std::to_string(f) + " has no integration cells");
     if (!face_of.emplace(sorted(bf.nodes), int(f)).second)
       throw_bad_input("boundary face " + std::to_string(f) + " repeats another face's nodes");
+    if (reuse) continue;  // the same faces: their cells are taken below
     std::vector<SurfaceCell> cells;
     for (const auto& c : bf.cells) splitter.split(make_cell(model, c), cells);
     for (const auto& cell : cells) {
@@ -409,6 +416,13 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
     face_cells_.push_back(std::move(cells));
   }
   validity_.breaks = splitter.stats();
+  if (reuse) {
+    face_cells_ = std::move(reuse->face_cells);
+    validity_.surface_cells = reuse->surface.surface_cells;
+    validity_.negative_surface_cells = reuse->surface.negative_surface_cells;
+    validity_.min_surface_ratio = reuse->surface.min_surface_ratio;
+    validity_.breaks = reuse->surface.breaks;
+  }
 
   // Tets: classified in order (and taken from `previous` where they match), then the ones with
   // cones to build and check on options.threads workers, each writing only its own Tet and report.

@@ -47,7 +47,8 @@
 // boundary edges and options (a layer regrowth, an interior edge split) take a tet's results
 // from the previous rules when its key matches: the vertex coordinates (bitwise, in the tet's
 // order), the boundary face on each local face, the curved edges and the orientation test. All
-// the tet's results depend on only these, so they are bitwise those computed afresh.
+// the tet's results depend on only these, so they are bitwise those computed afresh. The boundary
+// faces' cells (cut at knot lines, orientation-checked) are taken whole: they depend on the faces.
 //
 // Lifetimes and threads: the Model and the VolumeMesh must outlive the ElementRules (cells point
 // into the model's geometry; straight tets read the mesh). Construction builds the tets' cones
@@ -114,10 +115,10 @@ SurfaceCell make_cell(const cad::Model& model, const surface::CellSpec& spec,
                       double tol = SurfaceCell::kDefaultTol);
 
 struct ElementRulesOptions {
-  int validity_order = 8;                 ///< sampling order of the validity checks
-  bool vertex_cones = true;               ///< try cones from a vertex before a Split
-  bool detect_straight_edges = true;      ///< straight boundary edges do not count as curved
-  double accept_ratio = 0.1;              ///< centroid accepted as split point above this ratio
+  int validity_order = 8;             ///< sampling order of the validity checks
+  bool vertex_cones = true;           ///< try cones from a vertex before a Split
+  bool detect_straight_edges = true;  ///< straight boundary edges do not count as curved
+  double accept_ratio = 0.1;          ///< centroid accepted as split point above this ratio
   /// Edge curve ends vs nodes, relative to the model size; never below twice the model's
   /// measured edge gap (cad::Model::max_edge_gap): a node on one face and a curve on the other
   /// face's pcurve are that far apart in a file whose faces do not meet.

@@ -65,23 +65,40 @@ double apex_quality(const std::vector<const CellSamples*>& faces, const Vec3& p)
 
 std::optional<Vec3> visible_apex(const std::vector<const CellSamples*>& faces,
                                  const Vec3& preferred, double margin, int sweeps) {
-  std::vector<Vec3> n;
-  std::vector<double> bound;  // n . a <= bound
+  // The half-spaces as columns (n_x, n_y, n_z, bound, |n|^2), n . a <= bound.
+  std::vector<double> nx, ny, nz, bound, sq;
   for (const CellSamples* f : faces)
     for (const auto& s : *f)
       for (std::size_t k = 0; k < s.n.size(); ++k) {
         if (!(s.n[k].norm() > 0)) continue;
-        n.push_back(s.n[k]);
+        nx.push_back(s.n[k].x());
+        ny.push_back(s.n[k].y());
+        nz.push_back(s.n[k].z());
         bound.push_back(s.nx[k] - margin * s.n[k].norm());
+        sq.push_back(s.n[k].squaredNorm());
       }
+  const std::size_t count = nx.size();
+  const auto excess = [&](std::size_t k, const Vec3& a) {
+    return nx[k] * a.x() + ny[k] * a.y() + nz[k] * a.z() - bound[k];
+  };
+  // Cyclic projections in order. A block of half-spaces none of which is violated at the current
+  // point leaves it where it is, so each block is tested first (a loop the compiler vectorises)
+  // and walked one by one only when it holds a violated one.
+  constexpr std::size_t kBlock = 16;
   Vec3 a = preferred;
   for (int sweep = 0; sweep < sweeps; ++sweep) {
     bool moved = false;
-    for (std::size_t k = 0; k < n.size(); ++k) {
-      const double excess = n[k].dot(a) - bound[k];
-      if (excess > 0) {
-        a -= (excess / n[k].squaredNorm()) * n[k];
-        moved = true;
+    for (std::size_t b = 0; b < count; b += kBlock) {
+      const std::size_t e = std::min(count, b + kBlock);
+      double worst = -1;
+      for (std::size_t k = b; k < e; ++k) worst = std::max(worst, excess(k, a));
+      if (!(worst > 0)) continue;
+      for (std::size_t k = b; k < e; ++k) {
+        const double x = excess(k, a);
+        if (x > 0) {
+          a -= (x / sq[k]) * Vec3(nx[k], ny[k], nz[k]);
+          moved = true;
+        }
       }
     }
     if (!moved) break;
