@@ -335,6 +335,19 @@ ElementRulesCache::ElementRulesCache(ElementRules&& rules) : data_(std::make_uni
   data_->surface.tets.clear();
 }
 
+ElementRulesCache::ElementRulesCache(const ElementRules& rules) : data_(std::make_unique<Data>()) {
+  const surface::BoundaryMesh& b = rules.mesh_->boundary;
+  *data_ = {rules.model_, rules.options_, b.faces, b.edges, b.chains, {}, {}, {}};
+  for (int tet = 0; tet < rules.num_tets(); ++tet) {
+    const ElementRules::Tet& t = rules.tets_[tet];
+    if (t.kind == TetKind::Straight) continue;
+    data_->tets.emplace(rules.key(tet, t), Data::Entry{t, rules.validity_.tets[tet]});
+  }
+  data_->face_cells = rules.face_cells_;
+  data_->surface = rules.validity_;
+  data_->surface.tets.clear();
+}
+
 int ElementRulesCache::size() const {
   return data_ ? static_cast<int>(data_->tets.size()) : 0;
 }

@@ -247,6 +247,8 @@ class ElementRulesCache {
   /// Takes the results out of `rules`, whose mesh must still be alive; `rules` is left moved
   /// from (destroy it or assign to it).
   explicit ElementRulesCache(ElementRules&& rules);
+  /// The same, copying the results out of `rules`, which stays as it was.
+  explicit ElementRulesCache(const ElementRules& rules);
   ~ElementRulesCache();
   ElementRulesCache(ElementRulesCache&&) noexcept;
   ElementRulesCache& operator=(ElementRulesCache&&) noexcept;

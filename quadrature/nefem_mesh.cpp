@@ -67,6 +67,10 @@ std::optional<Vec3> visible_apex(const std::vector<const CellSamples*>& faces,
                                  const Vec3& preferred, double margin, int sweeps) {
   // The half-spaces as columns (n_x, n_y, n_z, bound, |n|^2), n . a <= bound.
   std::vector<double> nx, ny, nz, bound, sq;
+  std::size_t total = 0;
+  for (const CellSamples* f : faces)
+    for (const auto& s : *f) total += s.n.size();
+  for (auto* v : {&nx, &ny, &nz, &bound, &sq}) v->reserve(total);
   for (const CellSamples* f : faces)
     for (const auto& s : *f)
       for (std::size_t k = 0; k < s.n.size(); ++k) {
@@ -90,9 +94,12 @@ std::optional<Vec3> visible_apex(const std::vector<const CellSamples*>& faces,
     bool moved = false;
     for (std::size_t b = 0; b < count; b += kBlock) {
       const std::size_t e = std::min(count, b + kBlock);
-      double worst = -1;
-      for (std::size_t k = b; k < e; ++k) worst = std::max(worst, excess(k, a));
-      if (!(worst > 0)) continue;
+      int violated = 0;
+      const double ax = a.x(), ay = a.y(), az = a.z();
+      const double *px = nx.data(), *py = ny.data(), *pz = nz.data(), *pb = bound.data();
+      for (std::size_t k = b; k < e; ++k)
+        violated |= px[k] * ax + py[k] * ay + pz[k] * az - pb[k] > 0;
+      if (!violated) continue;
       for (std::size_t k = b; k < e; ++k) {
         const double x = excess(k, a);
         if (x > 0) {
@@ -200,12 +207,13 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
             .push_back(int(f));
     bool fell_back = false;  // the layer over every curved face crossed itself: traversing only
     // One layer, its regrowth rounds and edge splits, into out (the weak tets too).
-    const auto attempt = [&](volume::LayerOptions lopt) {
+    // `seed`: rules of the same surface whose tets' results the first round may take.
+    const auto attempt = [&](volume::LayerOptions lopt, ElementRulesCache seed) {
       std::set<int> extra;                  // faces to grow on
       std::set<std::pair<int, int>> pairs;  // and pairs of them to give one top first
       for (int round = 0;; ++round) {
         // The tets the regrowth leaves as they were keep their results (same surface).
-        ElementRulesCache previous;
+        ElementRulesCache previous = std::move(seed);
         if (round > 0) previous = ElementRulesCache(std::move(*out.rules));
         out.rules.reset();  // it points into the mesh it replaces
         options.cancel.check("the NEFEM layer");
@@ -260,7 +268,7 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
       out.rules_seconds += seconds_since(t);
       return out.rules->validity().invalid_tets + static_cast<int>(out.weak_tets.size());
     };
-    int bad = attempt(lopt);
+    int bad = attempt(lopt, ElementRulesCache{});
     if (bad > 0 && lopt.grow_curved && !fell_back) {
       // The layer over the traversing faces alone may be valid where the one over every curved
       // face is not (or the other way round): the better of the two is kept, and only then is
@@ -276,7 +284,8 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
       swap_layer(first, out);
       volume::LayerOptions traversing_only = lopt;
       traversing_only.grow_curved = false;
-      const int second = attempt(traversing_only);
+      // Same surface: its tets that the other layer leaves as they were keep their results.
+      const int second = attempt(traversing_only, ElementRulesCache(*first.rules));
       if (second < bad)
         bad = second;
       else
