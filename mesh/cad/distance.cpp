@@ -78,7 +78,9 @@ double DistanceField::operator()(const Vec3& x) const {
     r0 = std::max({r0, -c[d], c[d] - (n_[d] - 1)});
   }
   const int rmax = r0 + n_[0] + n_[1] + n_[2];
-  double best = std::numeric_limits<double>::infinity();
+  // Squared distances are compared (sqrt is monotonic, so the root of the least is the least
+  // root, bit for bit).
+  double best2 = std::numeric_limits<double>::infinity();
   double g2[3], sum_g2 = 0;  // squared distances from x to the samples' box, per axis
   for (int d = 0; d < 3; ++d) {
     const double g = std::max({0.0, lo_[d] - x[d], x[d] - hi_[d]});
@@ -99,9 +101,10 @@ double DistanceField::operator()(const Vec3& x) const {
           }
           const int b = bucket(i, j, k);
           for (int q = start_[b]; q < start_[b + 1]; ++q)
-            best = std::min(best, (points_[items_[q]] - x).norm());
+            best2 = std::min(best2, (points_[items_[q]] - x).squaredNorm());
         }
       }
+    const double best = std::sqrt(best2);
     if (best <= r * cell_) return best;  // unvisited buckets are at least r cells away
     // The header's bound, with a relative margin so that rounding cannot hide a nearer sample.
     double bound = std::numeric_limits<double>::infinity();
@@ -109,7 +112,7 @@ double DistanceField::operator()(const Vec3& x) const {
     for (int d = 0; d < 3; ++d) bound = std::min(bound, std::max(rc2, g2[d]) + sum_g2 - g2[d]);
     if (best * (1 + 1e-12) <= std::sqrt(bound)) return best;
   }
-  return best;
+  return std::sqrt(best2);
 }
 
 }  // namespace nefem::cad
