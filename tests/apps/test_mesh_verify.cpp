@@ -46,6 +46,34 @@ TEST_CASE("mesh then verify builtin:sphere: exact volume, area and flux", "[cli]
   fs::remove(tmp("sphere.xdmf"));
 }
 
+TEST_CASE("regression: the stage timings sum every pass, so the passes respaced lie within them",
+          "[cli][mesh][timings]") {
+  // The stages once held the last pass alone: the passes thrown away for invalid tets (screw.step
+  // at 3 has some) were in no stage. Each stage now sums every pass and layer round.
+  const std::string out = tmp("screw3.nefem.h5");
+  const auto m =
+      run_cli("mesh " + nefem::test::cad_path("screw.step") + " --size 3 -o " + out + " --json --quiet");
+  INFO(m.err);
+  REQUIRE(m.code == 0);
+  const auto j = nlohmann::json::parse(m.out);
+  REQUIRE(j["refined_tets"].get<int>() > 0);  // at least one pass respaced
+  const auto& t = j["timings"];
+  double stages = 0;
+  for (const char* k : {"cad", "surface", "remesh", "layer", "interior", "quadrature", "write"}) {
+    INFO(k);
+    CHECK(t[k].get<double>() >= 0);
+    stages += t[k].get<double>();
+  }
+  const double total = t["total"].get<double>(), respace = t["respace"].get<double>();
+  CHECK(stages <= total * (1 + 1e-9));
+  CHECK(respace > 0);
+  // The passes thrown away are inside the stages' sums (the last pass adds its own).
+  CHECK(respace < t["surface"].get<double>() + t["remesh"].get<double>() + t["layer"].get<double>() +
+                      t["interior"].get<double>() + t["quadrature"].get<double>());
+  fs::remove(out);
+  fs::remove(tmp("screw3.xdmf"));
+}
+
 TEST_CASE("mesh writes byte-identical files for the same command, whatever the thread count",
           "[cli][mesh][determinism]") {
   // libgmsh is built with OpenMP; nefem pins it to one thread, and every other stage runs on
