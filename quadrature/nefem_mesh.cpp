@@ -86,8 +86,9 @@ std::optional<Vec3> visible_apex(const std::vector<const CellSamples*>& faces,
     return nx[k] * a.x() + ny[k] * a.y() + nz[k] * a.z() - bound[k];
   };
   // Cyclic projections in order. A block of half-spaces none of which is violated at the current
-  // point leaves it where it is, so each block is tested first (a loop the compiler vectorises)
-  // and walked one by one only when it holds a violated one.
+  // point leaves it where it is, so each block is tested first (a branch-free pass over the
+  // columns, the same expression as the walk's) and walked one by one only when it holds a
+  // violated one: the point moves exactly as over every half-space in turn.
   constexpr std::size_t kBlock = 16;
   Vec3 a = preferred;
   for (int sweep = 0; sweep < sweeps; ++sweep) {
