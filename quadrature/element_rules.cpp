@@ -8,6 +8,7 @@
 #include <limits>
 #include <set>
 #include <string>
+#include <type_traits>
 #include <unordered_map>
 
 #include "core/error.hpp"
@@ -321,32 +322,34 @@ ElementRulesCache::~ElementRulesCache() = default;
 ElementRulesCache::ElementRulesCache(ElementRulesCache&&) noexcept = default;
 ElementRulesCache& ElementRulesCache::operator=(ElementRulesCache&&) noexcept = default;
 
-ElementRulesCache::ElementRulesCache(ElementRules&& rules) : data_(std::make_unique<Data>()) {
+// Moves (rules is an rvalue) or copies the rules' results into a new Data.
+template <class Rules>
+void ElementRulesCache::hold(Rules&& rules) {
+  constexpr bool move = !std::is_lvalue_reference_v<Rules>;
+  data_ = std::make_unique<Data>();
   const surface::BoundaryMesh& b = rules.mesh_->boundary;
   *data_ = {rules.model_, rules.options_, b.faces, b.edges, b.chains, {}, {}, {}};
   for (int tet = 0; tet < rules.num_tets(); ++tet) {
-    ElementRules::Tet& t = rules.tets_[tet];
+    auto& t = rules.tets_[tet];
     if (t.kind == TetKind::Straight) continue;
-    data_->tets.emplace(rules.key(tet, t), Data::Entry{std::move(t), rules.validity_.tets[tet]});
+    const auto key = rules.key(tet, t);
+    if constexpr (move)
+      data_->tets.emplace(key, Data::Entry{std::move(t), rules.validity_.tets[tet]});
+    else
+      data_->tets.emplace(key, Data::Entry{t, rules.validity_.tets[tet]});
   }
-  rules.tets_.clear();
-  data_->face_cells = std::move(rules.face_cells_);
+  if constexpr (move) {
+    rules.tets_.clear();
+    data_->face_cells = std::move(rules.face_cells_);
+  } else {
+    data_->face_cells = rules.face_cells_;
+  }
   data_->surface = rules.validity_;
   data_->surface.tets.clear();
 }
 
-ElementRulesCache::ElementRulesCache(const ElementRules& rules) : data_(std::make_unique<Data>()) {
-  const surface::BoundaryMesh& b = rules.mesh_->boundary;
-  *data_ = {rules.model_, rules.options_, b.faces, b.edges, b.chains, {}, {}, {}};
-  for (int tet = 0; tet < rules.num_tets(); ++tet) {
-    const ElementRules::Tet& t = rules.tets_[tet];
-    if (t.kind == TetKind::Straight) continue;
-    data_->tets.emplace(rules.key(tet, t), Data::Entry{t, rules.validity_.tets[tet]});
-  }
-  data_->face_cells = rules.face_cells_;
-  data_->surface = rules.validity_;
-  data_->surface.tets.clear();
-}
+ElementRulesCache::ElementRulesCache(ElementRules&& rules) { hold(std::move(rules)); }
+ElementRulesCache::ElementRulesCache(const ElementRules& rules) { hold(rules); }
 
 int ElementRulesCache::size() const {
   return data_ ? static_cast<int>(data_->tets.size()) : 0;

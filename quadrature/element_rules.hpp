@@ -257,6 +257,8 @@ class ElementRulesCache {
  private:
   friend class ElementRules;
   struct Data;
+  template <class Rules>
+  void hold(Rules&& rules);  // takes or copies the results of `rules`
   std::unique_ptr<Data> data_;
 };
 

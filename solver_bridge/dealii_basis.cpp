@@ -12,6 +12,14 @@ using dealii::Point;
 using dealii::Tensor;
 
 namespace {
+/// pw[d][e] = xi_d^e, e <= p.
+void powers(const Point<3>& xi, unsigned int p, double (*pw)[8]) {
+  for (unsigned int d = 0; d < 3; ++d) {
+    pw[d][0] = 1;
+    for (unsigned int e = 1; e <= p; ++e) pw[d][e] = pw[d][e - 1] * xi[d];
+  }
+}
+
 /// xi^a and its gradient, with pw[d][e] = xi_d^e precomputed.
 double monomial(const std::array<unsigned int, 3>& a, const double (*pw)[8], Tensor<1, 3>* grad) {
   const double x = pw[0][a[0]], y = pw[1][a[1]], z = pw[2][a[2]];
@@ -40,10 +48,7 @@ ReferenceBasis::ReferenceBasis(const dealii::FiniteElement<3>& fe)
   dealii::FullMatrix<double> V(m, m), Vinv(m, m), Phi(m, n_), C(m, n_);
   double pw[3][8];
   for (unsigned int j = 0; j < m; ++j) {
-    for (unsigned int d = 0; d < 3; ++d) {
-      pw[d][0] = 1;
-      for (unsigned int e = 1; e <= p; ++e) pw[d][e] = pw[d][e - 1] * lattice[j][d];
-    }
+    powers(lattice[j], p, pw);
     for (unsigned int k = 0; k < m; ++k) V(j, k) = monomial(exponents_[k], pw, nullptr);
     for (unsigned int i = 0; i < n_; ++i) Phi(j, i) = fe.shape_value(i, lattice[j]);
   }
@@ -73,10 +78,7 @@ ReferenceBasis::ReferenceBasis(const dealii::FiniteElement<3>& fe)
 void ReferenceBasis::evaluate(const Point<3>& xi, double* values,
                               Tensor<1, 3>* reference_gradients) const {
   double pw[3][8];
-  for (unsigned int d = 0; d < 3; ++d) {
-    pw[d][0] = 1;
-    for (unsigned int e = 1; e <= degree_; ++e) pw[d][e] = pw[d][e - 1] * xi[d];
-  }
+  powers(xi, degree_, pw);
   std::fill(values, values + n_, 0.0);
   std::fill(reference_gradients, reference_gradients + n_, Tensor<1, 3>());
   Tensor<1, 3> gk;

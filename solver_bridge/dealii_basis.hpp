@@ -25,8 +25,7 @@ class ReferenceBasis {
  public:
   explicit ReferenceBasis(const dealii::FiniteElement<3>& fe);
   bool valid() const { return valid_; }
-  unsigned int size() const { return n_; }
-  /// phi_i(xi) and grad_xi phi_i(xi), i < size(); xi anywhere (the polynomials extend).
+  /// phi_i(xi) and grad_xi phi_i(xi), i < n_dofs_per_cell; xi anywhere (the polynomials extend).
   void evaluate(const dealii::Point<3>& xi, double* values,
                 dealii::Tensor<1, 3>* reference_gradients) const;
 

@@ -9,7 +9,8 @@
 // over its edges) and does not lower its triangles' worst n_straight . n_exact at the cell
 // corners below min(the old worst, 0.8). A moved or added node is a new node of the atlas, so it
 // is a point of the B-rep. CAD vertices and poles never move. Every triangle keeps its sub-mesh
-// of integration cells, so it still lies exactly on the B-rep. An operation is accepted only if all of these hold:
+// of integration cells, so it still lies exactly on the B-rep. An operation is accepted only if
+// all of these hold:
 //   - the link condition (the surface stays a closed 2-manifold);
 //   - every new edge has a path over the atlas (its GS-points found) and every new triangle a
 //     sub-mesh with positively oriented cells;
