@@ -50,6 +50,12 @@ std::string fmt_count(double n) {
   return b;
 }
 
+std::string fmt_fixed(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4f", x);
+  return b;
+}
+
 nlohmann::json estimate_json(const surface::ElementEstimate& e) {
   return {{"tets", e.tets},
           {"triangles", e.triangles},
@@ -338,6 +344,10 @@ int run_mesh(const MeshOptions& o) {
     j["refined_triangles"] = nm.refined_triangles;
     j["split_edges"] = nm.split_edges;
     j["layer_regrowths"] = nm.local_rounds;
+    j["relax"] = {{"moved", nm.relax.moved},
+                  {"undone", nm.relax.undone},
+                  {"min_before", nm.relax.before},
+                  {"min_after", nm.relax.after}};
     j["fem_surface"] = {{"triangles", nm.fem_triangles},
                         {"min_normalized_edge", nm.fem_surface.min},
                         {"max_normalized_edge", nm.fem_surface.max}};
@@ -366,6 +376,11 @@ int run_mesh(const MeshOptions& o) {
                                  std::to_string(vr.interior_nodes) + " interior nodes, " +
                                  std::to_string(vr.kept_regions) + " of " +
                                  std::to_string(vr.regions) + " regions inside the domain");
+    if (nm.relax.moved > 0)
+      progress.say("interior", "moved " + std::to_string(nm.relax.moved) +
+                                   " interior nodes off their short edges: min normalised edge at "
+                                   "interior nodes " +
+                                   fmt_fixed(nm.relax.before) + " -> " + fmt_fixed(nm.relax.after));
   } else {
     // The standard mesh, refined where a tet is too coarse for the curvature (curved_mesh.hpp).
     progress.say("surface", "standard mesh by Gmsh");

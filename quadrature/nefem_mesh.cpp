@@ -118,10 +118,13 @@ std::optional<Vec3> visible_apex(const std::vector<const CellSamples*>& faces,
 NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
                      const NefemMeshOptions& options) {
   NefemMesh out;
+  const surface::Spacing given = h;  // before the passes refine it
   const CellRules check(options.check_order);
   ElementRulesOptions rules_options;
   rules_options.threads = options.threads;
   surface::RemeshOptions ropt = options.remesh;
+  RelaxOptions ropt_relax = options.relax;
+  ropt_relax.weight_order = options.weight_order;
   surface::GmshOptions gopt = options.gmsh;
   volume::TetgenOptions topt = options.tetgen;
   ropt.cancel = gopt.cancel = topt.cancel = options.cancel;
@@ -139,8 +142,32 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
                     ", the spacing refined at " + std::to_string(sources) +
                     (sources == 1 ? " point, " : " points, ") + secs);
   };
+  // The first respacing is tried at gentle_refinement (the trial); a trial pass that is not
+  // valid is undone: the spacing as given and the first pass's sources at first_refinement.
+  std::vector<surface::PointSource> fallback;
+  bool trial = false;
+  int trial_sources = 0;
+  const auto undo_trial = [&](std::chrono::steady_clock::time_point since) {
+    if (!trial) return false;
+    trial = false;
+    h = given;
+    for (const auto& s : fallback) h.add(s);
+    out.refined_tets += static_cast<int>(fallback.size()) - trial_sources;
+    out.respace_seconds += seconds_since(since);
+    if (options.on_pass) {
+      char line[160];
+      std::snprintf(line, sizeof line,
+                    "the trial of a respacing to %.2g h is not valid: the spacing as given, "
+                    "refined to %.2g h at %zu points instead, %.1f s",
+                    options.gentle_refinement, options.first_refinement, fallback.size(),
+                    seconds_since(since));
+      options.on_pass(line);
+    }
+    return true;
+  };
   for (int pass = 0;; ++pass) {
     const auto pass_start = std::chrono::steady_clock::now();
+    if (pass > 0) ++out.passes;
     auto t = pass_start;
     const surface::RawSurface raw = surface::gmsh_mesh_raw(model, h, gopt);
     if (pass == 0) {  // the FEM figure: Gmsh's mesh of the spacing as given
@@ -157,9 +184,13 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
       // last pass goes on, and the layer's check names the triangles).
       const auto crossing = sources_at_crossing_triangles(surface, h);
       if (!crossing.empty()) {
+        out.remesh_seconds += seconds_since(t);
+        if (undo_trial(pass_start)) {
+          --pass;
+          continue;
+        }
         for (const auto& s : crossing) h.add(s);
         out.refined_triangles += static_cast<int>(crossing.size());
-        out.remesh_seconds += seconds_since(t);
         out.respace_seconds += seconds_since(pass_start);
         tell(pass, "the straight surface crosses itself", crossing.size(), pass_start);
         continue;
@@ -292,13 +323,32 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
       else
         swap_layer(out, first);
     }
-    out.passes = pass;
     const bool valid = bad == 0;
-    if (valid || pass >= options.max_passes) return out;
-    const double factor = pass == 0 ? options.first_refinement : 0.5;
-    const std::vector<surface::PointSource> sources =
-        out.weak_tets.empty() ? sources_at_invalid_tets(*out.mesh, *out.rules, h, factor)
-                              : sources_at_tets(*out.mesh, out.weak_tets, h, factor);
+    if (valid) {
+      t = std::chrono::steady_clock::now();
+      out.relax = relax_short_edges(
+          model, *out.mesh, out.rules, [&](const Vec3& x) { return given(x); }, ropt_relax);
+      out.rules_seconds += seconds_since(t);
+      return out;
+    }
+    if (undo_trial(pass_start)) {
+      --pass;
+      continue;
+    }
+    if (pass >= options.max_passes) return out;
+    const auto sources_at = [&](double factor) {
+      return out.weak_tets.empty() ? sources_at_invalid_tets(*out.mesh, *out.rules, h, factor)
+                                   : sources_at_tets(*out.mesh, out.weak_tets, h, factor);
+    };
+    std::vector<surface::PointSource> sources =
+        sources_at(pass == 0 ? options.first_refinement : 0.5);
+    if (pass == 0 && options.gentle_refinement > options.first_refinement &&
+        options.max_passes > 0) {
+      fallback = std::move(sources);
+      sources = sources_at(options.gentle_refinement);
+      trial = true;
+      trial_sources = static_cast<int>(sources.size());
+    }
     for (const auto& s : sources) h.add(s);
     out.refined_tets += static_cast<int>(sources.size());
     out.respace_seconds += seconds_since(pass_start);

@@ -30,6 +30,7 @@
 #include "mesh/volume/metrics.hpp"
 #include "mesh/volume/nefem_volume.hpp"
 #include "quadrature/element_rules.hpp"
+#include "quadrature/relax.hpp"
 
 namespace nefem::quad {
 
@@ -46,6 +47,13 @@ struct NefemMeshOptions {
   /// The spacing around the invalid tets after the first pass is this times h (later passes:
   /// halved): most tets need little, and the mesh keeps more of the spacing asked for.
   double first_refinement = 0.7;
+  /// The first respacing is tried at this times h first (the trial, when above
+  /// first_refinement): a tet that needs little gets little, and more of the spacing asked for is
+  /// kept (plate-cylinders in its farfield box at 0.4: valid after it, min normalised edge 0.536
+  /// against 0.373 at 0.7). A trial pass that is not valid is undone: the passes go on from the
+  /// spacing as given with the first pass's sources at first_refinement, as without the trial.
+  /// The trial does not count towards max_passes.
+  double gentle_refinement = 0.9;
   int check_order = 8;  ///< sampling order of the cell and apex checks
   /// Checked between the stages and passed on to Gmsh, the remesher and TetGen: a cancelled run
   /// throws Error(Cancelled).
@@ -56,6 +64,8 @@ struct NefemMeshOptions {
   /// The element rules (ElementRulesOptions::threads; 0: one worker per core). The mesh is the
   /// same bytes for any count.
   int threads = 0;
+  /// The valid mesh's short edges at free nodes, lengthened by moving those nodes (relax.hpp).
+  RelaxOptions relax;
   /// Told one line after each pass that leads to another ("pass 2 of at most 9: 3 invalid tets,
   /// the spacing refined at 3 points, 12.4 s"), for a progress display; may be empty.
   std::function<void(const std::string&)> on_pass;
@@ -70,18 +80,19 @@ struct NefemMesh {
   volume::NefemVolumeReport volume;
   int refined_tets = 0;       ///< point sources added at invalid tets, over all passes
   int refined_triangles = 0;  ///< point sources added at self-crossing surface triangles
-  int passes = 0;             ///< meshings after the first
+  int passes = 0;             ///< meshings after the first (an undone trial's too)
   int local_rounds = 0;       ///< layer regrowths, over all passes
   int split_edges = 0;        ///< interior edges split, last pass
   /// Valid tets whose rule at weight_order has a non-positive weight, last pass: the mesh is not
   /// valid unless this is empty.
   std::vector<int> weak_tets;
+  RelaxReport relax;  ///< the free nodes moved in the valid mesh (nothing when not valid)
   /// Wall time of each stage, summed over every pass and layer round: surface = Gmsh's
   /// standard surface mesh (and the FEM figure); remesh = the NEFEM remesher and the surface's
   /// self-crossing check; layer = nefem_volume less its interior (the layer, the PLC checks, the
   /// stitching); interior = TetGen and the short-edge collapse; rules = the element rules, the
-  /// interior edge splits and the weight check. respace = the whole of the passes whose mesh was
-  /// not kept (already in the stages' sums).
+  /// interior edge splits, the weight check and the free nodes' moves (relax). respace = the whole
+  /// of the passes whose mesh was not kept (already in the stages' sums).
   double surface_seconds = 0, remesh_seconds = 0, layer_seconds = 0, interior_seconds = 0,
          rules_seconds = 0, respace_seconds = 0;
 };
