@@ -132,7 +132,9 @@ struct InteriorFace {
   std::array<int, 3> nodes{};  ///< node ids, ordered outward from tets[0]
   std::vector<Point> points;
   std::vector<double> weights;
-  std::vector<Point> normals;  ///< unit normals out of tets[0]
+  /// Unit normals of the face's map, out of tets[0] (back where the map folds over: the
+  /// weight times the normal is the oriented area element either way).
+  std::vector<Point> normals;
 };
 
 /// A boundary mesh edge and a point of the B-rep at its middle (see export_mesh.hpp): the P2

@@ -189,20 +189,18 @@ Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh,
       const std::array<Vec3, 3> corners = {mesh.boundary.nodes[g[0]], mesh.boundary.nodes[g[1]],
                                            mesh.boundary.nodes[g[2]]};
       const quad::BlendedTriangle face(corners, sides, rules.endpoint_tolerance());
-      const Vec3 straight_normal = (corners[1] - corners[0]).cross(corners[2] - corners[0]);
       const quad::TriangleRule& tr = ref.for_sides(face.curved());
       InteriorFace out_face;
       out_face.tets = {t0, t};
       out_face.nodes = g;
       for (std::size_t q = 0; q < tr.size(); ++q) {
         const quad::ConeBasePoint p = face.map(tr.points[q][0], tr.points[q][1]);
-        Vec3 n = p.dxi.cross(p.deta);
+        // The map's own normal X_xi x X_eta, not the straight triangle's: where the face folds
+        // over (a curved edge seen edge-on from the opposite corner) it points back, and w n is
+        // still the oriented area element, so the flux terms stay exact.
+        const Vec3 n = p.dxi.cross(p.deta);
         const double len = n.norm();
-        if (!(len > 0) || n.dot(straight_normal) <= 0)
-          throw nefem::Error(ErrorKind::MeshingFailure,
-                             "bridge: interior face (" + std::to_string(g[0]) + ", " +
-                                 std::to_string(g[1]) + ", " + std::to_string(g[2]) +
-                                 ") folds over its straight triangle");
+        if (!(len > 0)) continue;  // no area there: the point adds nothing
         out_face.points.push_back(point(p.x));
         out_face.weights.push_back(tr.weights[q] * len);
         out_face.normals.push_back(point(n / len));

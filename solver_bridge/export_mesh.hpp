@@ -13,7 +13,9 @@
 //   interior_faces    every interior face with a curved edge (rules.curved_edge): the edge blend
 //                     of its curved edges (quad::BlendedTriangle, the geometry ElementRules gives
 //                     the cells on both sides), with the reference rule ElementRules would use
-//                     on it (CellRules::for_sides) and unit normals out of the first tet;
+//                     on it (CellRules::for_sides) and the unit normals of its map, out of
+//                     the first tet (where the map folds over its straight triangle they point
+//                     back: w n is the oriented area element X_xi x X_eta w_ref either way);
 //   boundary_edges    every boundary mesh edge (mesh.boundary.edges) with a point of the B-rep
 //                     at its middle (the P2 baseline's edge nodes): the closest point of its
 //                     CAD face to the chord's midpoint, or the CAD edge's point at s = 1/2;

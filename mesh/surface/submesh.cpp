@@ -90,7 +90,9 @@ class SubMeshBuilder {
       } while (pos != i0);
       regions.push_back(std::move(r));
     }
-    // A CAD corner inside the triangle: every face at it must have been reached.
+    // A CAD corner inside the triangle: every face at it must have been reached, or lie whole
+    // inside the triangle (faces smaller than it), each of those then a region of its own.
+    whole_faces(regions);
     for (int v : swallowed_)
       for (int e : m_.vertex(v).edges) {
         if (m_.edge(e).degenerate) return fail(why_, "it swallows a singular point"), std::nullopt;
@@ -141,6 +143,58 @@ class SubMeshBuilder {
     }
     pieces_.push_back(b);
     return true;
+  }
+
+  // The faces at the swallowed corners that no region reached, and the faces next to them
+  // across edges that no region ran along, as regions of their own when they lie whole inside
+  // the triangle: each has one loop, none of its edges is on the triangle's boundary or run
+  // along on its side, and across each of its edges lies another of them or a region that ran
+  // along the edge inside the triangle (follow()), so the triangle's regions enclose them all.
+  void whole_faces(std::vector<Region>& regions) {
+    std::set<int> faces;
+    std::vector<int> todo;
+    const auto reach = [&](int f) {
+      if (faces.insert(f).second) todo.push_back(f);
+    };
+    for (int v : swallowed_)
+      for (int e : m_.vertex(v).edges)
+        for (int u = 0; u < (int)m_.edge(e).uses.size() && !m_.edge(e).degenerate; ++u)
+          if (!traversed_.count({e, u})) reach(m_.edge(e).uses[u].face);
+    for (std::size_t k = 0; k < todo.size(); ++k) {
+      const cad::Face& face = m_.face(todo[k]);
+      if (face.loops.size() != 1) return;
+      const cad::Loop& loop = face.loops.front();
+      for (std::size_t i = 0; i < loop.edges.size(); ++i) {
+        const int e = loop.edges[i], u = loop.uses[i];
+        const cad::Edge& edge = m_.edge(e);
+        if (edge.degenerate || !edge.uses[u].pcurve || traversed_.count({e, u})) return;
+        for (int q = 0; q < (int)edge.uses.size(); ++q)
+          if (q != u && !followed_.count({e, q})) {
+            if (traversed_.count({e, q})) return;  // the triangle's boundary: f is outside
+            reach(edge.uses[q].face);
+          }
+      }
+    }
+    for (int f : faces) {
+      const cad::Loop& loop = m_.face(f).loops.front();
+      Region r;
+      r.face = f;
+      for (std::size_t i = 0; i < loop.edges.size(); ++i) {
+        const int e = loop.edges[i], u = loop.uses[i];
+        const cad::EdgeUse& use = m_.edge(e).uses[u];
+        const cad::Interval range = m_.edge(e).geometry->bounds();
+        CellSideSpec s;
+        s.kind = SideKind::CadEdge;
+        s.edge = e;
+        s.use = u;
+        s.t0 = use.forward ? range.lo : range.hi;
+        s.t1 = use.forward ? range.hi : range.lo;
+        r.uv.push_back(use.pcurve->eval(s.t0));
+        r.sides.push_back(s);
+        traversed_.insert({e, u});
+      }
+      regions.push_back(std::move(r));
+    }
   }
 
   // Parameters on CAD edge e of the start of boundary piece j (none if it is not on e).
@@ -218,6 +272,7 @@ class SubMeshBuilder {
       s.use = u;
       s.t0 = t;
       traversed_.insert({e, u});
+      followed_.insert({e, u});
       const int v = dir > 0 ? edge.v1 : edge.v0;
       // A corner of the triangle at the end vertex of e whose path leaves on another face: the
       // whole wedge of f at the vertex is inside the triangle, so f's region goes on along the
@@ -409,6 +464,7 @@ class SubMeshBuilder {
   std::vector<BPiece> pieces_;
   std::set<int> swallowed_;
   std::set<std::pair<int, int>> traversed_;
+  std::set<std::pair<int, int>> followed_;  // run along inside the triangle (follow())
 };
 
 }  // namespace

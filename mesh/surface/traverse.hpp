@@ -22,7 +22,10 @@
 // and, at every sub-node where the face changes, turning onto the CAD edge there in the
 // direction that keeps the face on the left (the edge's loop direction), following it inside
 // the triangle to the next boundary sub-node on it, or to its end vertex (a CAD corner the
-// triangle swallows) and on along the face's loop. Each region is a polygon in its face's (u,v)
+// triangle swallows) and on along the face's loop. A face with one loop whose corners are all
+// swallowed and whose edges the other faces' regions all run along lies whole inside the
+// triangle (a face smaller than it): its loop is a region too. Each region is a polygon in its
+// face's (u,v)
 // with straight and CAD-edge sides; it is cut into cells by straight diagonals (ear clipping with
 // exact orientation predicates). Cells are positively oriented: sigma * det > 0.
 #pragma once

@@ -1,6 +1,7 @@
 // mesh/surface: the remesher on small hand-built cases (tests/data/shapes, made by
 // make_shapes.cpp there): a 0.02 step across a block's top, a groove 0.04 wide and deep (the
-// paper's Figure 4) and a plate with a hole of radius 0.03 (Figure 5), all at a spacing of 0.3.
+// paper's Figure 4), a plate with a hole of radius 0.03 (Figure 5) and a block with a corner cut
+// off 0.03 from it, all at a spacing of 0.3.
 // Whatever the remesher does to them, the result must tile every CAD face exactly, be a closed
 // 2-manifold with one curve per edge and no inverted cell, be the same on a second run, and name
 // every edge it leaves below 0.5 h.
@@ -30,7 +31,8 @@ Case run(const std::string& file, double H) {
 
 TEST_CASE("remesh cases: step, U-channel and hole keep an exact, closed, named surface",
           "[surface][remesh]") {
-  const std::string file = GENERATE("step.brep", "u_channel.brep", "plate_hole.brep");
+  const std::string file =
+      GENERATE("step.brep", "u_channel.brep", "plate_hole.brep", "corner_chamfer.brep");
   INFO(file);
   const double H = 0.3;
   const Case c = run(file, H);
@@ -93,5 +95,41 @@ TEST_CASE("regression: a plane through a CAD vertex is no GS-point (the step's r
   INFO("min " << c.report.min_normalized_edge << " max " << c.report.max_normalized_edge);
   CHECK(c.report.min_normalized_edge >= 0.6);  // measured 0.6466
   CHECK(c.report.max_normalized_edge <= 1.6);
+  CHECK(c.report.blocked.empty());
+}
+
+TEST_CASE("remesh cases: a face smaller than a triangle lies whole inside one (the corner cut)",
+          "[surface][remesh]") {
+  // The cut corner is a triangular face with 0.042 sides. At 0.3 one triangle covers it whole,
+  // none of its corners on the face's CAD vertices: its sub-mesh has a region that is the face's
+  // own loop, bounded by the regions of the three faces around it. Before, such a collapse was
+  // refused ("it swallows a whole face"), and two triangles shared the face.
+  const Case c = run("corner_chamfer.brep", 0.3);
+  int small = -1;  // the face whose edges are all shorter than 0.05
+  for (int f = 0; f < c.model.num_faces(); ++f) {
+    bool all_short = true;
+    for (const auto& loop : c.model.face(f).loops)
+      for (int e : loop.edges) all_short = all_short && c.model.edge(e).length < 0.05;
+    if (all_short) small = f;
+  }
+  REQUIRE(small >= 0);
+  int holding = 0;     // triangles with a cell on the small face
+  bool inside = true;  // and none of their corners at a CAD vertex
+  for (const auto& t : c.nefem.faces) {
+    bool on = false;
+    for (const auto& cell : t.cells) on = on || cell.face == small;
+    holding += on ? 1 : 0;
+    if (on)
+      for (int v : t.nodes) inside = inside && c.nefem.classes[v].on != surface::NodeOn::Vertex;
+  }
+  CHECK(holding == 1);
+  CHECK(inside);
+  const auto tiling = test::check_face_tiling(c.model, c.nefem, c.standard);
+  CHECK(tiling.problem.empty());
+  CHECK(tiling.inverted_cells == 0);
+  const double A = c.model.reference().area;
+  CHECK(std::abs(tiling.area_nefem - A) <= 1e-12 * A);
+  INFO("min " << c.report.min_normalized_edge);
+  CHECK(c.report.min_normalized_edge >= 0.6);  // Gmsh's: 0.14
   CHECK(c.report.blocked.empty());
 }
