@@ -23,6 +23,7 @@ rows=(
   "tests/data/shapes/step.brep 0.3"
   "tests/data/shapes/u_channel.brep 0.3"
   "tests/data/shapes/plate_hole.brep 0.3"
+  "tests/data/shapes/corner_chamfer.brep 0.3"
   "builtin:blunt-wing 100"
   "builtin:blunt-wing examples/spacing/blunt_wing.json"
   "builtin:blunt-wing examples/spacing/blunt_wing.json --farfield box:5"
