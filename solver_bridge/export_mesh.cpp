@@ -8,6 +8,7 @@
 #include <string>
 
 #include "core/error.hpp"
+#include "quadrature/breaks.hpp"
 
 namespace nefem::bridge {
 namespace {
@@ -178,32 +179,40 @@ Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh,
       const auto& v0 = mesh.tets[t0];
       const std::array<int, 3> g = {v0[kFaces[i0][0]], v0[kFaces[i0][1]], v0[kFaces[i0][2]]};
       std::array<quad::BlendSide, 3> sides;
+      std::array<std::vector<double>, 3> breaks;  // along each side's own direction
       bool curved = false;
       for (int k = 0; k < 3; ++k) {
         const int a = g[k], b = g[(k + 1) % 3];
         if (!rules.curved_edge(a, b)) continue;
-        sides[k] = quad::BlendSide{curve(a, b), a > b};
+        const std::shared_ptr<const quad::EdgeCurve> c = curve(a, b);
+        sides[k] = quad::BlendSide{c, a > b};
+        for (double s : c->breaks()) breaks[k].push_back(a > b ? 1 - s : s);
+        std::sort(breaks[k].begin(), breaks[k].end());
         curved = true;
       }
       if (!curved) continue;
       const std::array<Vec3, 3> corners = {mesh.boundary.nodes[g[0]], mesh.boundary.nodes[g[1]],
                                            mesh.boundary.nodes[g[2]]};
       const quad::BlendedTriangle face(corners, sides, rules.endpoint_tolerance());
-      const quad::TriangleRule& tr = ref.for_sides(face.curved());
       InteriorFace out_face;
       out_face.tets = {t0, t};
       out_face.nodes = g;
-      for (std::size_t q = 0; q < tr.size(); ++q) {
-        const quad::ConeBasePoint p = face.map(tr.points[q][0], tr.points[q][1]);
-        // The map's own normal X_xi x X_eta, not the straight triangle's: where the face folds
-        // over (a curved edge seen edge-on from the opposite corner) it points back, and w n is
-        // still the oriented area element, so the flux terms stay exact.
-        const Vec3 n = p.dxi.cross(p.deta);
-        const double len = n.norm();
-        if (!(len > 0)) continue;  // no area there: the point adds nothing
-        out_face.points.push_back(point(p.x));
-        out_face.weights.push_back(tr.weights[q] * len);
-        out_face.normals.push_back(point(n / len));
+      // Integrated piece by piece where a curved side has breaks (a traversing edge's kinks, a
+      // CAD curve's knots), as ElementRules integrates the cones over it: the same surface.
+      for (const quad::BlendedTriangle& piece : quad::split_at_breaks(face, breaks)) {
+        const quad::TriangleRule& tr = ref.for_corners(piece.singular_corners());
+        for (std::size_t q = 0; q < tr.size(); ++q) {
+          const quad::ConeBasePoint p = piece.map(tr.points[q][0], tr.points[q][1]);
+          // The map's own normal X_xi x X_eta, not the straight triangle's: where the face
+          // folds over (a curved edge seen edge-on from the opposite corner) it points back,
+          // and w n is still the oriented area element, so the flux terms stay exact.
+          const Vec3 n = p.dxi.cross(p.deta);
+          const double len = n.norm();
+          if (!(len > 0)) continue;  // no area there: the point adds nothing
+          out_face.points.push_back(point(p.x));
+          out_face.weights.push_back(tr.weights[q] * len);
+          out_face.normals.push_back(point(n / len));
+        }
       }
       out.interior_faces.push_back(std::move(out_face));
     }
