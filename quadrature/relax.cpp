@@ -121,7 +121,7 @@ class Relaxer {
 };
 
 // Rebuilds `rules` on `mesh` (whose nodes may have moved), keeping the results of the tets that
-// did not change. `take` runs between taking the cache and building the new rules.
+// did not change. `change` runs between taking the cache and building the new rules.
 template <class Change>
 void rebuild(const cad::Model& model, volume::VolumeMesh& mesh,
              std::unique_ptr<ElementRules>& rules, Change&& change) {
