@@ -13,9 +13,11 @@
 // Where a tet has no valid cone decomposition, the layer is first grown over the boundary faces
 // that share an edge with it (at most local_rounds times: the surface is kept, only the layer
 // and the interior are made again), then their longest interior edges are split (refine.hpp).
-// If tets are still invalid, the spacing is halved around them (a
-// point source at its centroid, radius its longest edge, ratio 2) and everything is meshed again,
-// at most max_passes times; the last attempt is returned either way (check rules->validity()).
+// If tets are still invalid, the spacing is refined around them (a point source at its
+// centroid, radius its longest edge, ratio 2: gentle_refinement h on trial, first_refinement h if
+// the trial is not valid, then halved) and everything is meshed again, at most max_passes times;
+// the last attempt is returned either way (check rules->validity()). A valid mesh's free nodes
+// are then moved off their short edges (relax.hpp), against the spacing as given.
 #pragma once
 
 #include <functional>
@@ -50,7 +52,7 @@ struct NefemMeshOptions {
   /// The first respacing is tried at this times h first (the trial, when above
   /// first_refinement): a tet that needs little gets little, and more of the spacing asked for is
   /// kept (plate-cylinders in its farfield box at 0.4: valid after it, min normalised edge 0.536
-  /// against 0.373 at 0.7). A trial pass that is not valid is undone: the passes go on from the
+  /// against 0.352 at 0.7, both with the moves of `relax`). A trial pass that is not valid is undone: the passes go on from the
   /// spacing as given with the first pass's sources at first_refinement, as without the trial.
   /// The trial does not count towards max_passes.
   double gentle_refinement = 0.9;

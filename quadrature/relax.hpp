@@ -7,8 +7,9 @@
 // Each round takes the free nodes with f(v) < target, shortest first (ties by id), no two in one
 // tet, and moves each one away from its short edges:
 //   g = sum over edges with l_w < target of (target - l_w) (x_v - x_w) / |x_v - x_w|,
-//   p = x_v + alpha (target - f(v)) h(x_v) g / |g|,  alpha = 1, 1/2, 1/4, 1/8,
-// keeping the first p with
+//   p = x_v + alpha (target - f(v)) h(x_v) d,  alpha = 1, 1/2, 1/4, 1/8,
+// with d = g / |g|, or (g / |g| + 0.7 e) normalised for e = +-e1, +-e2 (an orthonormal pair
+// across g): of these 20 points, the one with the largest f among those with
 //   - every tet of the star positively oriented (the exact predicate of plc_check.hpp);
 //   - f at p above f(v) (strictly);
 //   - the star's worst mean ratio (improve.hpp) at least min(its old worst, min_quality).
