@@ -208,6 +208,24 @@ bool EdgeCurve::straight() const {
   return true;
 }
 
+std::vector<BlendedTriangle> interior_face_pieces(
+    const std::array<int, 3>& f, const std::array<Vec3, 3>& x,
+    const std::array<std::shared_ptr<const EdgeCurve>, 3>& curves, double tol) {
+  std::array<BlendSide, 3> sides;
+  std::array<std::vector<double>, 3> breaks;  // along each side's own direction
+  bool curved = false;
+  for (int k = 0; k < 3; ++k) {
+    if (!curves[k]) continue;
+    const bool reversed = f[k] > f[(k + 1) % 3];
+    sides[k] = BlendSide{curves[k], reversed};
+    curved = true;
+    for (double s : curves[k]->breaks()) breaks[k].push_back(reversed ? 1 - s : s);
+    std::sort(breaks[k].begin(), breaks[k].end());
+  }
+  if (!curved) return {};
+  return split_at_breaks(BlendedTriangle(x, sides, tol), breaks);
+}
+
 SurfaceCell make_cell(const cad::Model& model, const surface::CellSpec& spec, double tol) {
   if (spec.face < 0 || spec.face >= model.num_faces())
     throw_bad_input("cell: face " + std::to_string(spec.face) + " is not a face of model " +
@@ -348,8 +366,12 @@ void ElementRulesCache::hold(Rules&& rules) {
   data_->surface.tets.clear();
 }
 
-ElementRulesCache::ElementRulesCache(ElementRules&& rules) { hold(std::move(rules)); }
-ElementRulesCache::ElementRulesCache(const ElementRules& rules) { hold(rules); }
+ElementRulesCache::ElementRulesCache(ElementRules&& rules) {
+  hold(std::move(rules));
+}
+ElementRulesCache::ElementRulesCache(const ElementRules& rules) {
+  hold(rules);
+}
 
 int ElementRulesCache::size() const {
   return data_ ? static_cast<int>(data_->tets.size()) : 0;
@@ -561,30 +583,16 @@ void ElementRules::face_cones(int tet, const Tet& t, int i, const Vec3& apex,
   }
   const std::array<int, 3> f = {v[kFaces[i][0]], v[kFaces[i][1]], v[kFaces[i][2]]};
   const std::array<Vec3, 3> corners = {x[f[0]], x[f[1]], x[f[2]]};
-  std::array<BlendSide, 3> sides;
-  std::array<std::vector<double>, 3> breaks;  // along each side's own direction
-  bool curved = false, kinked = false;
-  for (int k = 0; k < 3; ++k) {
-    const int a = f[k], b = f[(k + 1) % 3];
-    const auto it = curved_.find(surface::edge_key(a, b));
-    if (it == curved_.end()) continue;
-    sides[k] = BlendSide{it->second, a > b};
-    curved = true;
-    for (double s : it->second->breaks()) breaks[k].push_back(a > b ? 1 - s : s);
-    std::sort(breaks[k].begin(), breaks[k].end());
-    kinked = kinked || !breaks[k].empty();
-  }
-  if (!curved) {
+  std::array<std::shared_ptr<const EdgeCurve>, 3> curves;
+  for (int k = 0; k < 3; ++k)
+    if (const auto it = curved_.find(surface::edge_key(f[k], f[(k + 1) % 3])); it != curved_.end())
+      curves[k] = it->second;
+  std::vector<BlendedTriangle> pieces = interior_face_pieces(f, corners, curves, endpoint_tol_);
+  if (pieces.empty()) {
     cones.push_back(ConeCell{FlatTriangle{corners}, apex});
     return;
   }
-  const BlendedTriangle blend(corners, sides, endpoint_tol_);
-  if (!kinked) {
-    cones.push_back(ConeCell{blend, apex});
-    return;
-  }
-  for (auto& piece : split_at_breaks(blend, breaks))
-    cones.push_back(ConeCell{std::move(piece), apex});
+  for (auto& piece : pieces) cones.push_back(ConeCell{std::move(piece), apex});
 }
 
 std::vector<ConeCell> ElementRules::split_cones(int tet, const Tet& t, const Vec3& m) const {

@@ -109,6 +109,15 @@ class EdgeCurve final : public SpaceCurve {
   std::vector<double> breaks_;
 };
 
+/// The blend of an interior face with nodes f and corners x, cut into smooth pieces: side k (from
+/// f[k] to f[k+1]) follows curves[k], an edge's curve run from its smaller node id to its larger
+/// (null: a straight side), and the blend is cut at the curves' breaks (split_at_breaks). Empty
+/// when no side is curved (the face is its flat triangle). ElementRules cones over these pieces,
+/// and the bridge integrates interior faces on them: the same surface on both sides.
+std::vector<BlendedTriangle> interior_face_pieces(
+    const std::array<int, 3>& f, const std::array<Vec3, 3>& x,
+    const std::array<std::shared_ptr<const EdgeCurve>, 3>& curves, double tol);
+
 /// The surface cell of a cell spec: CadEdge sides follow uses[use].pcurve over [t0, t1], CubicUV
 /// sides are Bezier cubics. Throws Error(BadInput) on bad indices or a use on another face.
 SurfaceCell make_cell(const cad::Model& model, const surface::CellSpec& spec,
@@ -261,6 +270,19 @@ class ElementRulesCache {
   void hold(Rules&& rules);  // takes or copies the results of `rules`
   std::unique_ptr<Data> data_;
 };
+
+/// Rebuilds `rules` on `mesh` after change() alters the mesh (moved nodes, split edges), taking
+/// the results of the tets the change left as they were. The cache is taken before the change:
+/// its keys read the mesh's coordinates.
+template <class Change>
+void rebuild_rules(const cad::Model& model, const volume::VolumeMesh& mesh,
+                   std::unique_ptr<ElementRules>& rules, Change&& change) {
+  const ElementRulesOptions options = rules->options();
+  ElementRulesCache previous(std::move(*rules));
+  rules.reset();  // it points into the mesh being changed
+  change();
+  rules = std::make_unique<ElementRules>(model, mesh, options, std::move(previous));
+}
 
 /// Sum of every element rule's weights (throws for an invalid tet; does not fill the cache).
 double total_volume(const ElementRules& rules, int order);

@@ -80,23 +80,18 @@ int split_invalid_tets(const cad::Model& model, volume::VolumeMesh& mesh,
     if (edges.empty()) break;
     const int invalid = rules->validity().invalid_tets;
     const volume::VolumeMesh before = mesh;
-    const ElementRulesOptions ropt = rules->options();
     // The tets away from the splits keep their results.
-    ElementRulesCache previous(std::move(*rules));
-    rules.reset();  // it points into the mesh being changed
     int made = 0;
-    for (const auto& [a, b] : edges) made += volume::split_interior_edge(mesh, a, b) >= 0 ? 1 : 0;
-    rules = std::make_unique<ElementRules>(model, mesh, ropt, std::move(previous));
+    rebuild_rules(model, mesh, rules, [&] {
+      for (const auto& [a, b] : edges) made += volume::split_interior_edge(mesh, a, b) >= 0 ? 1 : 0;
+    });
     if (rules->validity().invalid_tets < invalid) {
       split += made;
       continue;
     }
     // Splitting does not help these tets (a tet whose only boundary contact is a curved edge
     // keeps it in both halves, each thinner): the round is undone.
-    ElementRulesCache trial(std::move(*rules));
-    rules.reset();
-    mesh = before;
-    rules = std::make_unique<ElementRules>(model, mesh, ropt, std::move(trial));
+    rebuild_rules(model, mesh, rules, [&] { mesh = before; });
     break;
   }
   return split;

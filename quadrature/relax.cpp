@@ -120,18 +120,6 @@ class Relaxer {
   std::vector<Star> stars_;
 };
 
-// Rebuilds `rules` on `mesh` (whose nodes may have moved), keeping the results of the tets that
-// did not change. `change` runs between taking the cache and building the new rules.
-template <class Change>
-void rebuild(const cad::Model& model, volume::VolumeMesh& mesh,
-             std::unique_ptr<ElementRules>& rules, Change&& change) {
-  const ElementRulesOptions ropt = rules->options();
-  ElementRulesCache previous(std::move(*rules));  // keyed by the coordinates before the change
-  rules.reset();
-  change();
-  rules = std::make_unique<ElementRules>(model, mesh, ropt, std::move(previous));
-}
-
 }  // namespace
 
 RelaxReport relax_short_edges(const cad::Model& model, volume::VolumeMesh& mesh,
@@ -164,7 +152,7 @@ RelaxReport relax_short_edges(const cad::Model& model, volume::VolumeMesh& mesh,
     if (moves.empty()) break;
     std::vector<Vec3> from;
     for (const Move& m : moves) from.push_back(x[m.node]);
-    rebuild(model, mesh, rules, [&] {
+    rebuild_rules(model, mesh, rules, [&] {
       for (const Move& m : moves) x[m.node] = m.to;
     });
     // The moved stars' tets: valid, and (curved) with positive weights at weight_order.
@@ -186,7 +174,7 @@ RelaxReport relax_short_edges(const cad::Model& model, volume::VolumeMesh& mesh,
     });
     const int undone = static_cast<int>(std::count(bad.begin(), bad.end(), 1));
     if (undone > 0) {
-      rebuild(model, mesh, rules, [&] {
+      rebuild_rules(model, mesh, rules, [&] {
         for (std::size_t i = 0; i < moves.size(); ++i)
           if (bad[i]) {
             x[moves[i].node] = from[i];

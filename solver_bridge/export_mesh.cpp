@@ -8,7 +8,6 @@
 #include <string>
 
 #include "core/error.hpp"
-#include "quadrature/breaks.hpp"
 
 namespace nefem::bridge {
 namespace {
@@ -178,28 +177,20 @@ Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh,
       open.erase(it);
       const auto& v0 = mesh.tets[t0];
       const std::array<int, 3> g = {v0[kFaces[i0][0]], v0[kFaces[i0][1]], v0[kFaces[i0][2]]};
-      std::array<quad::BlendSide, 3> sides;
-      std::array<std::vector<double>, 3> breaks;  // along each side's own direction
-      bool curved = false;
-      for (int k = 0; k < 3; ++k) {
-        const int a = g[k], b = g[(k + 1) % 3];
-        if (!rules.curved_edge(a, b)) continue;
-        const std::shared_ptr<const quad::EdgeCurve> c = curve(a, b);
-        sides[k] = quad::BlendSide{c, a > b};
-        for (double s : c->breaks()) breaks[k].push_back(a > b ? 1 - s : s);
-        std::sort(breaks[k].begin(), breaks[k].end());
-        curved = true;
-      }
-      if (!curved) continue;
+      std::array<std::shared_ptr<const quad::EdgeCurve>, 3> curves;
+      for (int k = 0; k < 3; ++k)
+        if (rules.curved_edge(g[k], g[(k + 1) % 3])) curves[k] = curve(g[k], g[(k + 1) % 3]);
       const std::array<Vec3, 3> corners = {mesh.boundary.nodes[g[0]], mesh.boundary.nodes[g[1]],
                                            mesh.boundary.nodes[g[2]]};
-      const quad::BlendedTriangle face(corners, sides, rules.endpoint_tolerance());
+      // Cut at its sides' breaks (a traversing edge's kinks, a CAD curve's knots), as
+      // ElementRules cones over it: the same surface, integrated piece by piece.
+      const std::vector<quad::BlendedTriangle> pieces =
+          quad::interior_face_pieces(g, corners, curves, rules.endpoint_tolerance());
+      if (pieces.empty()) continue;
       InteriorFace out_face;
       out_face.tets = {t0, t};
       out_face.nodes = g;
-      // Integrated piece by piece where a curved side has breaks (a traversing edge's kinks, a
-      // CAD curve's knots), as ElementRules integrates the cones over it: the same surface.
-      for (const quad::BlendedTriangle& piece : quad::split_at_breaks(face, breaks)) {
+      for (const quad::BlendedTriangle& piece : pieces) {
         const quad::TriangleRule& tr = ref.for_corners(piece.singular_corners());
         for (std::size_t q = 0; q < tr.size(); ++q) {
           const quad::ConeBasePoint p = piece.map(tr.points[q][0], tr.points[q][1]);
