@@ -429,8 +429,12 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
     curved_.emplace(key, std::move(curve));
   }
 
+  curved_node_.assign(n, 0);
+  for (const auto& [key, curve] : curved_) curved_node_[key.first] = curved_node_[key.second] = 1;
+
   // Boundary faces and their cells.
   std::map<std::array<int, 3>, int> face_of;
+  std::vector<char> face_node(n, 0);  // nodes of a boundary face: a test before face_of's lookup
   CellSplitter splitter(check);
   face_cells_.reserve(mesh.boundary.faces.size());
   for (std::size_t f = 0; f < mesh.boundary.faces.size(); ++f) {
@@ -440,6 +444,7 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
         throw_bad_input("boundary face " + std::to_string(f) + ": node id out of range");
     if (bf.cells.empty())
       throw_bad_input("boundary face " + std::to_string(f) + " has no integration cells");
+    for (int v : bf.nodes) face_node[v] = 1;
     if (!face_of.emplace(sorted(bf.nodes), int(f)).second)
       throw_bad_input("boundary face " + std::to_string(f) + " repeats another face's nodes");
     if (reuse) continue;  // the same faces: their cells are taken below
@@ -480,6 +485,7 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
     int boundary = 0, opposite = -1;
     for (int i = 0; i < 4; ++i) {
       const std::array<int, 3> f = {v[kFaces[i][0]], v[kFaces[i][1]], v[kFaces[i][2]]};
+      if (!face_node[f[0]] || !face_node[f[1]] || !face_node[f[2]]) continue;
       const auto it = face_of.find(sorted(f));
       if (it == face_of.end()) continue;
       t.faces[i] = it->second;
@@ -553,7 +559,7 @@ ElementRules::Key ElementRules::key(int tet, const Tet& t) const {
   for (int i = 0, e = 0; i < 4; ++i)
     for (int j = i + 1; j < 4; ++j, ++e) {
       const auto edge = surface::edge_key(v[i], v[j]);
-      k.edges[e] = curved_.count(edge) ? edge : std::pair{-1, -1};
+      k.edges[e] = curved_edge(edge.first, edge.second) ? edge : std::pair{-1, -1};
     }
   return k;
 }
@@ -565,6 +571,8 @@ std::array<Vec3, 4> ElementRules::vertices(int tet) const {
 }
 
 bool ElementRules::curved_edge(int a, int b) const {
+  const auto in = [&](int v) { return 0 <= v && v < static_cast<int>(curved_node_.size()); };
+  if (in(a) && in(b) && !(curved_node_[a] && curved_node_[b])) return false;
   return curved_.count(surface::edge_key(a, b)) > 0;
 }
 

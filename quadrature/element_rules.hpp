@@ -240,6 +240,7 @@ class ElementRules {
   ElementRulesOptions options_;
   double endpoint_tol_ = 0;
   std::map<std::pair<int, int>, std::shared_ptr<const EdgeCurve>> curved_;
+  std::vector<char> curved_node_;  // nodes with a curved edge: a test before curved_'s lookup
   std::vector<std::vector<SurfaceCell>> face_cells_;
   std::vector<Tet> tets_;
   ElementValidity validity_;

@@ -408,16 +408,20 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
       if (!covered[f]) plc.push_back(PlcTriangle{surface.faces[f].nodes, f, -1, -1});
     // Two layer tets with a shared top have one side face in common: it is inside, not in the PLC.
     {
-      std::map<std::array<int, 3>, std::vector<std::size_t>> same;
+      // Triangles with the same nodes are adjacent once sorted (a flat array: this runs every
+      // repair round over the whole PLC, where a map of it was a tenth of the layer's time).
+      std::vector<std::pair<std::array<int, 3>, std::size_t>> same(plc.size());
       for (std::size_t i = 0; i < plc.size(); ++i) {
-        auto k = plc[i].v;
-        std::sort(k.begin(), k.end());
-        same[k].push_back(i);
+        same[i] = {plc[i].v, i};
+        std::sort(same[i].first.begin(), same[i].first.end());
       }
+      std::sort(same.begin(), same.end());
       std::vector<char> drop(plc.size(), 0);
-      for (const auto& [k, is] : same)
-        if (is.size() == 2 && plc[is[0]].face < 0 && plc[is[1]].face < 0)
-          drop[is[0]] = drop[is[1]] = 1;
+      for (std::size_t b = 0, e = 0; b < same.size(); b = e) {
+        while (e < same.size() && same[e].first == same[b].first) ++e;
+        const std::size_t i = same[b].second, j = same[b + 1 < e ? b + 1 : b].second;
+        if (e - b == 2 && plc[i].face < 0 && plc[j].face < 0) drop[i] = drop[j] = 1;
+      }
       std::size_t w = 0;
       for (std::size_t i = 0; i < plc.size(); ++i)
         if (!drop[i]) plc[w++] = plc[i];

@@ -4,8 +4,8 @@
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Surface_mesh.h>
 
+#include <algorithm>
 #include <iterator>
-#include <map>
 
 namespace nefem::volume {
 
@@ -22,24 +22,39 @@ PlcReport check_plc(const std::vector<Vec3>& nodes,
   using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
   using Mesh = CGAL::Surface_mesh<Kernel::Point_3>;
   PlcReport r;
-  // Every edge in exactly two triangles, once in each direction.
-  std::map<std::pair<int, int>, int> directed;  // directed edge -> a triangle using it
+  // Every edge in exactly two triangles, once in each direction. The directed edges sorted, each
+  // with its place 3 f + k (a flat array: this runs in every repair round of the layer); the
+  // first problem in triangle order is reported, as one pass over the triangles would find it.
+  std::vector<std::pair<std::pair<int, int>, std::size_t>> directed;
+  directed.reserve(3 * triangles.size());
   for (std::size_t f = 0; f < triangles.size(); ++f)
     for (int k = 0; k < 3; ++k)
-      if (!directed.emplace(std::pair{triangles[f][k], triangles[f][(k + 1) % 3]}, int(f)).second &&
-          r.problem.empty()) {
-        r.problem = "triangle " + std::to_string(f) + ": its edge (" +
-                    std::to_string(triangles[f][k]) + ", " +
-                    std::to_string(triangles[f][(k + 1) % 3]) +
-                    ") is used twice in the same direction";
-        r.bad_triangle = int(f);
-      }
-  for (const auto& [e, f] : directed)
-    if (!directed.count({e.second, e.first}) && r.problem.empty()) {
-      r.problem = "edge (" + std::to_string(e.first) + ", " + std::to_string(e.second) +
-                  ") bounds one triangle only";
-      r.bad_triangle = f;
+      directed.push_back({{triangles[f][k], triangles[f][(k + 1) % 3]}, 3 * f + k});
+  std::sort(directed.begin(), directed.end());
+  std::size_t twice = directed.size();  // the earliest second use of a directed edge
+  for (std::size_t i = 1; i < directed.size(); ++i)
+    if (directed[i].first == directed[i - 1].first &&
+        (i < 2 || directed[i - 2].first != directed[i].first))
+      twice = std::min(twice, directed[i].second);
+  if (twice < directed.size()) {
+    const std::size_t f = twice / 3;
+    const int k = static_cast<int>(twice % 3);
+    r.problem = "triangle " + std::to_string(f) + ": its edge (" + std::to_string(triangles[f][k]) +
+                ", " + std::to_string(triangles[f][(k + 1) % 3]) +
+                ") is used twice in the same direction";
+    r.bad_triangle = int(f);
+  }
+  for (std::size_t i = 0; i < directed.size() && r.problem.empty(); ++i) {
+    if (i > 0 && directed[i].first == directed[i - 1].first) continue;
+    const std::pair<int, int> reverse{directed[i].first.second, directed[i].first.first};
+    const auto it =
+        std::lower_bound(directed.begin(), directed.end(), std::pair{reverse, std::size_t{0}});
+    if (it == directed.end() || it->first != reverse) {
+      r.problem = "edge (" + std::to_string(directed[i].first.first) + ", " +
+                  std::to_string(directed[i].first.second) + ") bounds one triangle only";
+      r.bad_triangle = int(directed[i].second / 3);
     }
+  }
   Mesh mesh;
   std::vector<Mesh::Vertex_index> v;
   v.reserve(nodes.size());

@@ -132,6 +132,24 @@ TEST_CASE(
   const auto f = volume::check_plc(plc.nodes, flipped);
   CHECK_FALSE(f.manifold);
   CHECK(f.bad_triangle >= 0);
+  // The problem named is the first one in triangle order: the first triangle that uses a
+  // directed edge a triangle before it used.
+  std::set<std::pair<int, int>> seen;
+  int first_twice = -1;
+  for (std::size_t t = 0; t < flipped.size() && first_twice < 0; ++t)
+    for (int k = 0; k < 3 && first_twice < 0; ++k)
+      if (!seen.insert({flipped[t][k], flipped[t][(k + 1) % 3]}).second) first_twice = int(t);
+  REQUIRE(first_twice > 0);
+  CHECK(f.bad_triangle == first_twice);
+  CHECK(f.problem.find("used twice in the same direction") != std::string::npos);
+  // An open box: the edge reported bounds one triangle, which is the one named.
+  const auto o = volume::check_plc(plc.nodes, open);
+  CHECK(o.problem.find("bounds one triangle only") != std::string::npos);
+  REQUIRE(o.bad_triangle >= 0);
+  int shared = 0;  // nodes it shares with the removed triangle
+  for (int v : open[o.bad_triangle])
+    shared += int(std::count(plc.triangles.back().begin(), plc.triangles.back().end(), v));
+  CHECK(shared >= 2);
 }
 
 TEST_CASE(
