@@ -52,14 +52,25 @@ void Spacing::set_growth(Growth g) {
 
 double Spacing::operator()(const Vec3& x) const {
   double h = background_;
-  for (const PointSource& s : points_)
-    h = std::min(h, source_size((x - s.centre).norm(), s.h, s.radius, s.ratio));
+  // A source that cannot go below h is skipped before its square root: its size is at least
+  // s.h, and at least h beyond d* = r (1 + (h / s.h - 1) / (ratio - 1)) (with a relative margin
+  // far above rounding, so the minimum is the same bits as over every source).
+  for (const PointSource& s : points_) {
+    if (s.h >= h) continue;
+    const double d2 = (x - s.centre).squaredNorm();
+    if (s.ratio > 1) {
+      const double far = s.radius * (1 + (h / s.h - 1) / (s.ratio - 1)) * (1 + 1e-9);
+      if (d2 > far * far) continue;
+    }
+    h = std::min(h, source_size(std::sqrt(d2), s.h, s.radius, s.ratio));
+  }
   for (const LineSource& s : lines_) {
     const Vec3 ab = s.b - s.a;
     const double t = std::clamp((x - s.a).dot(ab) / std::max(ab.squaredNorm(), 1e-300), 0.0, 1.0);
     h = std::min(h, source_size((x - (s.a + t * ab)).norm(), s.h, s.radius, s.ratio));
   }
-  if (has_growth_)
+  // The growth term is at least min(H, h_far): the distance query is skipped below that.
+  if (has_growth_ && !(growth_.rate >= 0 && h <= std::min(growth_.size, growth_.far)))
     h = std::min(h, std::min(growth_.size + growth_.rate * growth_.distance(x), growth_.far));
   return h;
 }

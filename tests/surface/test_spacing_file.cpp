@@ -2,8 +2,11 @@
 // the file and the source. The fuzz harness tests/fuzz/fuzz_spacing.cpp found these.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <fstream>
+#include <random>
 #include <string>
+#include <vector>
 
 #include "core/error.hpp"
 #include "mesh/surface/spacing.hpp"
@@ -76,4 +79,48 @@ TEST_CASE("spacing file: a valid file gives the documented h(x)", "[surface][spa
   // Beyond the radius h grows by the ratio over each further radius: 0.05 (1 + 0.5 (0.4/0.2)).
   CHECK(s(Vec3(0.6, 0, 0)) == Approx(0.1).epsilon(1e-14));
   CHECK(s(Vec3(100, 0, 0)) == 0.5);
+}
+
+TEST_CASE("spacing: sources that cannot lower h are skipped without changing a bit",
+          "[surface][spacing]") {
+  // h(x) = min(background, sources, growth) evaluated term by term, against Spacing, which skips
+  // a point source above the running minimum and the distance query below min(H, h_far).
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1), pos(0.05, 1);
+  std::vector<surface::PointSource> sources;
+  surface::Spacing h(2.0);
+  for (int i = 0; i < 200; ++i) {
+    const surface::PointSource s{Vec3(u(rng), u(rng), u(rng)), pos(rng), pos(rng),
+                                 i % 10 == 0 ? 1.0 : 1 + 2 * pos(rng)};
+    sources.push_back(s);
+    h.add(s);
+  }
+  int distance_calls = 0;
+  surface::Growth g;
+  g.size = 0.3;
+  g.rate = 0.2;
+  g.far = 1.5;
+  g.distance = [&](const Vec3& x) {
+    ++distance_calls;
+    return std::abs(x.norm() - 0.5);
+  };
+  h.set_growth(g);
+  int below = 0;  // points where the growth was not needed
+  for (int k = 0; k < 2000; ++k) {
+    const Vec3 x(1.5 * u(rng), 1.5 * u(rng), 1.5 * u(rng));
+    double ref = 2.0;
+    for (const auto& s : sources) {
+      const double d = (x - s.centre).norm();
+      ref = std::min(ref,
+                     d <= s.radius ? s.h : s.h * (1 + (s.ratio - 1) * (d - s.radius) / s.radius));
+    }
+    const double grown = std::min(g.size + g.rate * std::abs(x.norm() - 0.5), g.far);
+    below += ref <= g.size;
+    ref = std::min(ref, grown);
+    const int calls = distance_calls;
+    CHECK(h(x) == ref);                                 // the same bits
+    if (distance_calls == calls) CHECK(ref <= g.size);  // skipped only where it cannot matter
+  }
+  CHECK(below > 0);  // the skip was exercised
+  CHECK(distance_calls < 2000);
 }
