@@ -767,6 +767,16 @@ std::string ElementRules::describe_invalid(int limit) const {
   return s;
 }
 
+bool ElementRules::positive_weights(int tet, int order) const {
+  if (kind(tet) == volume::TetKind::Straight) return true;
+  try {
+    compute_element_rule(tet, order);
+  } catch (const Error&) {
+    return false;
+  }
+  return true;
+}
+
 VolumeRule ElementRules::compute_element_rule(int tet, int order) const {
   const Tet& t = tets_.at(tet);
   if (!t.valid)

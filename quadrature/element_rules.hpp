@@ -192,6 +192,9 @@ class ElementRules {
   VolumeRule element_rule(int tet, int order) const;
   /// The same without touching the cache.
   VolumeRule compute_element_rule(int tet, int order) const;
+  /// Whether the tet's rule at `order` comes out with positive weights (a straight tet's always
+  /// does); an invalid tet's does not. Uncached, as compute_element_rule.
+  bool positive_weights(int tet, int order) const;
   /// Union of the face's cells' surface rules, with exact outward normals; cached.
   FaceRule boundary_face_rule(int face, int order) const;
 

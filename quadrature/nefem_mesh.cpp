@@ -23,14 +23,8 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
 // Tets whose rule at `order` has a non-positive weight (the rule throws for them), uncached.
 std::vector<int> tets_with_nonpositive_weights(const ElementRules& rules, int order) {
   std::vector<char> weak(rules.num_tets(), 0);
-  parallel_for(weak.size(), rules.options().threads, [&](std::size_t t) {
-    if (rules.kind(int(t)) == volume::TetKind::Straight) return;
-    try {
-      rules.compute_element_rule(int(t), order);
-    } catch (const Error&) {
-      weak[t] = 1;
-    }
-  });
+  parallel_for(weak.size(), rules.options().threads,
+               [&](std::size_t t) { weak[t] = rules.positive_weights(int(t), order) ? 0 : 1; });
   std::vector<int> out;
   for (std::size_t t = 0; t < weak.size(); ++t)
     if (weak[t]) out.push_back(int(t));

@@ -163,10 +163,7 @@ RelaxReport relax_short_edges(const cad::Model& model, volume::VolumeMesh& mesh,
           bad[i] = 1;
           return;
         }
-        if (rules->kind(t) == volume::TetKind::Straight) continue;
-        try {
-          rules->compute_element_rule(t, o.weight_order);
-        } catch (const Error&) {
+        if (!rules->positive_weights(t, o.weight_order)) {
           bad[i] = 1;
           return;
         }
