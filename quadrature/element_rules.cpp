@@ -576,6 +576,11 @@ bool ElementRules::curved_edge(int a, int b) const {
   return curved_.count(surface::edge_key(a, b)) > 0;
 }
 
+std::shared_ptr<const EdgeCurve> ElementRules::edge_curve(int a, int b) const {
+  if (!curved_edge(a, b)) return nullptr;
+  return curved_.find(surface::edge_key(a, b))->second;
+}
+
 std::optional<Vec3> ElementRules::split_point(int tet) const {
   return tets_.at(tet).m;
 }

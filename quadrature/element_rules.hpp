@@ -182,6 +182,8 @@ class ElementRules {
   std::optional<Vec3> split_point(int tet) const;
   /// Whether the mesh edge (a, b) counts as curved.
   bool curved_edge(int a, int b) const;
+  /// The curve of a curved mesh edge (a, b), run from its smaller node id; null when straight.
+  std::shared_ptr<const EdgeCurve> edge_curve(int a, int b) const;
   /// The boundary face on the tet's local face i (opposite vertex i), or -1.
   int boundary_face(int tet, int local_face) const { return tets_.at(tet).faces[local_face]; }
   const std::vector<SurfaceCell>& face_cells(int face) const { return face_cells_.at(face); }

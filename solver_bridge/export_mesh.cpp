@@ -141,25 +141,6 @@ Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh,
   constexpr int kFaces[4][3] = {
       {1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};         // outward, as in element_rules.cpp
   std::map<std::array<int, 3>, std::pair<int, int>> open;  // sorted nodes -> (tet, local face)
-  std::map<std::pair<int, int>, std::shared_ptr<const quad::EdgeCurve>> curves;
-  auto curve = [&](int a, int b) -> std::shared_ptr<const quad::EdgeCurve> {
-    const auto key = surface::edge_key(a, b);
-    auto it = curves.find(key);
-    if (it == curves.end()) {
-      const auto spec = mesh.boundary.edges.find(key);
-      const auto chain = mesh.boundary.chains.find(key);  // a traversing edge
-      if (spec != mesh.boundary.edges.end())
-        it =
-            curves.emplace(key, std::make_shared<const quad::EdgeCurve>(model, spec->second)).first;
-      else if (chain != mesh.boundary.chains.end())
-        it = curves.emplace(key, std::make_shared<const quad::EdgeCurve>(model, chain->second))
-                 .first;
-      else
-        throw_bad_input("bridge: curved edge (" + std::to_string(a) + ", " + std::to_string(b) +
-                        ") has no curve");
-    }
-    return it->second;
-  };
   for (int t = 0; t < rules.num_tets(); ++t) {
     for (int i = 0; i < 4; ++i) {
       if (rules.boundary_face(t, i) >= 0) continue;
@@ -179,7 +160,7 @@ Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh,
       const std::array<int, 3> g = {v0[kFaces[i0][0]], v0[kFaces[i0][1]], v0[kFaces[i0][2]]};
       std::array<std::shared_ptr<const quad::EdgeCurve>, 3> curves;
       for (int k = 0; k < 3; ++k)
-        if (rules.curved_edge(g[k], g[(k + 1) % 3])) curves[k] = curve(g[k], g[(k + 1) % 3]);
+        curves[k] = rules.edge_curve(g[k], g[(k + 1) % 3]);  // null: a straight side
       const std::array<Vec3, 3> corners = {mesh.boundary.nodes[g[0]], mesh.boundary.nodes[g[1]],
                                            mesh.boundary.nodes[g[2]]};
       // Cut at its sides' breaks (a traversing edge's kinks, a CAD curve's knots), as
@@ -215,9 +196,8 @@ Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh,
   // where a line straight in (u,v) bulges far from the chord.
   out.boundary_edges.reserve(mesh.boundary.edges.size() + mesh.boundary.chains.size());
   for (const auto& [key, spec] : mesh.boundary.edges) {
-    const auto it = curves.find(key);
-    Vec3 mid =
-        it != curves.end() ? it->second->eval(0.5).x : quad::EdgeCurve(model, spec).eval(0.5).x;
+    const auto curved = rules.edge_curve(key.first, key.second);  // the rules' own curve
+    Vec3 mid = curved ? curved->eval(0.5).x : quad::EdgeCurve(model, spec).eval(0.5).x;
     if (spec.kind == surface::SideKind::StraightUV) {
       const Vec3 chord = 0.5 * (mesh.boundary.nodes[key.first] + mesh.boundary.nodes[key.second]);
       const cad::SurfaceProjection pr =
@@ -228,9 +208,8 @@ Mesh export_mesh(const cad::Model& model, const volume::VolumeMesh& mesh,
   }
   // A traversing edge's P2 node: the middle of its piecewise curve (on the B-rep).
   for (const auto& [key, chain] : mesh.boundary.chains) {
-    const auto it = curves.find(key);
-    const Vec3 mid =
-        it != curves.end() ? it->second->eval(0.5).x : quad::EdgeCurve(model, chain).eval(0.5).x;
+    const auto curved = rules.edge_curve(key.first, key.second);
+    const Vec3 mid = curved ? curved->eval(0.5).x : quad::EdgeCurve(model, chain).eval(0.5).x;
     out.boundary_edges.push_back(BoundaryEdge{{key.first, key.second}, point(mid)});
   }
 
