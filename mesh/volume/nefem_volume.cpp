@@ -409,7 +409,8 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
     // Two layer tets with a shared top have one side face in common: it is inside, not in the PLC.
     {
       // Triangles with the same nodes are adjacent once sorted (a flat array: this runs every
-      // repair round over the whole PLC, where a map of it was a tenth of the layer's time).
+      // repair round over the whole PLC; a map of it held half of nefem_volume's own time in a
+      // profile of crank_arm in box:5 at 12.5).
       std::vector<std::pair<std::array<int, 3>, std::size_t>> same(plc.size());
       for (std::size_t i = 0; i < plc.size(); ++i) {
         same[i] = {plc[i].v, i};
