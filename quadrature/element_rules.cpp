@@ -571,14 +571,14 @@ std::array<Vec3, 4> ElementRules::vertices(int tet) const {
 }
 
 bool ElementRules::curved_edge(int a, int b) const {
-  const auto in = [&](int v) { return 0 <= v && v < static_cast<int>(curved_node_.size()); };
-  if (in(a) && in(b) && !(curved_node_[a] && curved_node_[b])) return false;
-  return curved_.count(surface::edge_key(a, b)) > 0;
+  return edge_curve(a, b) != nullptr;
 }
 
 std::shared_ptr<const EdgeCurve> ElementRules::edge_curve(int a, int b) const {
-  if (!curved_edge(a, b)) return nullptr;
-  return curved_.find(surface::edge_key(a, b))->second;
+  const auto in = [&](int v) { return 0 <= v && v < static_cast<int>(curved_node_.size()); };
+  if (in(a) && in(b) && !(curved_node_[a] && curved_node_[b])) return nullptr;
+  const auto it = curved_.find(surface::edge_key(a, b));
+  return it == curved_.end() ? nullptr : it->second;
 }
 
 std::optional<Vec3> ElementRules::split_point(int tet) const {
@@ -597,9 +597,7 @@ void ElementRules::face_cones(int tet, const Tet& t, int i, const Vec3& apex,
   const std::array<int, 3> f = {v[kFaces[i][0]], v[kFaces[i][1]], v[kFaces[i][2]]};
   const std::array<Vec3, 3> corners = {x[f[0]], x[f[1]], x[f[2]]};
   std::array<std::shared_ptr<const EdgeCurve>, 3> curves;
-  for (int k = 0; k < 3; ++k)
-    if (const auto it = curved_.find(surface::edge_key(f[k], f[(k + 1) % 3])); it != curved_.end())
-      curves[k] = it->second;
+  for (int k = 0; k < 3; ++k) curves[k] = edge_curve(f[k], f[(k + 1) % 3]);  // null: straight
   std::vector<BlendedTriangle> pieces = interior_face_pieces(f, corners, curves, endpoint_tol_);
   if (pieces.empty()) {
     cones.push_back(ConeCell{FlatTriangle{corners}, apex});

@@ -52,8 +52,9 @@ struct NefemMeshOptions {
   /// The first respacing is tried at this times h first (the trial, when above
   /// first_refinement): a tet that needs little gets little, and more of the spacing asked for is
   /// kept (plate-cylinders in its farfield box at 0.4: valid after it, min normalised edge 0.536
-  /// against 0.352 at 0.7, both with the moves of `relax`). A trial pass that is not valid is undone: the passes go on from the
-  /// spacing as given with the first pass's sources at first_refinement, as without the trial.
+  /// against 0.352 at 0.7, both with the moves of `relax`). A trial pass that is not valid is
+  /// undone: the passes go on from the spacing as given with the first pass's sources at
+  /// first_refinement, as without the trial.
   /// The trial does not count towards max_passes.
   double gentle_refinement = 0.9;
   int check_order = 8;  ///< sampling order of the cell and apex checks

@@ -420,8 +420,9 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
       std::vector<char> drop(plc.size(), 0);
       for (std::size_t b = 0, e = 0; b < same.size(); b = e) {
         while (e < same.size() && same[e].first == same[b].first) ++e;
-        const std::size_t i = same[b].second, j = same[b + 1 < e ? b + 1 : b].second;
-        if (e - b == 2 && plc[i].face < 0 && plc[j].face < 0) drop[i] = drop[j] = 1;
+        if (e - b != 2) continue;
+        const std::size_t i = same[b].second, j = same[b + 1].second;
+        if (plc[i].face < 0 && plc[j].face < 0) drop[i] = drop[j] = 1;
       }
       std::size_t w = 0;
       for (std::size_t i = 0; i < plc.size(); ++i)
