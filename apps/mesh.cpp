@@ -342,7 +342,9 @@ int run_mesh(const MeshOptions& o) {
     rules_ptr = nm.rules.get();
     j["refined_tets"] = nm.refined_tets;
     j["refined_triangles"] = nm.refined_triangles;
+    j["refined_line_sources"] = nm.refined_line_sources;
     j["split_edges"] = nm.split_edges;
+    j["mended"] = nm.mended;
     j["layer_regrowths"] = nm.local_rounds;
     j["relax"] = {{"moved", nm.relax.moved},
                   {"undone", nm.relax.undone},
@@ -376,6 +378,9 @@ int run_mesh(const MeshOptions& o) {
                                  std::to_string(vr.interior_nodes) + " interior nodes, " +
                                  std::to_string(vr.kept_regions) + " of " +
                                  std::to_string(vr.regions) + " regions inside the domain");
+    if (nm.mended > 0)
+      progress.say("interior", "mended invalid tets in place: " + std::to_string(nm.mended) +
+                                   " stars over curved edges and edge removals");
     if (nm.relax.moved > 0)
       progress.say("interior", "moved " + std::to_string(nm.relax.moved) +
                                    " interior nodes off their short edges: min normalised edge at "
@@ -389,6 +394,9 @@ int run_mesh(const MeshOptions& o) {
       progress.say("surface", "meshed " + std::to_string(cm.passes) +
                                   " more times, refined around " + std::to_string(cm.refined_tets) +
                                   " tets with no valid cone split");
+    if (cm.mended > 0)
+      progress.say("surface", "mended invalid tets in place: " + std::to_string(cm.mended) +
+                                  " stars over curved edges and edge removals");
     if (cm.split_edges > 0)
       progress.say("surface", "split " + std::to_string(cm.split_edges) +
                                   " interior edges of tets with no valid cone split");
@@ -396,6 +404,7 @@ int run_mesh(const MeshOptions& o) {
     rules_ptr = cm.rules.get();
     j["refined_tets"] = cm.refined_tets;
     j["split_edges"] = cm.split_edges;
+    j["mended"] = cm.mended;
     timings["surface"] = progress.lap();
     const auto tris = triangles(mesh->boundary);
     const auto fem = volume::normalized_edge_lengths(mesh->boundary.nodes, tris, *h);

@@ -17,6 +17,7 @@ CurvedStandardMesh curved_standard_mesh(const cad::Model& model, surface::Spacin
     out.rules = std::make_unique<ElementRules>(model, *out.mesh);
     options.cancel.check("the element rules");
     out.passes = pass;
+    out.mended = mend_invalid_tets(model, *out.mesh, out.rules);
     out.split_edges = split_invalid_tets(model, *out.mesh, out.rules, split_rounds);
     if (out.rules->validity().invalid_tets == 0 || pass >= max_passes) return out;
     const std::vector<surface::PointSource> sources =

@@ -1,7 +1,10 @@
 // nefem — a standard (Gmsh) mesh made valid for exact-geometry quadrature.
 //
 // Every tet touching the boundary must have a cone decomposition with positive Jacobian
-// (element_rules.hpp). Where a tet has none, two remedies are tried, the cheap one first:
+// (element_rules.hpp). Where a tet has none, three remedies are tried, the cheap ones first:
+//   0. Local mending (refine.hpp, mend_invalid_tets): the shell of a curved edge of an
+//      invalid tet replaced by the star from a new interior node that sees the edge's boundary
+//      faces, or one of its interior edges removed, where every new tet is valid.
 //   1. Interior edge splits (up to `split_rounds` rounds, no remeshing): each invalid tet's
 //      longest edge that is not a boundary edge is split at its midpoint
 //      (volume::split_interior_edge), and the rules are rebuilt. This takes Gmsh's slivers whose
@@ -31,6 +34,7 @@ struct CurvedStandardMesh {
   int refined_tets = 0;     ///< point sources added over all passes
   int passes = 0;           ///< meshings after the first
   int split_edges = 0;      ///< interior edges split, in the last meshing
+  int mended = 0;           ///< stars and edge removals kept, in the last meshing
   double gmsh_seconds = 0;  ///< Gmsh's time in the last meshing
 };
 

@@ -57,55 +57,86 @@ double apex_quality(const std::vector<const CellSamples*>& faces, const Vec3& p)
   return worst;
 }
 
-std::optional<Vec3> visible_apex(const std::vector<const CellSamples*>& faces,
-                                 const Vec3& preferred, double margin, int sweeps) {
-  // The half-spaces as columns (n_x, n_y, n_z, bound, |n|^2), n . a <= bound.
+namespace {
+
+// The half-spaces as columns (n_x, n_y, n_z, bound, |n|^2), n . a <= bound.
+struct HalfSpaceColumns {
   std::vector<double> nx, ny, nz, bound, sq;
-  std::size_t total = 0;
-  for (const CellSamples* f : faces)
-    for (const auto& s : *f) total += s.n.size();
-  for (auto* v : {&nx, &ny, &nz, &bound, &sq}) v->reserve(total);
-  for (const CellSamples* f : faces)
-    for (const auto& s : *f)
-      for (std::size_t k = 0; k < s.n.size(); ++k) {
-        if (!(s.n[k].norm() > 0)) continue;
-        nx.push_back(s.n[k].x());
-        ny.push_back(s.n[k].y());
-        nz.push_back(s.n[k].z());
-        bound.push_back(s.nx[k] - margin * s.n[k].norm());
-        sq.push_back(s.n[k].squaredNorm());
-      }
-  const std::size_t count = nx.size();
+  void reserve(std::size_t n) {
+    for (auto* v : {&nx, &ny, &nz, &bound, &sq}) v->reserve(n);
+  }
+  void add(const Vec3& n, double b) {
+    if (!(n.norm() > 0)) return;
+    nx.push_back(n.x());
+    ny.push_back(n.y());
+    nz.push_back(n.z());
+    bound.push_back(b);
+    sq.push_back(n.squaredNorm());
+  }
+};
+
+// Cyclic projections in order, from `preferred`; the point, and whether the last sweep moved it
+// (a half-space still violated).
+std::pair<Vec3, bool> project(const HalfSpaceColumns& h, const Vec3& preferred, int sweeps) {
+  const std::size_t count = h.nx.size();
   const auto excess = [&](std::size_t k, const Vec3& a) {
-    return nx[k] * a.x() + ny[k] * a.y() + nz[k] * a.z() - bound[k];
+    return h.nx[k] * a.x() + h.ny[k] * a.y() + h.nz[k] * a.z() - h.bound[k];
   };
-  // Cyclic projections in order. A block of half-spaces none of which is violated at the current
-  // point leaves it where it is, so each block is tested first (a branch-free pass over the
-  // columns, the same expression as the walk's) and walked one by one only when it holds a
-  // violated one: the point moves exactly as over every half-space in turn.
+  // A block of half-spaces none of which is violated at the current point leaves it where it is,
+  // so each block is tested first (a branch-free pass over the columns, the same expression as
+  // the walk's) and walked one by one only when it holds a violated one: the point moves exactly
+  // as over every half-space in turn.
   constexpr std::size_t kBlock = 16;
   Vec3 a = preferred;
-  for (int sweep = 0; sweep < sweeps; ++sweep) {
-    bool moved = false;
+  bool moved = true;
+  for (int sweep = 0; sweep < sweeps && moved; ++sweep) {
+    moved = false;
     for (std::size_t b = 0; b < count; b += kBlock) {
       const std::size_t e = std::min(count, b + kBlock);
       int violated = 0;
       const double ax = a.x(), ay = a.y(), az = a.z();
-      const double *px = nx.data(), *py = ny.data(), *pz = nz.data(), *pb = bound.data();
+      const double *px = h.nx.data(), *py = h.ny.data(), *pz = h.nz.data(), *pb = h.bound.data();
       for (std::size_t k = b; k < e; ++k)
         violated |= px[k] * ax + py[k] * ay + pz[k] * az - pb[k] > 0;
       if (!violated) continue;
       for (std::size_t k = b; k < e; ++k) {
         const double x = excess(k, a);
         if (x > 0) {
-          a -= (x / sq[k]) * Vec3(nx[k], ny[k], nz[k]);
+          a -= (x / h.sq[k]) * Vec3(h.nx[k], h.ny[k], h.nz[k]);
           moved = true;
         }
       }
     }
-    if (!moved) break;
   }
+  return {a, moved};
+}
+
+}  // namespace
+
+std::optional<Vec3> visible_apex(const std::vector<const CellSamples*>& faces,
+                                 const Vec3& preferred, double margin, int sweeps,
+                                 const std::vector<HalfSpace>& also) {
+  HalfSpaceColumns h;
+  std::size_t total = also.size();
+  for (const CellSamples* f : faces)
+    for (const auto& s : *f) total += s.n.size();
+  h.reserve(total);
+  for (const CellSamples* f : faces)
+    for (const auto& s : *f)
+      for (std::size_t k = 0; k < s.n.size(); ++k) h.add(s.n[k], s.nx[k] - margin * s.n[k].norm());
+  for (const HalfSpace& s : also) h.add(s.n, s.bound);
+  const Vec3 a = project(h, preferred, sweeps).first;
   if (!(apex_quality(faces, a) > 0)) return std::nullopt;
+  return a;
+}
+
+std::optional<Vec3> point_in(const std::vector<HalfSpace>& halfspaces, const Vec3& preferred,
+                             int sweeps) {
+  HalfSpaceColumns h;
+  h.reserve(halfspaces.size());
+  for (const HalfSpace& s : halfspaces) h.add(s.n, s.bound);
+  const auto [a, moved] = project(h, preferred, sweeps);
+  if (moved) return std::nullopt;
   return a;
 }
 
@@ -288,14 +319,37 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
       t = std::chrono::steady_clock::now();
       out.split_edges = split_invalid_tets(model, *out.mesh, out.rules, options.split_rounds);
       options.cancel.check("the interior edge splits");
-      out.weak_tets.clear();
-      if (out.rules->validity().invalid_tets == 0)
-        out.weak_tets = tets_with_nonpositive_weights(*out.rules, options.weight_order);
+      const auto weak_check = [&] {
+        out.weak_tets.clear();
+        if (out.rules->validity().invalid_tets == 0)
+          out.weak_tets = tets_with_nonpositive_weights(*out.rules, options.weight_order);
+      };
+      weak_check();
+      // What the pass respaces at if it stays invalid, and how bad it is, before mending.
+      out.respace_at.clear();
+      for (int tet = 0; tet < out.rules->num_tets(); ++tet)
+        if (!out.rules->valid(tet)) out.respace_at.push_back(out.mesh->tets[tet]);
+      for (int tet : out.weak_tets) out.respace_at.push_back(out.mesh->tets[tet]);
+      const int unmended = static_cast<int>(out.respace_at.size());
+      // Mended in place (stars, edge removals): the invalid tets, then those with a weight <= 0.
+      MendOptions mopt = options.mend;
+      mopt.check_order = options.check_order;
+      mopt.weight_order = options.weight_order;
+      out.mended = 0;
+      if (out.rules->validity().invalid_tets > 0) {
+        out.mended = mend_invalid_tets(model, *out.mesh, out.rules, mopt);
+        weak_check();
+      }
+      if (!out.weak_tets.empty())
+        out.mended += mend_invalid_tets(model, *out.mesh, out.rules, mopt, &out.weak_tets);
+      options.cancel.check("the mending of invalid tets");
       out.rules_seconds += seconds_since(t);
-      return out.rules->validity().invalid_tets + static_cast<int>(out.weak_tets.size());
+      const int bad = out.rules->validity().invalid_tets + static_cast<int>(out.weak_tets.size());
+      if (bad == 0) out.respace_at.clear();
+      return std::pair{bad, unmended};
     };
-    int bad = attempt(lopt, ElementRulesCache{});
-    if (bad > 0 && lopt.grow_curved && !fell_back) {
+    auto [bad, unmended] = attempt(lopt, ElementRulesCache{});
+    if (unmended > 0 && lopt.grow_curved && !fell_back) {
       // The layer over the traversing faces alone may be valid where the one over every curved
       // face is not (or the other way round): the better of the two is kept, and only then is
       // the spacing changed.
@@ -304,15 +358,20 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
         std::swap(a.rules, b.rules);
         std::swap(a.volume, b.volume);
         std::swap(a.split_edges, b.split_edges);
+        std::swap(a.mended, b.mended);
         std::swap(a.weak_tets, b.weak_tets);
+        std::swap(a.respace_at, b.respace_at);
       };
       NefemMesh first;
       swap_layer(first, out);
       volume::LayerOptions traversing_only = lopt;
       traversing_only.grow_curved = false;
       // Same surface: its tets that the other layer leaves as they were keep their results.
-      const int second = attempt(traversing_only, ElementRulesCache(*first.rules));
-      if (second < bad)
+      // A valid one (after mending) wins over an invalid one; between two valid or two invalid
+      // ones, the one with fewer bad tets before mending.
+      const auto [second, second_unmended] =
+          attempt(traversing_only, ElementRulesCache(*first.rules));
+      if ((second == 0) != (bad == 0) ? second == 0 : second_unmended < unmended)
         bad = second;
       else
         swap_layer(out, first);
@@ -331,8 +390,7 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
     }
     if (pass >= options.max_passes) return out;
     const auto sources_at = [&](double factor) {
-      return out.weak_tets.empty() ? sources_at_invalid_tets(*out.mesh, *out.rules, h, factor)
-                                   : sources_at_tets(*out.mesh, out.weak_tets, h, factor);
+      return sources_at_tets(out.mesh->boundary.nodes, out.respace_at, h, factor);
     };
     std::vector<surface::PointSource> sources =
         sources_at(pass == 0 ? options.first_refinement : 0.5);
@@ -343,14 +401,22 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
       trial = true;
       trial_sources = static_cast<int>(sources.size());
     }
+    std::vector<surface::LineSource> lines;
+    if (pass > 0 && options.refine_cad_edges)
+      lines = sources_along_cad_edges(model, out.mesh->boundary, out.respace_at, h, 0.5);
     for (const auto& s : sources) h.add(s);
+    for (const auto& s : lines) h.add(s);
     out.refined_tets += static_cast<int>(sources.size());
+    out.refined_line_sources += static_cast<int>(lines.size());
     out.respace_seconds += seconds_since(pass_start);
     tell(pass,
-         out.weak_tets.empty()
-             ? std::to_string(out.rules->validity().invalid_tets) + " invalid of " +
-                   std::to_string(out.rules->num_tets()) + " tets"
-             : std::to_string(out.weak_tets.size()) + " tets with a negative weight",
+         (out.rules->validity().invalid_tets > 0
+              ? std::to_string(out.rules->validity().invalid_tets) + " invalid of " +
+                    std::to_string(out.rules->num_tets()) + " tets"
+              : std::to_string(out.weak_tets.size()) + " tets with a negative weight") +
+             (lines.empty() ? std::string()
+                            : ", the spacing refined along their CAD edges (" +
+                                  std::to_string(lines.size()) + " chords)"),
          sources.size(), pass_start);
   }
 }

@@ -12,7 +12,9 @@
 // (what nefem verify finds) get the spacing halved around them in the same way.
 // Where a tet has no valid cone decomposition, the layer is first grown over the boundary faces
 // that share an edge with it (at most local_rounds times: the surface is kept, only the layer
-// and the interior are made again), then their longest interior edges are split (refine.hpp).
+// and the interior are made again), then they are mended in place (a star over a curved edge
+// from a new node, or an edge removal; the tets with a non-positive weight too, after the
+// splits), then their longest interior edges are split (refine.hpp).
 // If tets are still invalid, the spacing is refined around them (a point source at its
 // centroid, radius its longest edge, ratio 2: gentle_refinement h on trial, first_refinement h if
 // the trial is not valid, then halved) and everything is meshed again, at most max_passes times;
@@ -32,6 +34,7 @@
 #include "mesh/volume/metrics.hpp"
 #include "mesh/volume/nefem_volume.hpp"
 #include "quadrature/element_rules.hpp"
+#include "quadrature/refine.hpp"
 #include "quadrature/relax.hpp"
 
 namespace nefem::quad {
@@ -43,6 +46,9 @@ struct NefemMeshOptions {
   volume::TetgenOptions tetgen;
   int local_rounds = 3;  ///< rounds that grow the layer over the faces at invalid tets, per pass
   int split_rounds = 4;  ///< rounds of interior edge splits at invalid tets (refine.hpp), per pass
+  /// Local mending of invalid tets (stars over their curved edges, edge removals; refine.hpp),
+  /// before the splits; its check_order and weight_order are taken from this struct's.
+  MendOptions mend;
   /// Respacing passes after the first (5 left cone.brep in farfield at 17.2 and crank_arm.brep at
   /// 12.5 with an invalid tet; both are valid after 6 and 8).
   int max_passes = 8;
@@ -57,6 +63,10 @@ struct NefemMeshOptions {
   /// first_refinement, as without the trial.
   /// The trial does not count towards max_passes.
   double gentle_refinement = 0.9;
+  /// From the second respacing on, an invalid tet at a curved CAD edge refines the whole edge
+  /// (sources_along_cad_edges, at 0.5 h like the point sources): the passes then stop moving the
+  /// failures along it.
+  bool refine_cad_edges = true;
   int check_order = 8;  ///< sampling order of the cell and apex checks
   /// Checked between the stages and passed on to Gmsh, the remesher and TetGen: a cancelled run
   /// throws Error(Cancelled).
@@ -81,14 +91,20 @@ struct NefemMesh {
   int fem_triangles = 0;
   surface::RemeshReport remesh;
   volume::NefemVolumeReport volume;
-  int refined_tets = 0;       ///< point sources added at invalid tets, over all passes
-  int refined_triangles = 0;  ///< point sources added at self-crossing surface triangles
-  int passes = 0;             ///< meshings after the first (an undone trial's too)
-  int local_rounds = 0;       ///< layer regrowths, over all passes
-  int split_edges = 0;        ///< interior edges split, last pass
+  int refined_tets = 0;          ///< point sources added at invalid tets, over all passes
+  int refined_line_sources = 0;  ///< chords of CAD edges refined at invalid tets (line sources)
+  int refined_triangles = 0;     ///< point sources added at self-crossing surface triangles
+  int passes = 0;                ///< meshings after the first (an undone trial's too)
+  int local_rounds = 0;          ///< layer regrowths, over all passes
+  int split_edges = 0;           ///< interior edges split, last pass
+  int mended = 0;                ///< stars and edge removals kept (mend_invalid_tets), last pass
   /// Valid tets whose rule at weight_order has a non-positive weight, last pass: the mesh is not
   /// valid unless this is empty.
   std::vector<int> weak_tets;
+  /// The tets the pass respaces at, by their nodes: those invalid (or, when none is, those with
+  /// a non-positive weight) before mend_invalid_tets, so that a pass it does not make valid
+  /// refines the spacing as without it. Empty when the pass is valid.
+  std::vector<std::array<int, 4>> respace_at;
   RelaxReport relax;  ///< the free nodes moved in the valid mesh (nothing when not valid)
   /// Wall time of each stage, summed over every pass and layer round: surface = Gmsh's
   /// standard surface mesh (and the FEM figure); remesh = the NEFEM remesher and the surface's
@@ -119,7 +135,19 @@ double apex_quality(const std::vector<const CellSamples*>& faces, const Vec3& p)
 /// validity samples, each half-space n_k . a <= n_k . F_k - margin |n_k| (n_k = F_xi x F_eta),
 /// reached from `preferred` by cyclic projections onto the violated half-spaces (at most
 /// `sweeps` sweeps). Returns the point when every cone is valid, else nothing.
+/// `also`: further half-spaces n . a <= bound the point must meet (tested in the same sweeps; the
+/// caller checks them exactly).
+struct HalfSpace {
+  Vec3 n;
+  double bound = 0;
+};
 std::optional<Vec3> visible_apex(const std::vector<const CellSamples*>& faces,
-                                 const Vec3& preferred, double margin, int sweeps = 100);
+                                 const Vec3& preferred, double margin, int sweeps = 100,
+                                 const std::vector<HalfSpace>& also = {});
+
+/// A point of the half-spaces n . a <= bound near `preferred`, by the same cyclic projections;
+/// nothing when the sweeps end with one violated.
+std::optional<Vec3> point_in(const std::vector<HalfSpace>& halfspaces, const Vec3& preferred,
+                             int sweeps = 100);
 
 }  // namespace nefem::quad

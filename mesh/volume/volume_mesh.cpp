@@ -1,9 +1,12 @@
 #include "mesh/volume/volume_mesh.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <string>
+#include <tuple>
 
 #include "core/error.hpp"
+#include "mesh/volume/plc_check.hpp"
 
 namespace nefem::volume {
 
@@ -57,6 +60,239 @@ int split_interior_edge(VolumeMesh& mesh, int a, int b) {
     mesh.tets.push_back(other);
   }
   return m;
+}
+
+std::optional<EdgeStar> edge_star(const VolumeMesh& mesh, int a, int b) {
+  const int n = static_cast<int>(mesh.boundary.nodes.size());
+  if (a < 0 || b < 0 || a >= n || b >= n || a == b)
+    throw_bad_input("edge_star: (" + std::to_string(a) + ", " + std::to_string(b) +
+                    ") is not an edge of " + std::to_string(n) + " nodes");
+  const auto sorted = [](std::array<int, 3> f) {
+    std::sort(f.begin(), f.end());
+    return f;
+  };
+  std::vector<std::pair<std::array<int, 3>, int>> boundary;  // faces through (a, b), sorted
+  for (std::size_t f = 0; f < mesh.boundary.faces.size(); ++f) {
+    const auto& v = mesh.boundary.faces[f].nodes;
+    if (std::find(v.begin(), v.end(), a) != v.end() && std::find(v.begin(), v.end(), b) != v.end())
+      boundary.push_back({sorted(v), int(f)});
+  }
+  EdgeStar star;
+  std::vector<std::array<int, 3>> through;  // the shell's faces through (a, b), with repeats
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+    const auto& tet = mesh.tets[t];
+    const auto ia = std::find(tet.begin(), tet.end(), a), ib = std::find(tet.begin(), tet.end(), b);
+    if (ia == tet.end() || ib == tet.end()) continue;
+    star.shell.push_back(int(t));
+    for (int i = 0; i < 4; ++i) {
+      std::array<int, 3> face{};
+      for (int k = 0, j = 0; k < 4; ++k)
+        if (k != i) face[j++] = tet[k];
+      auto with_apex = tet;
+      with_apex[i] = EdgeStar::kApex;
+      if (tet[i] == a || tet[i] == b) {
+        star.tets.push_back(with_apex);
+        continue;
+      }
+      const auto key = sorted(face);
+      through.push_back(key);
+      for (const auto& [bf, id] : boundary)
+        if (bf == key) {
+          star.faces.push_back(id);
+          star.face_tets.push_back(star.tets.size());
+          star.tets.push_back(with_apex);
+        }
+    }
+  }
+  if (star.shell.empty()) return std::nullopt;
+  std::sort(through.begin(), through.end());
+  for (std::size_t i = 0; i < through.size();) {
+    std::size_t j = i;
+    while (j < through.size() && through[j] == through[i]) ++j;
+    const bool on_boundary = std::any_of(boundary.begin(), boundary.end(),
+                                         [&](const auto& bf) { return bf.first == through[i]; });
+    if (j - i == 1 ? !on_boundary : (j - i > 2 || on_boundary)) return std::nullopt;
+    i = j;
+  }
+  std::vector<std::pair<int, std::size_t>> by_face;
+  for (std::size_t k = 0; k < star.faces.size(); ++k)
+    by_face.push_back({star.faces[k], star.face_tets[k]});
+  std::sort(by_face.begin(), by_face.end());
+  for (std::size_t k = 0; k < by_face.size(); ++k)
+    std::tie(star.faces[k], star.face_tets[k]) = by_face[k];
+  return star;
+}
+
+namespace {
+
+// Normalised volume 6 sqrt(2) V / l_rms^3: 1 on the regular tet, 0 flat, negative inverted.
+double normalised_volume(const std::array<Vec3, 4>& y) {
+  const double v = (y[1] - y[0]).dot((y[2] - y[0]).cross(y[3] - y[0])) / 6;
+  double sq = 0;
+  for (int i = 0; i < 4; ++i)
+    for (int k = i + 1; k < 4; ++k) sq += (y[i] - y[k]).squaredNorm();
+  const double rms = std::sqrt(sq / 6);
+  return rms > 0 ? 6 * std::sqrt(2.0) * v / (rms * rms * rms) : 0;
+}
+
+// Every triangulation of the polygon i..j (indices into the link), as lists of index triples.
+void triangulations(int i, int j, std::vector<std::vector<std::array<int, 3>>>& out) {
+  out.clear();
+  if (j - i < 2) {
+    out.push_back({});
+    return;
+  }
+  for (int m = i + 1; m < j; ++m) {
+    std::vector<std::vector<std::array<int, 3>>> left, right;
+    triangulations(i, m, left);
+    triangulations(m, j, right);
+    for (const auto& l : left)
+      for (const auto& r : right) {
+        auto t = l;
+        t.insert(t.end(), r.begin(), r.end());
+        t.push_back({i, m, j});
+        out.push_back(std::move(t));
+      }
+  }
+}
+
+}  // namespace
+
+std::optional<EdgeRemoval> edge_removal(const VolumeMesh& mesh, int c, int d, int max_link) {
+  const auto& x = mesh.boundary.nodes;
+  const int n = static_cast<int>(x.size());
+  if (c < 0 || d < 0 || c >= n || d >= n || c == d)
+    throw_bad_input("edge_removal: (" + std::to_string(c) + ", " + std::to_string(d) +
+                    ") is not an edge of " + std::to_string(n) + " nodes");
+  if (is_boundary_edge(mesh, c, d)) return std::nullopt;
+  EdgeRemoval out;
+  std::vector<std::pair<int, int>> link_edges;
+  double shell_volume = 0;
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+    const auto& tet = mesh.tets[t];
+    if (std::find(tet.begin(), tet.end(), c) == tet.end() ||
+        std::find(tet.begin(), tet.end(), d) == tet.end())
+      continue;
+    out.shell.push_back(int(t));
+    std::array<int, 2> uv{};
+    int j = 0;
+    for (int w : tet)
+      if (w != c && w != d) uv[j++] = w;
+    link_edges.push_back({uv[0], uv[1]});
+    shell_volume +=
+        (x[tet[1]] - x[tet[0]]).dot((x[tet[2]] - x[tet[0]]).cross(x[tet[3]] - x[tet[0]]));
+  }
+  const int k = static_cast<int>(link_edges.size());
+  if (k < 3 || k > max_link) return std::nullopt;
+  // The link as a cycle: every vertex in exactly two link edges.
+  std::vector<int> ring{link_edges[0].first, link_edges[0].second};
+  std::vector<char> used(k, 0);
+  used[0] = 1;
+  while (static_cast<int>(ring.size()) < k) {
+    bool found = false;
+    for (int e = 0; e < k && !found; ++e) {
+      if (used[e]) continue;
+      const auto [u, v] = link_edges[e];
+      if (u == ring.back() || v == ring.back()) {
+        const int next = u == ring.back() ? v : u;
+        if (std::find(ring.begin(), ring.end(), next) != ring.end()) return std::nullopt;
+        ring.push_back(next);
+        used[e] = 1;
+        found = true;
+      }
+    }
+    if (!found) return std::nullopt;
+  }
+  {  // the last link edge closes the ring
+    int e = 0;
+    while (e < k && used[e]) ++e;
+    const auto [u, v] = link_edges[e];
+    if (!((u == ring.back() && v == ring.front()) || (v == ring.back() && u == ring.front())))
+      return std::nullopt;
+  }
+  std::vector<std::vector<std::array<int, 3>>> all;
+  triangulations(0, k - 1, all);
+  bool any = false;
+  for (const auto& tri : all) {
+    std::vector<std::array<int, 4>> tets;
+    double worst = 1e300, volume = 0;
+    bool ok = true;
+    for (const auto& t : tri) {
+      std::array<int, 3> f{ring[t[0]], ring[t[1]], ring[t[2]]};
+      const int sc = orientation(x[f[0]], x[f[1]], x[f[2]], x[c]);
+      const int sd = orientation(x[f[0]], x[f[1]], x[f[2]], x[d]);
+      if (sc == 0 || sd == 0 || sc == sd) {
+        ok = false;
+        break;
+      }
+      std::array<int, 4> tc{f[0], f[1], f[2], c}, td{f[0], f[1], f[2], d};
+      if (sc < 0) std::swap(tc[1], tc[2]);
+      if (sd < 0) std::swap(td[1], td[2]);
+      for (const auto& tet : {tc, td}) {
+        const std::array<Vec3, 4> y{x[tet[0]], x[tet[1]], x[tet[2]], x[tet[3]]};
+        worst = std::min(worst, normalised_volume(y));
+        volume += (y[1] - y[0]).dot((y[2] - y[0]).cross(y[3] - y[0]));
+        tets.push_back(tet);
+      }
+    }
+    // Positive tets of the shell's volume tile the shell (a triangulation that folds over
+    // itself covers some of it twice).
+    if (!ok || std::abs(volume - shell_volume) > 1e-9 * shell_volume) continue;
+    if (!any || worst > out.quality) {
+      out.tets = std::move(tets);
+      out.quality = worst;
+      any = true;
+    }
+  }
+  if (!any) return std::nullopt;
+  return out;
+}
+
+std::vector<int> replace_tets(VolumeMesh& mesh, const std::vector<int>& old,
+                              const std::vector<std::array<int, 4>>& tets,
+                              const std::vector<Vec3>& points) {
+  const int nodes = static_cast<int>(mesh.boundary.nodes.size());
+  const int fresh = static_cast<int>(points.size());
+  for (int t : old)
+    if (t < 0 || t >= static_cast<int>(mesh.tets.size()))
+      throw_bad_input("replace_tets: tet " + std::to_string(t) + " of " +
+                      std::to_string(mesh.tets.size()));
+  for (const auto& tet : tets)
+    for (int v : tet)
+      if (v >= nodes || v < -fresh)
+        throw_bad_input("replace_tets: node " + std::to_string(v) + " (" + std::to_string(nodes) +
+                        " nodes, " + std::to_string(fresh) + " new)");
+  for (const Vec3& p : points) {
+    mesh.boundary.nodes.push_back(p);
+    mesh.boundary.classes.push_back({});
+  }
+  std::vector<int> ids;
+  for (std::size_t k = 0; k < tets.size(); ++k) {
+    auto tet = tets[k];
+    for (int& v : tet)
+      if (v < 0) v = nodes - v - 1;
+    if (k < old.size()) {
+      mesh.tets[old[k]] = tet;
+      ids.push_back(old[k]);
+    } else {
+      ids.push_back(static_cast<int>(mesh.tets.size()));
+      mesh.tets.push_back(tet);
+    }
+  }
+  for (std::size_t k = tets.size(); k < old.size(); ++k) mesh.tets[old[k]] = kDeadTet;
+  return ids;
+}
+
+std::vector<int> remove_dead_tets(VolumeMesh& mesh) {
+  std::vector<int> map(mesh.tets.size(), -1);
+  std::size_t kept = 0;
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+    if (mesh.tets[t] == kDeadTet) continue;
+    map[t] = static_cast<int>(kept);
+    mesh.tets[kept++] = mesh.tets[t];
+  }
+  mesh.tets.resize(kept);
+  return map;
 }
 
 }  // namespace nefem::volume

@@ -10,12 +10,14 @@
 #include "tests/support/cad_files.hpp"
 #include "tests/support/run_cli.hpp"
 
-using nefem::test::run_cli;
 using Catch::Matchers::Contains;
+using nefem::test::run_cli;
 namespace fs = std::filesystem;
 
 namespace {
-std::string tmp(const std::string& name) { return (fs::temp_directory_path() / ("nefem_cli_" + name)).string(); }
+std::string tmp(const std::string& name) {
+  return (fs::temp_directory_path() / ("nefem_cli_" + name)).string();
+}
 std::string bytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   return {std::istreambuf_iterator<char>(in), {}};
@@ -32,7 +34,8 @@ TEST_CASE("mesh then verify builtin:sphere: exact volume, area and flux", "[cli]
   CHECK(jm["validity"]["conforming"] == true);
   CHECK(jm["volume"]["curved_tets"].get<int>() > 0);
   CHECK(jm["nefem_surface"]["area_rel_error"].get<double>() <= 1e-10);
-  for (const char* k : {"cad", "surface", "remesh", "layer", "interior", "quadrature", "total"}) CHECK(jm["timings"].contains(k));
+  for (const char* k : {"cad", "surface", "remesh", "layer", "interior", "quadrature", "total"})
+    CHECK(jm["timings"].contains(k));
   const auto v = run_cli("verify " + out + " --json --quiet");
   INFO(v.err);
   REQUIRE(v.code == 0);
@@ -40,7 +43,8 @@ TEST_CASE("mesh then verify builtin:sphere: exact volume, area and flux", "[cli]
   CHECK(jv["volume"]["rel_error"].get<double>() <= 1e-12);
   CHECK(jv["area"]["rel_error"].get<double>() <= 1e-12);
   CHECK(jv["flux"]["rel_error"].get<double>() <= 1e-12);
-  CHECK(jv["volume"]["straight_rel_error"].get<double>() > 1e-3);  // the straight mesh is visibly off
+  CHECK(jv["volume"]["straight_rel_error"].get<double>() >
+        1e-3);  // the straight mesh is visibly off
   CHECK(jv["jacobians"]["negative"] == 0);
   fs::remove(out);
   fs::remove(tmp("sphere.xdmf"));
@@ -48,11 +52,13 @@ TEST_CASE("mesh then verify builtin:sphere: exact volume, area and flux", "[cli]
 
 TEST_CASE("regression: the stage timings sum every pass, so the passes respaced lie within them",
           "[cli][mesh][timings]") {
-  // The stages once held the last pass alone: the passes thrown away for invalid tets (screw.step
-  // at 3 has some) were in no stage. Each stage now sums every pass and layer round.
-  const std::string out = tmp("screw3.nefem.h5");
-  const auto m =
-      run_cli("mesh " + nefem::test::cad_path("screw.step") + " --size 3 -o " + out + " --json --quiet");
+  // The stages once held the last pass alone: the passes thrown away for invalid tets were in no
+  // stage. Each stage now sums every pass and layer round. plate-cylinders in its farfield box at
+  // 0.4 respaces once (screw.step at 3, the case here before, is mended in place since
+  // mend_invalid_tets).
+  const std::string out = tmp("pc04.nefem.h5");
+  const auto m = run_cli("mesh builtin:plate-cylinders --farfield box:10 --size 0.4 -o " + out +
+                         " --json --quiet");
   INFO(m.err);
   REQUIRE(m.code == 0);
   const auto j = nlohmann::json::parse(m.out);
@@ -68,10 +74,11 @@ TEST_CASE("regression: the stage timings sum every pass, so the passes respaced 
   CHECK(stages <= total * (1 + 1e-9));
   CHECK(respace > 0);
   // The passes thrown away are inside the stages' sums (the last pass adds its own).
-  CHECK(respace < t["surface"].get<double>() + t["remesh"].get<double>() + t["layer"].get<double>() +
-                      t["interior"].get<double>() + t["quadrature"].get<double>());
+  CHECK(respace < t["surface"].get<double>() + t["remesh"].get<double>() +
+                      t["layer"].get<double>() + t["interior"].get<double>() +
+                      t["quadrature"].get<double>());
   fs::remove(out);
-  fs::remove(tmp("screw3.xdmf"));
+  fs::remove(tmp("pc04.xdmf"));
 }
 
 TEST_CASE("mesh writes byte-identical files for the same command, whatever the thread count",
@@ -103,7 +110,8 @@ TEST_CASE("mesh writes byte-identical files for the same command, whatever the t
     ::unsetenv("OMP_NUM_THREADS");
 }
 
-TEST_CASE("mesh and verify reject bad usage and bad input with one clear line", "[cli][mesh][verify]") {
+TEST_CASE("mesh and verify reject bad usage and bad input with one clear line",
+          "[cli][mesh][verify]") {
   const std::string corrupt = tmp("corrupt.nefem.h5");
   std::ofstream(corrupt) << "not an hdf5 file";
   struct Case {
@@ -117,7 +125,8 @@ TEST_CASE("mesh and verify reject bad usage and bad input with one clear line", 
       {"mesh builtin:sphere --size 0.5 --stage foo -o " + tmp("x.nefem.h5"), 2, "--stage"},
       {"mesh builtin:sphere -o " + tmp("x.nefem.h5"), 2, "--size"},
       {"mesh builtin:nope --size 1 -o " + tmp("x.nefem.h5"), 3, "builtin:nope"},
-      {"mesh builtin:sphere --size 0.5 --spacing /nonexistent.json -o " + tmp("x.nefem.h5"), 3, "/nonexistent.json"},
+      {"mesh builtin:sphere --size 0.5 --spacing /nonexistent.json -o " + tmp("x.nefem.h5"), 3,
+       "/nonexistent.json"},
       {"verify /nonexistent.nefem.h5", 3, "/nonexistent.nefem.h5"},
       {"verify " + corrupt, 3, corrupt},
   };
@@ -133,13 +142,15 @@ TEST_CASE("mesh and verify reject bad usage and bad input with one clear line", 
   fs::remove(corrupt);
 }
 
-TEST_CASE("plate_six_holes.stp --heal: the divergence theorem to 1e-12 once the file's slits are closed",
-          "[cli][mesh][verify][heal]") {
+TEST_CASE(
+    "plate_six_holes.stp --heal: the divergence theorem to 1e-12 once the file's slits are closed",
+    "[cli][mesh][verify][heal]") {
   // Regression: the file's hole curves lie 5.1e-5 off its cylinders, so its faces do not meet and
   // the flux identity stopped at 5e-10 whatever the order (tests/cad/test_heal.cpp measures the
   // slits). Healed, the B-rep is the drawing's.
   const std::string healed = tmp("p6_heal.nefem.h5");
-  const auto m = run_cli("mesh " + nefem::test::cad_path("plate_six_holes.stp") + " --size 18 --heal -o " + healed + " --quiet");
+  const auto m = run_cli("mesh " + nefem::test::cad_path("plate_six_holes.stp") +
+                         " --size 18 --heal -o " + healed + " --quiet");
   INFO(m.err);
   REQUIRE(m.code == 0);
   const auto v = run_cli("verify " + healed + " --order 12 --json --quiet");
