@@ -12,13 +12,17 @@
 // (what nefem verify finds) get the spacing halved around them in the same way.
 // Where a tet has no valid cone decomposition, the layer is first grown over the boundary faces
 // that share an edge with it (at most local_rounds times: the surface is kept, only the layer
-// and the interior are made again), then they are mended in place (a star over a curved edge
-// from a new node, or an edge removal; the tets with a non-positive weight too, after the
-// splits), then their longest interior edges are split (refine.hpp).
-// If tets are still invalid, the spacing is refined around them (a point source at its
-// centroid, radius its longest edge, ratio 2: gentle_refinement h on trial, first_refinement h if
-// the trial is not valid, then halved) and everything is meshed again, at most max_passes times;
-// the last attempt is returned either way (check rules->validity()). A valid mesh's free nodes
+// and the interior are made again), then their longest interior edges are split, then those left
+// (and the tets with a non-positive weight) are mended in place: a star over a curved edge from a
+// new node, or an edge removal (refine.hpp).
+// If tets are still invalid, the spacing is refined around the tets that were invalid before the
+// mending (a point source at its centroid, radius its longest edge, ratio 2: gentle_refinement h
+// on trial, first_refinement h if the trial is not valid, then halved; from the second respacing
+// on also along the whole of their curved CAD edges, refine_cad_edges) and everything is meshed
+// again, at most max_passes times; the last attempt is returned either way (check
+// rules->validity()). Of the two layers a pass may try, a valid one is kept over an invalid one,
+// and otherwise the one with fewer bad tets before the mending: where the mending does not make a
+// pass valid, the passes go exactly as without it. A valid mesh's free nodes
 // are then moved off their short edges (relax.hpp), against the spacing as given.
 #pragma once
 
@@ -47,7 +51,7 @@ struct NefemMeshOptions {
   int local_rounds = 3;  ///< rounds that grow the layer over the faces at invalid tets, per pass
   int split_rounds = 4;  ///< rounds of interior edge splits at invalid tets (refine.hpp), per pass
   /// Local mending of invalid tets (stars over their curved edges, edge removals; refine.hpp),
-  /// before the splits; its check_order and weight_order are taken from this struct's.
+  /// after the splits; its check_order and weight_order are taken from this struct's.
   MendOptions mend;
   /// Respacing passes after the first (5 left cone.brep in farfield at 17.2 and crank_arm.brep at
   /// 12.5 with an invalid tet; both are valid after 6 and 8).
