@@ -1,10 +1,10 @@
 // quadrature/refine: invalid tets mended in place (stars over curved edges, edge removals), and
 // the CAD edges of invalid tets refined whole. What the robustness sweep caught: crank_arm.brep
-// (solid at 12.5, in its farfield at 12.5 and 7.28) kept tets that meet the boundary only at a
-// hole's curved edge through all 8 respacing passes, because each pass remeshes everything and
-// the invalid tets move (to the next stretch of the same CAD edge). Here: plate-cylinders in a
-// box at 0.3 with the traversing faces' layer only, whose first pass has 11 invalid tets at the
-// cylinders' rims and the plate's edges.
+// (solid at 21.8, in its farfield at 12.5 and 7.28; the solid at 12.5 still fails) kept tets that
+// meet the boundary only at a hole's curved edge through all 8 respacing passes, because each pass
+// remeshes everything and the invalid tets move (to the next stretch of the same CAD edge). Here:
+// plate-cylinders in a box at 0.3 with the traversing faces' layer only, whose first pass has 11
+// invalid tets at the cylinders' rims and the plate's edges.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -19,13 +19,13 @@ using namespace nefem;
 
 namespace {
 
-quad::NefemMesh first_pass(const test::FlowDomain& d, int star_rounds) {
+quad::NefemMesh first_pass(const test::FlowDomain& d, int rounds) {
   quad::NefemMeshOptions o;
   o.max_passes = 0;  // the first pass as it is
   o.split_rounds = 0;
   o.local_rounds = 0;
   o.layer.grow_curved = false;
-  o.mend.rounds = star_rounds;
+  o.mend.rounds = rounds;
   return quad::nefem_mesh(d.model, *d.h, o);
 }
 
