@@ -41,14 +41,6 @@ std::vector<surface::PointSource> sources_at_invalid_tets(const volume::VolumeMe
   return sources;
 }
 
-std::vector<surface::PointSource> sources_at_tets(const volume::VolumeMesh& mesh,
-                                                  const std::vector<int>& tets,
-                                                  const surface::Spacing& h, double factor) {
-  std::vector<surface::PointSource> sources;
-  for (int t : tets) sources.push_back(source_over(mesh.boundary.nodes, mesh.tets[t], h, factor));
-  return sources;
-}
-
 std::vector<surface::PointSource> sources_at_tets(const std::vector<Vec3>& nodes,
                                                   const std::vector<std::array<int, 4>>& tets,
                                                   const surface::Spacing& h, double factor) {
@@ -334,6 +326,9 @@ int mend_invalid_tets(const cad::Model& model, volume::VolumeMesh& mesh,
        ++round) {
     std::vector<LocalChange> changes;
     std::set<int> used;  // shell tets of this round's changes
+    const auto overlaps = [&](const std::vector<int>& shell) {
+      return std::any_of(shell.begin(), shell.end(), [&](int s) { return used.count(s) > 0; });
+    };
     for (int t = 0; t < rules->num_tets(); ++t) {
       if (rules->valid(t) && !weak_left.count(t)) continue;
       const auto v = mesh.tets[t];
@@ -347,9 +342,7 @@ int mend_invalid_tets(const cad::Model& model, volume::VolumeMesh& mesh,
             tried.insert(edge);
             continue;
           }
-          if (std::any_of(star->shell.begin(), star->shell.end(),
-                          [&](int s) { return used.count(s) > 0; }))
-            continue;  // next round
+          if (overlaps(star->shell)) continue;  // next round
           tried.insert(edge);
           std::vector<const CellSamples*> faces;
           for (int f : star->faces) {
@@ -375,9 +368,7 @@ int mend_invalid_tets(const cad::Model& model, volume::VolumeMesh& mesh,
             removed.insert(edge);
             continue;
           }
-          if (std::any_of(r->shell.begin(), r->shell.end(),
-                          [&](int s) { return used.count(s) > 0; }))
-            continue;  // next round
+          if (overlaps(r->shell)) continue;  // next round
           removed.insert(edge);
           LocalChange change{std::move(r->shell), std::move(r->tets), {}};
           if (!keeps_shortest_edge(mesh, change)) continue;

@@ -20,12 +20,7 @@ std::vector<surface::PointSource> sources_at_invalid_tets(const volume::VolumeMe
                                                           const surface::Spacing& h,
                                                           double factor = 0.5);
 
-/// The same at the given tets.
-std::vector<surface::PointSource> sources_at_tets(const volume::VolumeMesh& mesh,
-                                                  const std::vector<int>& tets,
-                                                  const surface::Spacing& h, double factor = 0.5);
-
-/// The same at tets given by their nodes (ids into `nodes`).
+/// The same at the given tets, by their nodes (ids into `nodes`).
 std::vector<surface::PointSource> sources_at_tets(const std::vector<Vec3>& nodes,
                                                   const std::vector<std::array<int, 4>>& tets,
                                                   const surface::Spacing& h, double factor = 0.5);

@@ -22,6 +22,30 @@ const char* to_string(TetKind k) {
   return "straight";
 }
 
+namespace {
+
+// Throws Error(BadInput) unless (a, b) are two distinct node ids of the mesh.
+void check_edge_nodes(const VolumeMesh& mesh, int a, int b, const char* who) {
+  const int n = static_cast<int>(mesh.boundary.nodes.size());
+  if (a < 0 || b < 0 || a >= n || b >= n || a == b)
+    throw_bad_input(std::string(who) + ": (" + std::to_string(a) + ", " + std::to_string(b) +
+                    ") is not an edge of " + std::to_string(n) + " nodes");
+}
+
+// The tets holding both a and b (the edge's shell), ascending.
+std::vector<int> tets_holding(const VolumeMesh& mesh, int a, int b) {
+  std::vector<int> shell;
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+    const auto& tet = mesh.tets[t];
+    if (std::find(tet.begin(), tet.end(), a) != tet.end() &&
+        std::find(tet.begin(), tet.end(), b) != tet.end())
+      shell.push_back(static_cast<int>(t));
+  }
+  return shell;
+}
+
+}  // namespace
+
 bool is_boundary_edge(const VolumeMesh& mesh, int a, int b) {
   const auto key = surface::edge_key(a, b);
   if (mesh.boundary.edges.count(key) || mesh.boundary.chains.count(key)) return true;
@@ -37,9 +61,7 @@ bool is_boundary_edge(const VolumeMesh& mesh, int a, int b) {
 int split_interior_edge(VolumeMesh& mesh, int a, int b) {
   auto& nodes = mesh.boundary.nodes;
   const int n = static_cast<int>(nodes.size());
-  if (a < 0 || b < 0 || a >= n || b >= n || a == b)
-    throw_bad_input("split_interior_edge: (" + std::to_string(a) + ", " + std::to_string(b) +
-                    ") is not an edge of " + std::to_string(n) + " nodes");
+  check_edge_nodes(mesh, a, b, "split_interior_edge");
   if (is_boundary_edge(mesh, a, b))
     throw_bad_input("split_interior_edge: (" + std::to_string(a) + ", " + std::to_string(b) +
                     ") is a boundary edge; splitting it would change the boundary");
@@ -63,10 +85,7 @@ int split_interior_edge(VolumeMesh& mesh, int a, int b) {
 }
 
 std::optional<EdgeStar> edge_star(const VolumeMesh& mesh, int a, int b) {
-  const int n = static_cast<int>(mesh.boundary.nodes.size());
-  if (a < 0 || b < 0 || a >= n || b >= n || a == b)
-    throw_bad_input("edge_star: (" + std::to_string(a) + ", " + std::to_string(b) +
-                    ") is not an edge of " + std::to_string(n) + " nodes");
+  check_edge_nodes(mesh, a, b, "edge_star");
   const auto sorted = [](std::array<int, 3> f) {
     std::sort(f.begin(), f.end());
     return f;
@@ -79,11 +98,9 @@ std::optional<EdgeStar> edge_star(const VolumeMesh& mesh, int a, int b) {
   }
   EdgeStar star;
   std::vector<std::array<int, 3>> through;  // the shell's faces through (a, b), with repeats
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+  star.shell = tets_holding(mesh, a, b);
+  for (int t : star.shell) {
     const auto& tet = mesh.tets[t];
-    const auto ia = std::find(tet.begin(), tet.end(), a), ib = std::find(tet.begin(), tet.end(), b);
-    if (ia == tet.end() || ib == tet.end()) continue;
-    star.shell.push_back(int(t));
     for (int i = 0; i < 4; ++i) {
       std::array<int, 3> face{};
       for (int k = 0, j = 0; k < 4; ++k)
@@ -160,20 +177,14 @@ void triangulations(int i, int j, std::vector<std::vector<std::array<int, 3>>>& 
 
 std::optional<EdgeRemoval> edge_removal(const VolumeMesh& mesh, int c, int d, int max_link) {
   const auto& x = mesh.boundary.nodes;
-  const int n = static_cast<int>(x.size());
-  if (c < 0 || d < 0 || c >= n || d >= n || c == d)
-    throw_bad_input("edge_removal: (" + std::to_string(c) + ", " + std::to_string(d) +
-                    ") is not an edge of " + std::to_string(n) + " nodes");
+  check_edge_nodes(mesh, c, d, "edge_removal");
   if (is_boundary_edge(mesh, c, d)) return std::nullopt;
   EdgeRemoval out;
   std::vector<std::pair<int, int>> link_edges;
   double shell_volume = 0;
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+  out.shell = tets_holding(mesh, c, d);
+  for (int t : out.shell) {
     const auto& tet = mesh.tets[t];
-    if (std::find(tet.begin(), tet.end(), c) == tet.end() ||
-        std::find(tet.begin(), tet.end(), d) == tet.end())
-      continue;
-    out.shell.push_back(int(t));
     std::array<int, 2> uv{};
     int j = 0;
     for (int w : tet)
