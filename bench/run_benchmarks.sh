@@ -8,7 +8,8 @@
 # (S, S_u, S_v), the rule construction rates (boundary faces; curved and straight tets) and the
 # ratio raw eval rate / rule point rate. The face-rule ratio is the figure (goal <= 2).
 # Rates are per CPU second (Google Benchmark's default), so a busy machine costs wall time more
-# than accuracy. NEFEM_BENCH_REPETITIONS (default 3) repetitions; the table shows the medians.
+# than accuracy. NEFEM_BENCH_REPETITIONS (default 3) repetitions, interleaved in random order;
+# the table shows the medians.
 set -euo pipefail
 
 if [ $# -lt 2 ]; then
@@ -31,7 +32,10 @@ MD="$OUT/bench_quadrature.md"
 echo "[bench] $BIN -> $JSON ($REPS repetitions)" >&2
 REP_FLAGS=()
 if [ "$REPS" -gt 1 ]; then
-  REP_FLAGS=(--benchmark_repetitions="$REPS" --benchmark_report_aggregates_only=true)
+  # Repetitions interleaved in random order: a burst of load on a shared machine then hits the
+  # raw evaluation and the rules alike, instead of skewing the ratio of two runs taken apart.
+  REP_FLAGS=(--benchmark_repetitions="$REPS" --benchmark_report_aggregates_only=true
+    --benchmark_enable_random_interleaving=true)
 fi
 "$BIN" --benchmark_format=json "${REP_FLAGS[@]}" "$@" >"$JSON.tmp"
 mv "$JSON.tmp" "$JSON"
@@ -72,7 +76,7 @@ def rate(model, kind, q):
     return None if b is None else b.get("items_per_second")
 
 def m(x):
-    return "—" if x is None else f"{x / 1e6:.2f}"
+    return "—" if not x else f"{x / 1e6:.2f}"  # None or 0: no rule of that kind was timed
 
 def ratio(a, b):
     return "—" if a is None or not b else f"{a / b:.2f}"
