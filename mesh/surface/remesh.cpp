@@ -324,7 +324,6 @@ class Remesher {
 
   // Collapse b onto t.
   std::optional<Change> collapse(int b, int t, std::string* why) {
-    if (atlas_.pole(b) || atlas_.pole(t)) return *why = "a singular point of a face", std::nullopt;
     Change c;
     std::vector<int> opposite;
     for (int tri : node_tris_[b]) {

@@ -21,7 +21,8 @@
 //   - each CAD face's (u,v) area covered by the changed triangles is unchanged (no overlap, no
 //     hole);
 //   - new edges stay below max_length and new straight triangles above min_quality.
-// Triangles at a singular point of a face (a pole) are left as they are.
+// A singular point of a face (a pole) never moves, but its edges are collapsed like any other:
+// a path to it ends on its (u,v) segment, and a swallowed pole is a side along that segment.
 #pragma once
 
 #include <functional>

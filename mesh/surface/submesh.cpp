@@ -84,6 +84,14 @@ class SubMeshBuilder {
           pos = nxt;
           continue;
         }
+        if (np.face == bp.face && bp.end.kind == SubNode::Kind::Node && a_.pole(bp.end.id)) {
+          // At a pole corner the two paths end at two points of its segment: the side between
+          // them is straight in (u,v) and maps to the pole itself.
+          r.uv.push_back(bp.uv1);
+          r.sides.push_back(CellSideSpec{});
+          pos = nxt;
+          continue;
+        }
         const auto resume = follow(bp, r);
         if (!resume) return std::nullopt;
         pos = *resume;
@@ -95,7 +103,13 @@ class SubMeshBuilder {
     whole_faces(regions);
     for (int v : swallowed_)
       for (int e : m_.vertex(v).edges) {
-        if (m_.edge(e).degenerate) return fail(why_, "it swallows a singular point"), std::nullopt;
+        if (m_.edge(e).degenerate) {
+          // A swallowed pole: its segment must be a side of the region (follow()).
+          for (int u = 0; u < (int)m_.edge(e).uses.size(); ++u)
+            if (!followed_.count({e, u}))
+              return fail(why_, "it swallows a singular point"), std::nullopt;
+          continue;
+        }
         for (int u = 0; u < (int)m_.edge(e).uses.size(); ++u)
           if (!traversed_.count({e, u}))
             return fail(why_, "it swallows a whole face at CAD vertex " + std::to_string(v)),
@@ -251,6 +265,16 @@ class SubMeshBuilder {
     if (e < 0 || u < 0)
       return fail(why_, "the face changes at a sub-node that is not on a CAD edge"), std::nullopt;
     Vec2 uv = bp.uv1;
+    if (c && a_.pole(b.id)) {
+      // A pole corner: the path ends at a point of its segment, the loop's edge leaves from the
+      // segment's end; the side between them maps to the pole.
+      const Vec2 start = m_.edge(e).uses[u].pcurve->eval(t);
+      if ((start - uv).norm() > 1e-9 * (1 + uv.norm())) {
+        r.uv.push_back(uv);
+        r.sides.push_back(CellSideSpec{});
+        uv = start;
+      }
+    }
     const int n = static_cast<int>(pieces_.size());
     for (int guard = 0; guard < 32; ++guard) {
       const cad::Edge& edge = m_.edge(e);
@@ -307,7 +331,22 @@ class SubMeshBuilder {
       i = (i + 1) % static_cast<int>(loop.edges.size());
       e = loop.edges[i];
       u = loop.uses[i];
-      if (m_.edge(e).degenerate) return fail(why_, "it swallows a singular point"), std::nullopt;
+      if (m_.edge(e).degenerate) {
+        // A swallowed pole: the loop's degenerate edge is a side straight in (u,v) along its
+        // segment, which maps to the pole; the loop goes on after it.
+        const cad::EdgeUse& deg = m_.edge(e).uses[u];
+        if (!deg.pcurve) return fail(why_, "it swallows a singular point"), std::nullopt;
+        const Vec2 far = deg.pcurve->eval(deg.forward ? deg.range.hi : deg.range.lo);
+        r.uv.push_back(uv);
+        r.sides.push_back(CellSideSpec{});
+        traversed_.insert({e, u});
+        followed_.insert({e, u});
+        uv = far;
+        i = (i + 1) % static_cast<int>(loop.edges.size());
+        e = loop.edges[i];
+        u = loop.uses[i];
+        if (m_.edge(e).degenerate) return fail(why_, "it swallows a singular point"), std::nullopt;
+      }
       t = m_.edge(e).uses[u].forward ? m_.edge(e).geometry->bounds().lo
                                      : m_.edge(e).geometry->bounds().hi;
     }

@@ -127,10 +127,15 @@ void Atlas::node_normals(int v) {
   std::vector<int> faces;
   for (int ti : fan_[v]) {
     const Tri& t = tris_[ti];
-    if (std::find(faces.begin(), faces.end(), t.face) != faces.end() || pole_[v]) continue;
+    if (std::find(faces.begin(), faces.end(), t.face) != faces.end()) continue;
     faces.push_back(t.face);
     const int k = static_cast<int>(std::find(t.v.begin(), t.v.end(), v) - t.v.begin());
-    normals_[v].push_back(normal(t.face, t.uv[k]));
+    // At the pole of this face (S_u x S_v = 0 there): the normal just off it, toward the
+    // triangle's centre, which tends to the surface's normal at the pole.
+    Vec2 uv = t.uv[k];
+    if (pole_[v] && t.pole) uv += 1e-6 * ((t.uv[0] + t.uv[1] + t.uv[2]) / 3.0 - uv);
+    const Vec3 n = normal(t.face, uv);
+    if (std::isfinite(n.x()) && n.norm() > 0.5) normals_[v].push_back(n);
   }
 }
 
@@ -285,10 +290,25 @@ std::optional<Path> Atlas::along_edge(int a, int b) const {
   return best;
 }
 
+Vec2 Atlas::pole_uv(int n, int f, const Vec2& near, const Vec2& toward) const {
+  const auto c = uv_candidates(m_, cls(n), f);
+  const UvCandidate* best = nullptr;
+  for (const UvCandidate& k : c)
+    if (k.pole && (!best || (k.uv - near).squaredNorm() < (best->uv - near).squaredNorm()))
+      best = &k;
+  return best ? corner_uv(m_, *best, toward) : near;
+}
+
 std::optional<Path> Atlas::trace(int a, int b, std::string* why) const {
   if (a == b) return fail(why, "an edge from a node to itself"), std::nullopt;
-  if (pole_[a] || pole_[b])
-    return fail(why, "an end is a singular point of its face"), std::nullopt;
+  if (pole_[a] && pole_[b])
+    return fail(why, "both ends are singular points of faces"), std::nullopt;
+  // From a pole: traced toward it, so that its (u,v) is chosen by the sub-node before it.
+  if (pole_[a]) {
+    auto p = trace(b, a, why);
+    if (p) *p = p->reversed();
+    return p;
+  }
   if (auto p = along_edge(a, b)) return p;
   Vec3 n = Vec3::Zero();
   for (int v : {a, b}) {
@@ -333,8 +353,9 @@ std::optional<Path> Atlas::trace_on(int a, int b, const Vec3& n, std::string* wh
     path.nodes.push_back(SubNode{SubNode::Kind::Node, a, -1, 0, xa});
     Vec2 uv_cur = tris_[cur].uv[corner(tris_[cur], a)];
     for (int step = 0; step < 4000; ++step) {
+      // A triangle at a pole is crossed like any other: the plane's exact signs never let the
+      // section pass through the pole itself, and (u,v) is taken only at the GS-points.
       const Tri& t = tris_[cur];
-      if (t.pole) return fail(why, "it passes a singular point of a face"), std::nullopt;
       const int p = t.v[exit_side], q = t.v[(exit_side + 1) % 3];
       const int nxt = t.next[exit_side];
       if (nxt < 0) return fail(why, "it reaches an open boundary of the surface"), std::nullopt;
@@ -399,7 +420,7 @@ std::optional<Path> Atlas::trace_on(int a, int b, const Vec3& n, std::string* wh
         PathPiece piece;
         piece.face = tn.face;
         piece.uv0 = uv_cur;
-        piece.uv1 = tn.uv[kb];
+        piece.uv1 = pole_[b] ? pole_uv(b, tn.face, tn.uv[kb], uv_cur) : tn.uv[kb];
         path.pieces.push_back(piece);
         path.nodes.push_back(SubNode{SubNode::Kind::Node, b, -1, 0, xb});
         return path;
@@ -429,7 +450,7 @@ std::optional<Path> Atlas::trace_on(int a, int b, const Vec3& n, std::string* wh
       PathPiece piece;
       piece.face = t.face;
       piece.uv0 = t.uv[k];
-      piece.uv1 = t.uv[corner(t, b)];
+      piece.uv1 = pole_[b] ? pole_uv(b, t.face, t.uv[corner(t, b)], t.uv[k]) : t.uv[corner(t, b)];
       path.pieces.push_back(piece);
       path.nodes.push_back(SubNode{SubNode::Kind::Node, b, -1, 0, xb});
       return path;

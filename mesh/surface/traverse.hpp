@@ -26,7 +26,8 @@
 // swallowed and whose edges the other faces' regions all run along lies whole inside the
 // triangle (a face smaller than it): its loop is a region too. Each region is a polygon in its
 // face's (u,v)
-// with straight and CAD-edge sides; it is cut into cells by straight diagonals (ear clipping with
+// with straight and CAD-edge sides (at a pole, a straight side along its (u,v) segment, which
+// maps to the pole); it is cut into cells by straight diagonals (ear clipping with
 // exact orientation predicates). Cells are positively oriented: sigma * det > 0.
 #pragma once
 
@@ -97,7 +98,13 @@ class Atlas {
   int insert_on_edge(int e, double t);
 
   /// The path of mesh edge (a, b), or nothing (with the reason) when it cannot be traced.
+  /// At a pole end P (one end at most) the last sub-edge runs straight in (u,v) from the
+  /// sub-node X before it to the point of P's segment nearest X: the iso-line through X, as
+  /// boundary_mesh.hpp's pole cells have it.
   std::optional<Path> trace(int a, int b, std::string* why = nullptr) const;
+  /// The (u,v) of pole node n on face f for a sub-edge from `toward`: the point of the
+  /// degenerate pcurve's segment (the one with an end nearest `near`) nearest `toward`.
+  Vec2 pole_uv(int n, int f, const Vec2& near, const Vec2& toward) const;
 
   struct Tri {
     std::array<int, 3> v;
