@@ -84,7 +84,7 @@ class SubMeshBuilder {
           pos = nxt;
           continue;
         }
-        if (np.face == bp.face && bp.end.kind == SubNode::Kind::Node && a_.pole(bp.end.id)) {
+        if (np.face == bp.face && pole_on(bp.end, bp.face)) {
           // At a pole corner the two paths end at two points of its segment: the side between
           // them is straight in (u,v) and maps to the pole itself.
           r.uv.push_back(bp.uv1);
@@ -211,13 +211,34 @@ class SubMeshBuilder {
     }
   }
 
+  // The class of a sub-node that is a mesh node or a CAD vertex (null for a GS-point).
+  const NodeClass* class_of(const SubNode& s, NodeClass& vertex) const {
+    if (s.kind == SubNode::Kind::Node) return &a_.cls(s.id);
+    if (s.kind != SubNode::Kind::Vertex) return nullptr;
+    vertex = NodeClass{NodeOn::Vertex, s.id, 0, Vec2(0, 0)};
+    return &vertex;
+  }
+
+  // Whether sub-node s is a singular point of face f: a CAD vertex with a degenerate edge on f.
+  bool pole_on(const SubNode& s, int f) const {
+    NodeClass vertex;
+    const NodeClass* c = class_of(s, vertex);
+    if (!c || c->on != NodeOn::Vertex) return false;
+    for (int e : m_.vertex(c->entity).edges)
+      if (m_.edge(e).degenerate)
+        for (const auto& use : m_.edge(e).uses)
+          if (use.face == f) return true;
+    return false;
+  }
+
   // Parameters on CAD edge e of the start of boundary piece j (none if it is not on e).
   std::vector<double> events(int j, int e) const {
     const SubNode& s = pieces_[j].start;
     const cad::Edge& edge = m_.edge(e);
     if (s.kind == SubNode::Kind::Gs)
       return s.edge == e ? std::vector<double>{s.t} : std::vector<double>{};
-    const NodeClass& c = a_.cls(s.id);
+    NodeClass vertex;
+    const NodeClass& c = *class_of(s, vertex);
     if (c.on == NodeOn::Edge)
       return c.entity == e ? std::vector<double>{c.t} : std::vector<double>{};
     std::vector<double> out;
@@ -235,7 +256,8 @@ class SubMeshBuilder {
     int e = -1, u = -1;
     double t = 0;
     const SubNode& b = bp.end;
-    const NodeClass* c = b.kind == SubNode::Kind::Node ? &a_.cls(b.id) : nullptr;
+    NodeClass vertex;
+    const NodeClass* c = class_of(b, vertex);
     if (b.kind == SubNode::Kind::Gs || (c && c->on == NodeOn::Edge)) {
       e = b.kind == SubNode::Kind::Gs ? b.edge : c->entity;
       t = b.kind == SubNode::Kind::Gs ? b.t : c->t;
@@ -265,7 +287,7 @@ class SubMeshBuilder {
     if (e < 0 || u < 0)
       return fail(why_, "the face changes at a sub-node that is not on a CAD edge"), std::nullopt;
     Vec2 uv = bp.uv1;
-    if (c && a_.pole(b.id)) {
+    if (pole_on(b, f)) {
       // A pole corner: the path ends at a point of its segment, the loop's edge leaves from the
       // segment's end; the side between them maps to the pole.
       const Vec2 start = m_.edge(e).uses[u].pcurve->eval(t);
@@ -301,16 +323,25 @@ class SubMeshBuilder {
       // A corner of the triangle at the end vertex of e whose path leaves on another face: the
       // whole wedge of f at the vertex is inside the triangle, so f's region goes on along the
       // next edge of f's loop there, as at a swallowed corner (but the vertex is a corner).
-      const bool corner_at_end =
-          best >= 0 && pieces_[best].face != f && pieces_[best].start.kind == SubNode::Kind::Node &&
-          a_.cls(pieces_[best].start.id).on == NodeOn::Vertex &&
-          a_.cls(pieces_[best].start.id).entity == v && std::abs(best_t - t_end) <= eps;
+      NodeClass at_best;
+      const NodeClass* cb = best >= 0 ? class_of(pieces_[best].start, at_best) : nullptr;
+      const bool corner_at_end = best >= 0 && pieces_[best].face != f && cb &&
+                                 cb->on == NodeOn::Vertex && cb->entity == v &&
+                                 std::abs(best_t - t_end) <= eps;
       if (best >= 0 && !corner_at_end) {
         s.t1 = best_t;
         r.uv.push_back(uv);
         r.sides.push_back(s);
         const BPiece& np = pieces_[best];
-        if (np.face != f || (np.uv0 - use.pcurve->eval(best_t)).norm() > 1e-7 * (1 + np.uv0.norm()))
+        const Vec2 arrive = use.pcurve->eval(best_t);
+        const bool off = (np.uv0 - arrive).norm() > 1e-7 * (1 + np.uv0.norm());
+        if (np.face == f && off && pole_on(np.start, f)) {
+          // At a pole: the edge ends at one point of its segment, the path leaves from another.
+          r.uv.push_back(arrive);
+          r.sides.push_back(CellSideSpec{});
+          return best;
+        }
+        if (np.face != f || off)
           return fail(why_, "CAD edge " + std::to_string(e) +
                                 " leads inside the triangle to a sub-node of another face"),
                  std::nullopt;

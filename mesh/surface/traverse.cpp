@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <tuple>
 
 #include "core/error.hpp"
 #include "mesh/surface/uv_candidates.hpp"
@@ -325,8 +326,61 @@ std::optional<Path> Atlas::trace(int a, int b, std::string* why) const {
     for (const Vec3& k : normals_[v])
       if (std::abs(k.dot((x(b) - x(a)).normalized())) < 0.9)
         if (auto p = trace_on(a, b, k, nullptr)) return p;
+  if (auto p = through_vertex(a, b)) return p;
   if (why) *why = first;
   return std::nullopt;
+}
+
+std::optional<Path> Atlas::through_vertex(int a, int b) const {
+  const auto edges_at = [&](int n) {
+    std::vector<int> out;
+    if (cls(n).on == NodeOn::Edge) out.push_back(cls(n).entity);
+    if (cls(n).on == NodeOn::Vertex) out = m_.vertex(cls(n).entity).edges;
+    return out;
+  };
+  const double chord = (x(a) - x(b)).norm();
+  std::optional<Path> best;
+  double best_len = 1.05 * chord;  // all but straight: else the faces beside it are shorter
+  for (int ea : edges_at(a))
+    for (int eb : edges_at(b)) {
+      const cad::Edge &A = m_.edge(ea), &B = m_.edge(eb);
+      if (ea == eb || A.degenerate || B.degenerate || A.v0 == A.v1 || B.v0 == B.v1) continue;
+      for (int v : {A.v0, A.v1}) {
+        if (v != B.v0 && v != B.v1) continue;
+        if (cls(a).on == NodeOn::Vertex && cls(a).entity == v) continue;
+        if (cls(b).on == NodeOn::Vertex && cls(b).entity == v) continue;
+        const cad::Interval ra = A.geometry->bounds(), rb = B.geometry->bounds();
+        const double tva = v == A.v0 ? ra.lo : ra.hi, tvb = v == B.v0 ? rb.lo : rb.hi;
+        const double ta = edge_parameter(m_, cls(a), ea, tva),
+                     tb = edge_parameter(m_, cls(b), eb, tvb);
+        if (ta == tva || tb == tvb) continue;
+        double len = 0;
+        Vec3 prev = x(a);
+        for (const auto& [e, t0, t1] : {std::tuple{&A, ta, tva}, std::tuple{&B, tvb, tb}})
+          for (int k = 1; k <= 16; ++k) {
+            const Vec3 q = e->geometry->eval(t0 + (t1 - t0) * k / 16.0).x;
+            len += (q - prev).norm();
+            prev = q;
+          }
+        if (!(len < best_len)) continue;
+        best_len = len;
+        Path path;
+        path.nodes = {SubNode{SubNode::Kind::Node, a, -1, 0, x(a)},
+                      SubNode{SubNode::Kind::Vertex, v, ea, tva, m_.vertex(v).x},
+                      SubNode{SubNode::Kind::Node, b, -1, 0, x(b)}};
+        PathPiece pa, pb;
+        pa.kind = pb.kind = SideKind::CadEdge;
+        pa.edge = ea;
+        pa.t0 = ta;
+        pa.t1 = tva;
+        pb.edge = eb;
+        pb.t0 = tvb;
+        pb.t1 = tb;
+        path.pieces = {pa, pb};
+        best = std::move(path);
+      }
+    }
+  return best;
 }
 
 std::optional<Path> Atlas::trace_on(int a, int b, const Vec3& n, std::string* why) const {

@@ -45,7 +45,8 @@
 
 namespace nefem::surface {
 
-/// A sub-node of a path or a region: a mesh node, a GS-point, or a swallowed CAD vertex.
+/// A sub-node of a path or a region: a mesh node, a GS-point, or a CAD vertex the path runs
+/// through (along the two CAD edges that meet there).
 struct SubNode {
   enum class Kind { Node, Gs, Vertex };
   Kind kind = Kind::Node;
@@ -118,6 +119,10 @@ class Atlas {
 
  private:
   std::optional<Path> along_edge(int a, int b) const;
+  /// Where no plane serves: the path along two CAD edges that meet at a vertex V between a and
+  /// b, nearly straight (length <= 1.05 chord). V is a sub-node of kind Vertex (its edge and t
+  /// those of the first edge's end), which the GS-point list records like a crossing.
+  std::optional<Path> through_vertex(int a, int b) const;
   /// The path on the plane through a and b that holds the unit vector n.
   std::optional<Path> trace_on(int a, int b, const Vec3& n, std::string* why) const;
   void link_sides(int first);

@@ -6,7 +6,9 @@
 // A path to a pole now ends on the pole's (u,v) segment at the point nearest the sub-node before
 // it (the iso-line through it, as the standard mesh's pole cells have it), a triangle at a pole
 // gets the side along the segment between its two paths, and a swallowed pole makes the side
-// along its degenerate edge.
+// along its degenerate edge. A mesh edge between nodes on two CAD edges that meet straight at a
+// vertex (the ONERA trailing edge's tip line, CAD edges 8 and 14 through vertex 4) runs along
+// both, through the vertex: no plane section avoids it.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -119,8 +121,15 @@ TEST_CASE("regression: the ONERA tip's pole nodes collapse, the tiling stays exa
     INFO(b);
     CHECK(b.find("an end is a singular point") == std::string::npos);
   }
-  // Gmsh's shortest edges (0.0018 h, at the tip's poles) are gone; the shortest left is the
-  // 0.32 mm one between the tip's CAD vertices 4 and 8 (0.0054 h).
-  CHECK(r.report.min_normalized_edge > 2.5 * 0.0018);
+  // Gmsh's shortest edges (0.0018 h, at the tip's poles) are gone, and so is CAD vertex 4 at
+  // the trailing edge's tip (a mesh edge runs through it, along CAD edges 8 and 14); the
+  // shortest left is the 0.45 mm one between the tip's CAD vertices 5 and 8 (0.0076 h).
+  CHECK(r.report.min_normalized_edge > 4 * 0.0018);
+  int through_vertex = 0;
+  for (const auto& g : r.nefem.gs_points) {
+    const cad::Interval range = r.model.edge(g.edge).geometry->bounds();
+    through_vertex += g.t == range.lo || g.t == range.hi;
+  }
+  CHECK(through_vertex > 0);
   CHECK(verification::verify_surface(r.model, r.nefem).inverted_cells == 0);
 }
