@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <optional>
 #include <set>
@@ -651,9 +652,12 @@ class Remesher {
     rep.gs_points = static_cast<int>(out.gs_points.size());
     for (const auto& e : edges_where([](double l) { return l < 0.5; })) {
       const auto it = blocked_.find(e);
+      const Vec3 mid = 0.5 * (atlas_.x(e.first) + atlas_.x(e.second));
+      char at[96];
+      std::snprintf(at, sizeof at, " at (%.6g, %.6g, %.6g)", mid.x(), mid.y(), mid.z());
       rep.blocked.push_back("edge between " + describe(atlas_.cls(e.first)) + " and " +
                             describe(atlas_.cls(e.second)) + " (normalised length " +
-                            std::to_string(length(e.first, e.second)) + "): " +
+                            std::to_string(length(e.first, e.second)) + at + "): " +
                             (it != blocked_.end() ? it->second : "made by the last operations"));
     }
     return out;
