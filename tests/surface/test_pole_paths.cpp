@@ -112,7 +112,7 @@ TEST_CASE("pole paths: collapses at the sphere's poles keep the tiling exact",
   CHECK(nefem.inverted_cells == 0);
 }
 
-TEST_CASE("regression: the ONERA tip's pole nodes collapse, the tiling stays exact",
+TEST_CASE("regression: the ONERA tip's pole nodes collapse, the same surface every time",
           "[surface][remesh][pole]") {
   const test::Remeshed r =
       test::remeshed(cad::load_model(test::cad_path("onera_m6_blunt_te.igs")), 60);
@@ -131,5 +131,15 @@ TEST_CASE("regression: the ONERA tip's pole nodes collapse, the tiling stays exa
     through_vertex += g.t == range.lo || g.t == range.hi;
   }
   CHECK(through_vertex > 0);
+  // Determinism: the same input gives the same surface, cells and chains included.
+  const test::Remeshed again =
+      test::remeshed(cad::load_model(test::cad_path("onera_m6_blunt_te.igs")), 60);
+  REQUIRE(again.nefem.faces.size() == r.nefem.faces.size());
+  CHECK(again.nefem.nodes == r.nefem.nodes);
+  for (std::size_t i = 0; i < r.nefem.faces.size(); ++i) {
+    CHECK(again.nefem.faces[i].nodes == r.nefem.faces[i].nodes);
+    CHECK(again.nefem.faces[i].cells == r.nefem.faces[i].cells);
+  }
+  CHECK(again.nefem.chains == r.nefem.chains);
   CHECK(verification::verify_surface(r.model, r.nefem).inverted_cells == 0);
 }
