@@ -61,10 +61,10 @@ TEST_CASE("pole paths: an edge from a pole is traced, its pole end on the segmen
       CHECK((g.eval(first.uv0).x - atlas.x(p)).norm() <= tol);
       const Vec2 d = first.uv1 - first.uv0;
       const Vec2 off = first.uv0 + 1e-3 * (first.uv1 - first.uv0);
-      const Vec2 e_u(1, 0), e_v(0, 1);
-      // On a sphere the segment is an iso-v (or iso-u) line: d has no component along it.
-      const double along = std::min(std::abs(d.dot(e_u)), std::abs(d.dot(e_v)));
-      CHECK(along <= 1e-12 * d.norm());
+      // The sphere's poles are at v = -+pi/2, their segments run along u: the sub-edge from
+      // the pole is the meridian u = const through the sub-node after it.
+      CHECK(std::abs(std::abs(first.uv0.y()) - M_PI / 2) <= 1e-12);
+      CHECK(std::abs(d.x()) <= 1e-12 * d.norm());
       CHECK(std::isfinite(g.normal(off).x()));
       // The same path both ways.
       const auto back = atlas.trace(c, p, &why);
