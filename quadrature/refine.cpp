@@ -152,11 +152,16 @@ struct LocalChange {
   std::vector<Vec3> points;
 };
 
+// Node v of a LocalChange: a mesh node (x) or, for v = -(k + 1), the new node points[k].
+const Vec3& node_at(const std::vector<Vec3>& x, const std::vector<Vec3>& points, int v) {
+  return v < 0 ? points[-v - 1] : x[v];
+}
+
 bool all_positive(const std::vector<Vec3>& x, const std::vector<std::array<int, 4>>& tets,
                   const std::vector<Vec3>& points) {
   return std::all_of(tets.begin(), tets.end(), [&](const auto& tet) {
     std::array<Vec3, 4> y;
-    for (int i = 0; i < 4; ++i) y[i] = tet[i] < 0 ? points[-tet[i] - 1] : x[tet[i]];
+    for (int i = 0; i < 4; ++i) y[i] = node_at(x, points, tet[i]);
     return volume::orientation(y[0], y[1], y[2], y[3]) > 0;
   });
 }
@@ -179,7 +184,7 @@ std::vector<HalfSpace> orientation_halfspaces(const std::vector<Vec3>& x,
     Vec3 c = Vec3::Zero();
     for (int i = 0; i < 4; ++i)
       if (tet[i] != which) {
-        y[i] = tet[i] < 0 ? points[-tet[i] - 1] : x[tet[i]];
+        y[i] = node_at(x, points, tet[i]);
         c += y[i] / 3.0;
       }
     const int i = static_cast<int>(at - tet.begin());
@@ -214,9 +219,7 @@ double shortest_edge(const std::vector<Vec3>& x, const std::vector<std::array<in
   for (const auto& tet : tets)
     for (int i = 0; i < 4; ++i)
       for (int k = i + 1; k < 4; ++k) {
-        const Vec3& p = tet[i] < 0 ? points[-tet[i] - 1] : x[tet[i]];
-        const Vec3& q = tet[k] < 0 ? points[-tet[k] - 1] : x[tet[k]];
-        out = std::min(out, (p - q).norm());
+        out = std::min(out, (node_at(x, points, tet[i]) - node_at(x, points, tet[k])).norm());
       }
   return out;
 }

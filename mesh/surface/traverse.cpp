@@ -7,7 +7,6 @@
 #include <cmath>
 #include <limits>
 #include <map>
-#include <tuple>
 
 #include "core/error.hpp"
 #include "mesh/surface/uv_candidates.hpp"
@@ -37,6 +36,23 @@ int nearest_use(const cad::Model& m, int e, int f, double t, const Vec2& uv) {
       if (du < d) d = du, best = u;
     }
   return best;
+}
+
+// The CAD edges a node classified `c` lies on: its edge, or every edge at its vertex.
+std::vector<int> edges_at(const cad::Model& m, const NodeClass& c) {
+  if (c.on == NodeOn::Edge) return {c.entity};
+  if (c.on == NodeOn::Vertex) return m.vertex(c.entity).edges;
+  return {};
+}
+
+// Adds to `len` the length of CAD edge e from t0 to t1 by 16 chords, the first from `prev`;
+// `prev` ends at the last sample.
+void add_sampled_length(const cad::Edge& e, double t0, double t1, Vec3& prev, double& len) {
+  for (int k = 1; k <= 16; ++k) {
+    const Vec3 p = e.geometry->eval(t0 + (t1 - t0) * k / 16.0).x;
+    len += (p - prev).norm();
+    prev = p;
+  }
 }
 
 }  // namespace
@@ -248,13 +264,10 @@ std::optional<Vec2> Atlas::uv_near(int n, int f, const Vec2& near) const {
 std::optional<Path> Atlas::along_edge(int a, int b) const {
   const NodeClass& ca = cls(a);
   const NodeClass& cb = cls(b);
-  std::vector<int> edges;
-  if (ca.on == NodeOn::Edge) edges.push_back(ca.entity);
-  if (ca.on == NodeOn::Vertex) edges = m_.vertex(ca.entity).edges;
   std::optional<Path> best;
   double best_len = std::numeric_limits<double>::infinity();
   const double chord = (x(a) - x(b)).norm();
-  for (int e : edges) {
+  for (int e : edges_at(m_, ca)) {
     const cad::Edge& edge = m_.edge(e);
     if (edge.degenerate || !lies_on_edge(m_, cb, e)) continue;
     const cad::Interval r = edge.geometry->bounds();
@@ -268,11 +281,7 @@ std::optional<Path> Atlas::along_edge(int a, int b) const {
         if (t0 == t1) continue;
         double len = 0;
         Vec3 prev = x(a);
-        for (int k = 1; k <= 16; ++k) {
-          const Vec3 p = edge.geometry->eval(t0 + (t1 - t0) * k / 16.0).x;
-          len += (p - prev).norm();
-          prev = p;
-        }
+        add_sampled_length(edge, t0, t1, prev, len);
         if (len < best_len && len <= 1.6 * chord) {
           best_len = len;
           Path path;
@@ -332,17 +341,11 @@ std::optional<Path> Atlas::trace(int a, int b, std::string* why) const {
 }
 
 std::optional<Path> Atlas::through_vertex(int a, int b) const {
-  const auto edges_at = [&](int n) {
-    std::vector<int> out;
-    if (cls(n).on == NodeOn::Edge) out.push_back(cls(n).entity);
-    if (cls(n).on == NodeOn::Vertex) out = m_.vertex(cls(n).entity).edges;
-    return out;
-  };
   const double chord = (x(a) - x(b)).norm();
   std::optional<Path> best;
   double best_len = 1.05 * chord;  // all but straight: else the faces beside it are shorter
-  for (int ea : edges_at(a))
-    for (int eb : edges_at(b)) {
+  for (int ea : edges_at(m_, cls(a)))
+    for (int eb : edges_at(m_, cls(b))) {
       const cad::Edge &A = m_.edge(ea), &B = m_.edge(eb);
       if (ea == eb || A.degenerate || B.degenerate || A.v0 == A.v1 || B.v0 == B.v1) continue;
       for (int v : {A.v0, A.v1}) {
@@ -356,12 +359,8 @@ std::optional<Path> Atlas::through_vertex(int a, int b) const {
         if (ta == tva || tb == tvb) continue;
         double len = 0;
         Vec3 prev = x(a);
-        for (const auto& [e, t0, t1] : {std::tuple{&A, ta, tva}, std::tuple{&B, tvb, tb}})
-          for (int k = 1; k <= 16; ++k) {
-            const Vec3 q = e->geometry->eval(t0 + (t1 - t0) * k / 16.0).x;
-            len += (q - prev).norm();
-            prev = q;
-          }
+        add_sampled_length(A, ta, tva, prev, len);
+        add_sampled_length(B, tvb, tb, prev, len);
         if (!(len < best_len)) continue;
         best_len = len;
         Path path;

@@ -48,9 +48,7 @@ TEST_CASE(
 TEST_CASE("remesh: the cells tile every CAD face exactly, none inverted", "[surface][remesh]") {
   const Remeshed& r = plate();
   const auto nefem = test::check_face_tiling(r.model, r.nefem, r.standard);
-  double total = 0;
-  for (int f = 0; f < r.model.num_faces(); ++f) total += nefem.face_area[f];
-  CHECK(std::abs(total - r.model.reference().area) <= 1e-12 * r.model.reference().area);
+  CHECK(nefem.area_rel_error <= 1e-12);  // the face areas' sum against the reference area
   CHECK(nefem.inverted_cells == 0);
 }
 
