@@ -9,7 +9,9 @@
 
 namespace nefem::app {
 
-void print_json(const nlohmann::json& j) { std::cout << j.dump(2) << std::endl; }
+void print_json(const nlohmann::json& j) {
+  std::cout << j.dump(2) << std::endl;
+}
 
 namespace {
 
@@ -41,7 +43,8 @@ nlohmann::json to_json(const cad::ModelSummary& s) {
   j["closed"] = s.closed;
   j["healed_edges"] = s.healed_edges;
   j["max_gap_healed"] = s.max_gap_healed;
-  j["reference"] = s.closed_form ? "closed form" : "BRepGProp eps 1e-12";
+  j["reference"] = s.reference;
+  j["reference_estimate"] = s.reference_estimate;
   j["size"] = s.size;
   j["bbox"] = {{"min", {s.bbox.lo.x(), s.bbox.lo.y(), s.bbox.lo.z()}},
                {"max", {s.bbox.hi.x(), s.bbox.hi.y(), s.bbox.hi.z()}}};
@@ -62,11 +65,17 @@ void print_table(const cad::ModelSummary& s) {
   else
     std::printf("  %-22s %s\n", "volume", "- (open)");
   std::printf("  %-22s %.15g\n", "area", s.area);
-  std::printf("  %-22s %.3g (largest distance between an edge and its pcurves)\n", "max edge gap", s.max_edge_gap);
+  std::printf("  %-22s %.3g (largest distance between an edge and its pcurves)\n", "max edge gap",
+              s.max_edge_gap);
   if (s.healed_edges > 0)
-    std::printf("  %-22s %d (largest gap closed %.3g)\n", "healed edges", s.healed_edges, s.max_gap_healed);
+    std::printf("  %-22s %d (largest gap closed %.3g)\n", "healed edges", s.healed_edges,
+                s.max_gap_healed);
   std::printf("  %-22s %s\n", "closed", s.closed ? "yes" : "no");
-  std::printf("  %-22s %s\n", "reference figures", s.closed_form ? "closed form" : "BRepGProp eps 1e-12");
+  if (s.closed_form)
+    std::printf("  %-22s %s\n", "reference figures", s.reference.c_str());
+  else
+    std::printf("  %-22s %s (estimated error %.1e)\n", "reference figures", s.reference.c_str(),
+                s.reference_estimate);
   std::printf("  %-22s %.6g (bounding-box diagonal, model units)\n", "size", s.size);
 }
 
@@ -74,12 +83,15 @@ void print_table(const cad::ModelSummary& s) {
 
 void register_info(CLI::App& app, Commands& cmds) {
   auto opt = std::make_shared<InfoOptions>();
-  CLI::App* sub = app.add_subcommand("info", "B-rep summary: surfaces, curves, lengths, volume, area");
-  sub->add_option("model", opt->model, "CAD file (.step/.stp/.iges/.igs/.brep/.brp) or builtin:NAME")
+  CLI::App* sub =
+      app.add_subcommand("info", "B-rep summary: surfaces, curves, lengths, volume, area");
+  sub->add_option("model", opt->model,
+                  "CAD file (.step/.stp/.iges/.igs/.brep/.brp) or builtin:NAME")
       ->required();
   sub->add_option("--farfield", opt->farfield, "flow domain inside box:K or sphere:K");
   sub->add_flag("--allow-open", opt->allow_open, "summarise an open shell (no volume)");
-  sub->add_flag("--heal", opt->heal, "close the slits where faces disagree on an edge (see `nefem mesh --help`)");
+  sub->add_flag("--heal", opt->heal,
+                "close the slits where faces disagree on an edge (see `nefem mesh --help`)");
   sub->add_flag("--nurbs", opt->nurbs, "convert every face and edge to NURBS first");
   sub->add_flag("--json", opt->json, "print one JSON object on stdout");
   sub->callback([opt, &cmds] {

@@ -31,9 +31,13 @@ std::vector<double> crossings(const CurvedPolygon& p, std::size_t i, const Vec2&
     if (sgn(f0) * sgn(f1) < 0) out.push_back(f0 / (f0 - f1));
     return out;
   }
+  // A crossing lies between two samples of opposite non-zero sign; samples on the line (zero
+  // sign) are skipped, so a curve that meets the line exactly at a sample is still cut there
+  // (a linear pcurve over [32, 48] sampled at the integer knot lines of its face).
   double s_prev = 0, f_prev = f0;
   for (int j = 1; j <= kSamples; ++j) {
     const double s = double(j) / kSamples, fs = j == kSamples ? f1 : f(s);
+    if (sgn(fs) == 0) continue;
     if (sgn(f_prev) * sgn(fs) < 0) {
       double lo = s_prev, hi = s, flo = f_prev;
       for (int it = 0; it < 200 && hi - lo > 4 * std::numeric_limits<double>::epsilon(); ++it) {

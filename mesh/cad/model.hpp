@@ -19,8 +19,8 @@ namespace nefem::cad {
 
 /// Tolerances of a model, all derived from its size.
 struct Tolerances {
-  double size = 1;        ///< L: diagonal of the model's bounding box (model units)
-  double rel = 1e-9;      ///< relative factor
+  double size = 1;    ///< L: diagonal of the model's bounding box (model units)
+  double rel = 1e-9;  ///< relative factor
   double length() const { return rel * size; }
 };
 
@@ -29,29 +29,29 @@ struct Tolerances {
 /// two uses on the same face, with two different pcurves.
 struct EdgeUse {
   int face = -1;
-  int loop = -1;          ///< index of the loop of `face` that holds this use
+  int loop = -1;  ///< index of the loop of `face` that holds this use
   bool forward = true;
   std::shared_ptr<const PCurve> pcurve;
-  Interval range;         ///< the pcurve's parameter range (the edge's, also for degenerate edges)
+  Interval range;  ///< the pcurve's parameter range (the edge's, also for degenerate edges)
 };
 
 struct Loop {
-  std::vector<int> edges;        ///< edge ids in loop order
-  std::vector<int> uses;         ///< for each, the index into Edge::uses
+  std::vector<int> edges;  ///< edge ids in loop order
+  std::vector<int> uses;   ///< for each, the index into Edge::uses
   bool outer = false;
 };
 
 struct Face {
   std::unique_ptr<FaceGeometry> geometry;
   std::vector<Loop> loops;
-  int surface = -1;               ///< id of the distinct underlying surface
+  int surface = -1;  ///< id of the distinct underlying surface
 };
 
 struct Edge {
   std::unique_ptr<CurveGeometry> geometry;  ///< null for a degenerate edge
   int v0 = -1, v1 = -1;
   bool degenerate = false;
-  int curve = -1;                 ///< id of the distinct underlying 3D curve (-1 when degenerate)
+  int curve = -1;  ///< id of the distinct underlying 3D curve (-1 when degenerate)
   double length = 0;
   /// The CAD's own tolerance of the edge (BRep_Tool::Tolerance): its 3D curve and the images of
   /// its pcurves lie within this distance of each other. Files can be far looser than nefem.
@@ -67,11 +67,17 @@ struct Vertex {
   std::vector<int> edges;
 };
 
-/// Reference figures: exact when closed form, else OpenCASCADE's BRepGProp at eps 1e-12.
+/// Reference figures: exact when closed form, else integrated (integrate_figures).
 struct ReferenceFigures {
-  double volume = 0;              ///< 0 when the model is not a closed volume
+  double volume = 0;  ///< 0 when the model is not a closed volume
   double area = 0;
   bool closed_form = false;
+  /// Estimated relative error of the integrated figures (0 for closed forms): the larger of
+  /// area's and volume's, each sum_f |e_f| over the faces' absolute error estimates / |total|.
+  double estimate = 0;
+  /// Faces whose figures BRepGProp could not bring to 1e-12 and that nefem integrated itself
+  /// (see integrate_figures).
+  int faces_by_tensor_rule = 0;
 };
 
 enum class ModelSource { File, Builtin, Farfield };
@@ -188,8 +194,17 @@ struct LoadOptions {
 /// Throws Error(BadInput) naming the file and the remedy.
 Model load_model(const std::string& spec, const LoadOptions& options = {});
 
-/// BRepGProp's figures (eps 1e-12) of a model's shape, independent of any closed form.
-ReferenceFigures integrate_figures(const Model& m);
+/// The figures of a model's shape, independent of any closed form: area = sum_f |F_f| and
+/// volume = sum_f (1/3) int_F x . n dA (n outward), by BRepGProp's adaptive rule at eps 1e-12.
+/// BRepGProp reports its own error estimate; where a face's estimate exceeds 1e-12 relative
+/// and the face is its whole parameter box (one loop of iso-lines around the box: an
+/// untrimmed patch), the face is integrated by a tensor Gauss-Legendre rule on every knot
+/// span of its surface instead (8, 16, 32, ... points per direction until two orders agree to
+/// 1e-13 relative): the integrand is smooth on each span, so this converges exponentially,
+/// where the adaptive rule stalled (onera_m6_blunt_te.igs: 2.4e-5 on its 47-span patches).
+/// `tensor_everywhere` takes the tensor rule on every such face, whatever BRepGProp's estimate
+/// (to compare the two rules where both converge).
+ReferenceFigures integrate_figures(const Model& m, bool tensor_everywhere = false);
 
 /// The model's shape (or only the listed faces, as a compound) as OpenCASCADE BREP text.
 std::string brep_text(const Model& m, const std::vector<int>& faces = {});
@@ -197,7 +212,8 @@ std::string brep_text(const Model& m, const std::vector<int>& faces = {});
 /// Rebuilds a model from BREP text written by brep_text() (the copy embedded in a .nefem.h5
 /// file), with the same entity numbering. `name` is used in messages.
 /// `reference`, when given, replaces BRepGProp's figures (a file keeps its exact ones).
-Model load_brep_text(const std::string& text, const std::string& name, const LoadOptions& options = {},
+Model load_brep_text(const std::string& text, const std::string& name,
+                     const LoadOptions& options = {},
                      const std::optional<ReferenceFigures>& reference = std::nullopt);
 
 /// The names accepted after "builtin:".

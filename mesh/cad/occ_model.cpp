@@ -25,6 +25,7 @@
 #include <Message_Messenger.hxx>
 #include <Message_PrinterOStream.hxx>
 #include <STEPControl_Reader.hxx>
+#include <Standard_Failure.hxx>
 #include <StepGeom_BSplineCurveWithKnots.hxx>
 #include <StepGeom_BSplineCurveWithKnotsAndRationalBSplineCurve.hxx>
 #include <StepGeom_BSplineSurfaceWithKnots.hxx>
@@ -34,7 +35,6 @@
 #include <StepGeom_RationalBSplineSurface.hxx>
 #include <StepShape_BrepWithVoids.hxx>
 #include <StepShape_EdgeLoop.hxx>
-#include <Standard_Failure.hxx>
 #include <TopExp.hxx>
 #include <TopExp_Explorer.hxx>
 #include <TopoDS.hxx>
@@ -68,7 +68,9 @@ Model::~Model() = default;
 Model::Model(Model&&) noexcept = default;
 Model& Model::operator=(Model&&) noexcept = default;
 
-const void* Model::native_shape() const { return &impl_->shape; }
+const void* Model::native_shape() const {
+  return &impl_->shape;
+}
 
 std::vector<int> Model::face_edges(int f) const {
   std::set<int> s;
@@ -107,20 +109,6 @@ double Model::max_curve_length() const {
   for (const Edge& e : edges_)
     if (!e.degenerate) m = std::max(m, e.length);
   return m;
-}
-
-ReferenceFigures integrate_figures(const Model& m) {
-  const TopoDS_Shape& shape = m.impl().shape;
-  ReferenceFigures r;
-  GProp_GProps sp;
-  BRepGProp::SurfaceProperties(shape, sp, 1e-12);
-  r.area = sp.Mass();
-  if (m.num_solids() > 0) {
-    GProp_GProps vp;
-    BRepGProp::VolumeProperties(shape, vp, 1e-12);
-    r.volume = vp.Mass();
-  }
-  return r;
 }
 
 std::string brep_text(const Model& m, const std::vector<int>& faces) {
@@ -219,7 +207,8 @@ class ModelBuilder {
       face.geometry = std::make_unique<OccFace>(f, tol);
       TopLoc_Location loc;
       const Handle(Geom_Surface) s = BRep_Tool::Surface(f, loc);
-      face.surface = surface_ids.try_emplace(s.get(), static_cast<int>(surface_ids.size())).first->second;
+      face.surface =
+          surface_ids.try_emplace(s.get(), static_cast<int>(surface_ids.size())).first->second;
       const TopoDS_Wire outer = BRepTools::OuterWire(f);
       for (TopExp_Explorer wx(f, TopAbs_WIRE); wx.More(); wx.Next()) {
         const TopoDS_Wire w = TopoDS::Wire(wx.Current());
@@ -249,7 +238,8 @@ class ModelBuilder {
     for (Edge& edge : m.edges_) edge.gap = measure_gap(m.faces_, edge);
     m.heal_gaps_ = heal_gaps;
     if (heal_gaps)
-      m.healed_ = heal_by_traces(m.faces_, m.edges_, m.vertices_, m.tol_.length(), 1e-12 * m.tol_.size);
+      m.healed_ =
+          heal_by_traces(m.faces_, m.edges_, m.vertices_, m.tol_.length(), 1e-12 * m.tol_.size);
 
     // Closed: at least one solid, no free edges, positive volume.
     m.reference_ = integrate_figures(m);
@@ -309,7 +299,7 @@ std::pair<int, std::string> load_failures(STEPControl_Reader& reader) {
 // SEGV in StepGeom_Direction::NbDirectionRatios under RWStepGeom_RWDirection::Check; an empty
 // EDGE_LOOP or knot list crashes the same way (StepShape_EdgeLoop::EdgeListValue,
 // StepGeom_BSplineCurveWithKnots::NbKnots).
-const char* empty_checked_list(const Handle(Standard_Transient)& e);
+const char* empty_checked_list(const Handle(Standard_Transient) & e);
 
 // The name of the first list that is null, or nullptr.
 const char* first_null(std::initializer_list<std::pair<bool, const char*>> lists) {
@@ -319,16 +309,16 @@ const char* first_null(std::initializer_list<std::pair<bool, const char*>> lists
 }
 
 // A complex B-spline entity (with knots and rational): both parts, then the lists of each.
-const char* empty_in_parts(const Handle(Standard_Transient)& with_knots, const char* knots_name,
-                           const Handle(Standard_Transient)& rational, const char* rational_name) {
-  if (const char* part = first_null({{with_knots.IsNull(), knots_name},
-                                     {rational.IsNull(), rational_name}}))
+const char* empty_in_parts(const Handle(Standard_Transient) & with_knots, const char* knots_name,
+                           const Handle(Standard_Transient) & rational, const char* rational_name) {
+  if (const char* part =
+          first_null({{with_knots.IsNull(), knots_name}, {rational.IsNull(), rational_name}}))
     return part;
   const char* list = empty_checked_list(with_knots);
   return list ? list : empty_checked_list(rational);
 }
 
-const char* empty_checked_list(const Handle(Standard_Transient)& e) {
+const char* empty_checked_list(const Handle(Standard_Transient) & e) {
   if (const auto d = Handle(StepGeom_Direction)::DownCast(e))
     return first_null({{d->DirectionRatios().IsNull(), "direction_ratios"}});
   if (const auto l = Handle(StepShape_EdgeLoop)::DownCast(e))
@@ -372,7 +362,8 @@ void read_step(STEPControl_Reader& reader, const std::string& path) {
   const Handle(XSControl_WorkSession)& ws = reader.WS();
   Handle(Interface_InterfaceModel) model;
   if (ws->WorkLibrary()->ReadFile(path.c_str(), model, ws->Protocol()) != 0 || model.IsNull())
-    throw_bad_input(path + ": not a readable STEP file (parse failed); re-export it as AP203/AP214");
+    throw_bad_input(path +
+                    ": not a readable STEP file (parse failed); re-export it as AP203/AP214");
   const auto label = [&](int i) {
     return std::string(model->StringLabel(model->Value(i))->ToCString());
   };
@@ -549,7 +540,8 @@ Model load_brep_text(const std::string& text, const std::string& name, const Loa
   try {
     BRepTools::Read(shape, in, builder);
   } catch (const Standard_Failure& f) {
-    throw_bad_input(name + ": the embedded B-rep is not readable (" + std::string(f.GetMessageString()) + ")");
+    throw_bad_input(name + ": the embedded B-rep is not readable (" +
+                    std::string(f.GetMessageString()) + ")");
   }
   if (shape.IsNull()) throw_bad_input(name + ": the embedded B-rep is empty or corrupt");
   try {  // as load_model: OpenCASCADE's failures while building the model are bad input too
@@ -597,7 +589,8 @@ Model make_farfield(const Model& body, const FarfieldSpec& spec) {
     if (half <= 0.5 * e.maxCoeff())
       throw_bad_usage("--farfield box:K: K is too small to enclose the body");
     outer = BRepPrimAPI_MakeBox(gp_Pnt(c.x() - half, c.y() - half, c.z() - half), 2 * half,
-                                2 * half, 2 * half).Shape();
+                                2 * half, 2 * half)
+                .Shape();
     ref.volume = 8 * half * half * half;
     ref.area = 24 * half * half;
   } else {

@@ -19,11 +19,18 @@ ModelSummary summarize(const Model& m) {
   s.max_curve_length = m.max_curve_length();
   s.max_edge_gap = m.max_edge_gap();
   s.healed_edges = static_cast<int>(m.healed_edges().size());
-  for (const HealedEdge& h : m.healed_edges()) s.max_gap_healed = std::max(s.max_gap_healed, h.gap_before);
+  for (const HealedEdge& h : m.healed_edges())
+    s.max_gap_healed = std::max(s.max_gap_healed, h.gap_before);
   s.volume = m.reference().volume;
   s.area = m.reference().area;
   s.closed = m.closed();
   s.closed_form = m.reference().closed_form;
+  const ReferenceFigures& r = m.reference();
+  s.reference = r.closed_form ? "closed form" : "BRepGProp eps 1e-12";
+  if (!r.closed_form && r.faces_by_tensor_rule > 0)
+    s.reference += ", " + std::to_string(r.faces_by_tensor_rule) + " of " +
+                   std::to_string(m.num_faces()) + " faces by Gauss-Legendre per knot span";
+  s.reference_estimate = r.closed_form ? 0.0 : r.estimate;
   s.bbox = m.bbox();
   s.size = m.tolerances().size;
   return s;

@@ -58,6 +58,43 @@ TEST_CASE("onera_m6_blunt_te.igs: 10 loose patches sew into one closed outward s
     if (!m.edge(e).degenerate) CHECK(m.edge(e).uses.size() == 2);
 }
 
+TEST_CASE("regression: ONERA's reference figures are converged, not BRepGProp's stalled ones",
+          "[cad][figures]") {
+  // BRepGProp's adaptive rule reports 2.4e-5 (area) and 4.9e-5 (volume) as its own error on
+  // this file: its figures were 3e-5 off every nefem tiling of the surface. Its ten patches are
+  // untrimmed, so each is integrated span by span instead.
+  const cad::Model m = cad::load_model(test::cad_path("onera_m6_blunt_te.igs"));
+  CHECK(m.reference().faces_by_tensor_rule == m.num_faces());
+  CHECK(m.reference().estimate <= 1e-12);
+  CHECK(rel(m.reference().area, 1612586.55146518) > 1e-5);  // BRepGProp's, in the README
+  CHECK(rel(m.reference().volume, 34213510.1874298) > 1e-5);
+}
+
+TEST_CASE("the tensor rule of untrimmed faces agrees with BRepGProp and with closed forms",
+          "[cad][figures]") {
+  // Where BRepGProp converges (box, torus) the two rules agree to round-off; on the unit NURBS
+  // sphere the tensor rule gives 4 pi and 4 pi / 3 to 1e-14, where BRepGProp is 9.3e-12 off.
+  for (const char* file : {"box.brep", "torus.brep"}) {
+    INFO(file);
+    const cad::Model m = cad::load_model(test::cad_path(file));
+    const cad::ReferenceFigures occ = cad::integrate_figures(m);
+    const cad::ReferenceFigures own = cad::integrate_figures(m, true);
+    CHECK(own.faces_by_tensor_rule == m.num_faces());
+    CHECK(rel(own.area, occ.area) < 1e-14);
+    CHECK(rel(own.volume, occ.volume) < 1e-14);
+  }
+  const cad::Model sphere = cad::load_model(test::cad_path("sphere_nurbs_face.igs"));
+  const cad::ReferenceFigures own = cad::integrate_figures(sphere, true);
+  const double pi = std::acos(-1.0);
+  CHECK(own.faces_by_tensor_rule == 1);
+  CHECK(rel(own.area, 4 * pi) < 1e-14);
+  CHECK(rel(own.volume, 4 * pi / 3) < 1e-14);
+  CHECK(own.estimate < 1e-13);
+  // A trimmed face is not taken: plate_six_holes' holes keep BRepGProp's figures for 2 faces.
+  const cad::Model plate = cad::load_model(test::cad_path("plate_six_holes.stp"));
+  CHECK(cad::integrate_figures(plate, true).faces_by_tensor_rule < plate.num_faces());
+}
+
 TEST_CASE("built-in plate-cylinders matches the paper's Table 1", "[cad][builtin]") {
   const cad::Model m = cad::load_model("builtin:plate-cylinders");
   CHECK(m.num_surfaces() == 12);

@@ -238,6 +238,31 @@ TEST_CASE("cut: a line meeting a polygon more than twice is refused, one missing
   CHECK(out.empty());
 }
 
+TEST_CASE("regression: a curved side that meets a knot line at one of its samples is still cut",
+          "[quadrature][breaks]") {
+  // Caught by onera_m6_blunt_te.igs: a cell's linear pcurve side over v in [32, 48] was sampled
+  // at v = 32, 33, ..., 48, exactly on its face's knot lines. A sample on the line has sign 0,
+  // so no sign change was seen, the lines v = 33..47 were refused as meeting the cell once, and
+  // the cell's top piece straddled 16 knot spans: its area moved by 1.6 % between orders 30
+  // and 60, and the standard mesh's face areas by 2e-5.
+  CurvedPolygon tri;  // the side from (0, 16) down to (0, 0) is a cubic with uniform speed
+  tri.v = {Vec2(0, 0), Vec2(1, 0), Vec2(0, 16)};
+  tri.e = {CellSide::straight(), CellSide::straight(),
+           CellSide::cubic(Vec2(0, 16), Vec2(0, 32.0 / 3), Vec2(0, 16.0 / 3), Vec2(0, 0))};
+  for (int line = 1; line < 16; ++line) {  // the side's samples j/16 land on every line
+    INFO("v = " << line);
+    std::vector<CurvedPolygon> out;
+    REQUIRE(cut(tri, Vec2(0, 1), line, 1e-13, out) == CutResult::Cut);
+    REQUIRE(out.size() == 2);
+    // Both pieces meet the line at u = 0 (the curved side) and on the hypotenuse.
+    for (const auto& piece : out) {
+      int on_line = 0;
+      for (const Vec2& v : piece.v) on_line += std::abs(v.y() - line) < 1e-12;
+      CHECK(on_line == 2);
+    }
+  }
+}
+
 TEST_CASE("blended faces are cut along the rays of their edges' breaks; the pieces tile the face",
           "[quadrature][breaks]") {
   // Two curved sides (circular arcs) with breaks; cones from a point below over the pieces

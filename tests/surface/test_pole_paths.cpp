@@ -140,4 +140,8 @@ TEST_CASE("regression: the ONERA tip's pole nodes collapse, the same surface eve
   }
   CHECK(again.nefem.chains == r.nefem.chains);
   CHECK(verification::verify_surface(r.model, r.nefem).inverted_cells == 0);
+  // Every face tiles exactly, against the standard mesh face by face and against the reference
+  // area (once 3e-5 off: cells straddling knot lines, and BRepGProp's stalled reference).
+  const auto tiling = test::check_face_tiling(r.model, r.nefem, r.standard);
+  CHECK(tiling.area_rel_error <= 1e-12);
 }

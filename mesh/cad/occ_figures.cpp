@@ -1,0 +1,199 @@
+// nefem — reference figures of a model's shape (OpenCASCADE adapter; see integrate_figures).
+#include <BRepAdaptor_Surface.hxx>
+#include <BRepBndLib.hxx>
+#include <BRepGProp.hxx>
+#include <BRepGProp_Domain.hxx>
+#include <BRepGProp_Face.hxx>
+#include <BRepGProp_Vinert.hxx>
+#include <BRepTools.hxx>
+#include <BRep_Tool.hxx>
+#include <Bnd_Box.hxx>
+#include <GProp_GProps.hxx>
+#include <Geom2d_Curve.hxx>
+#include <TColStd_Array1OfReal.hxx>
+#include <TopExp_Explorer.hxx>
+#include <TopoDS.hxx>
+#include <TopoDS_Face.hxx>
+#include <gp_Pnt.hxx>
+#include <gp_Vec.hxx>
+#include <math.hxx>
+#include <math_Vector.hxx>
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+#include <vector>
+
+#include "mesh/cad/occ_adapter.hpp"
+
+namespace nefem::cad {
+namespace {
+
+constexpr double kTrusted = 1e-12;  // BRepGProp's relative estimate accepted as it is
+constexpr double kAgree = 1e-13;    // two tensor orders agreeing this well are converged
+
+struct FaceFigures {
+  double area = 0, volume = 0;              // volume: (1/3) int (x - o) . n dA, n outward
+  double area_error = 0, volume_error = 0;  // absolute estimates
+};
+
+// Whether the face's only loop runs around its (u,v) box along the box's sides: every pcurve
+// lies on one side (sampled), and their lengths add up to the box's perimeter.
+bool is_whole_box(const TopoDS_Face& face, double u0, double u1, double v0, double v1) {
+  int wires = 0;
+  for (TopExp_Explorer w(face, TopAbs_WIRE); w.More(); w.Next()) ++wires;
+  if (wires != 1) return false;
+  const double du = u1 - u0, dv = v1 - v0;
+  if (!(du > 0 && dv > 0)) return false;
+  const double tol = 1e-9;
+  double covered = 0;  // in units of the box's sides
+  for (TopExp_Explorer ex(face, TopAbs_EDGE); ex.More(); ex.Next()) {
+    double t0 = 0, t1 = 0;
+    const Handle(Geom2d_Curve) c =
+        BRep_Tool::CurveOnSurface(TopoDS::Edge(ex.Current()), face, t0, t1);
+    if (c.IsNull()) return false;
+    bool on[4] = {true, true, true, true};  // u = u0, u = u1, v = v0, v = v1
+    constexpr int kSamples = 9;
+    for (int i = 0; i < kSamples; ++i) {
+      const gp_Pnt2d p = c->Value(t0 + (t1 - t0) * i / (kSamples - 1));
+      on[0] = on[0] && std::abs(p.X() - u0) <= tol * du;
+      on[1] = on[1] && std::abs(p.X() - u1) <= tol * du;
+      on[2] = on[2] && std::abs(p.Y() - v0) <= tol * dv;
+      on[3] = on[3] && std::abs(p.Y() - v1) <= tol * dv;
+    }
+    const gp_Pnt2d a = c->Value(t0), b = c->Value(t1);
+    if (on[0] || on[1])
+      covered += std::abs(b.Y() - a.Y()) / dv;
+    else if (on[2] || on[3])
+      covered += std::abs(b.X() - a.X()) / du;
+    else
+      return false;
+  }
+  return std::abs(covered - 4) <= 1e-9;
+}
+
+// The surface's smooth spans within [lo, hi] along one direction.
+std::vector<double> spans(const BRepAdaptor_Surface& s, bool u_dir, double lo, double hi) {
+  const int n = u_dir ? s.NbUIntervals(GeomAbs_CN) : s.NbVIntervals(GeomAbs_CN);
+  TColStd_Array1OfReal t(1, n + 1);
+  if (u_dir)
+    s.UIntervals(t, GeomAbs_CN);
+  else
+    s.VIntervals(t, GeomAbs_CN);
+  std::vector<double> out{lo};
+  for (int i = t.Lower(); i <= t.Upper(); ++i)
+    if (t(i) > lo && t(i) < hi) out.push_back(t(i));
+  out.push_back(hi);
+  return out;
+}
+
+struct TensorFigures {
+  double area = 0, volume = 0, radius = 0;  // radius: the largest |x| at a point
+};
+
+// Area and volume contribution of the face by an n-point Gauss-Legendre rule per direction on
+// every span rectangle.
+TensorFigures tensor_figures(const BRepAdaptor_Surface& s, const std::vector<double>& us,
+                             const std::vector<double>& vs, int n, double sign,
+                             const gp_Pnt& origin) {
+  math_Vector x(1, n), w(1, n);
+  math::GaussPoints(n, x);  // on [-1, 1]
+  math::GaussWeights(n, w);
+  TensorFigures f;
+  for (std::size_t i = 0; i + 1 < us.size(); ++i)
+    for (std::size_t j = 0; j + 1 < vs.size(); ++j) {
+      const double hu = 0.5 * (us[i + 1] - us[i]), hv = 0.5 * (vs[j + 1] - vs[j]);
+      for (int p = 1; p <= n; ++p)
+        for (int q = 1; q <= n; ++q) {
+          gp_Pnt pt;
+          gp_Vec su, sv;
+          s.D1(us[i] + hu * (1 + x(p)), vs[j] + hv * (1 + x(q)), pt, su, sv);
+          const gp_Vec normal = su.Crossed(sv);
+          const double wq = w(p) * w(q) * hu * hv;
+          f.area += wq * normal.Magnitude();
+          const gp_Vec r(origin, pt);
+          f.volume += wq * sign * r.Dot(normal) / 3;
+          f.radius = std::max(f.radius, r.Magnitude());
+        }
+    }
+  return f;
+}
+
+// The face's figures by the tensor rule, if it is its whole parameter box and the rule
+// converges; the error estimates are the last two orders' differences.
+std::optional<FaceFigures> box_face_figures(const TopoDS_Face& face, const gp_Pnt& origin) {
+  double u0 = 0, u1 = 0, v0 = 0, v1 = 0;
+  BRepTools::UVBounds(face, u0, u1, v0, v1);
+  if (!is_whole_box(face, u0, u1, v0, v1)) return std::nullopt;
+  const BRepAdaptor_Surface s(face);
+  const std::vector<double> us = spans(s, true, u0, u1), vs = spans(s, false, v0, v1);
+  const double sign = face.Orientation() == TopAbs_REVERSED ? -1 : 1;
+  auto prev = tensor_figures(s, us, vs, 8, sign, origin);
+  for (int n = 16; n <= math::GaussPointsMax(); n *= 2) {
+    const auto next = tensor_figures(s, us, vs, n, sign, origin);
+    const FaceFigures f{next.area, next.volume, std::abs(next.area - prev.area),
+                        std::abs(next.volume - prev.volume)};
+    // The volume integrand is at most |x| per unit area, which scales its error.
+    if (f.area_error <= kAgree * f.area && f.volume_error <= kAgree * f.area * next.radius)
+      return f;
+    prev = next;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+ReferenceFigures integrate_figures(const Model& m, bool tensor_everywhere) {
+  const TopoDS_Shape& shape = m.impl().shape;
+  const bool solid = m.num_solids() > 0;
+  ReferenceFigures r;
+  GProp_GProps sp, vp;
+  const double area_estimate = std::abs(BRepGProp::SurfaceProperties(shape, sp, 1e-12));
+  const double volume_estimate =
+      solid ? std::abs(BRepGProp::VolumeProperties(shape, vp, 1e-12)) : 0;
+  r.area = sp.Mass();
+  r.volume = solid ? vp.Mass() : 0;
+  r.estimate = std::max(area_estimate, volume_estimate);
+  if (r.estimate <= kTrusted && !tensor_everywhere) return r;
+
+  // Areas add up face by face, so a face BRepGProp did not converge on is replaced where
+  // nefem's rule can take it. Volumes do not (BRepGProp cones each lone face from its own rough
+  // barycentre), so the volume is replaced only when every face can be taken, all coned from
+  // one point o.
+  Bnd_Box box;
+  BRepBndLib::Add(shape, box);
+  double x0 = 0, y0 = 0, z0 = 0, x1 = 0, y1 = 0, z1 = 0;
+  box.Get(x0, y0, z0, x1, y1, z1);
+  const gp_Pnt o(0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.5 * (z0 + z1));
+  const bool volume_wanted = solid && (volume_estimate > kTrusted || tensor_everywhere);
+  double area = 0, area_error = 0, volume = 0, volume_error = 0;
+  bool every_face = true;
+  int replaced = 0;
+  for (TopExp_Explorer ex(shape, TopAbs_FACE); ex.More(); ex.Next()) {
+    const TopoDS_Face& face = TopoDS::Face(ex.Current());
+    GProp_GProps fa;
+    const double ea = std::abs(BRepGProp::SurfaceProperties(face, fa, 1e-12));
+    const bool area_wanted = ea > kTrusted || tensor_everywhere;
+    const std::optional<FaceFigures> own =
+        area_wanted || volume_wanted ? box_face_figures(face, o) : std::nullopt;
+    every_face = every_face && own.has_value();
+    const bool take = area_wanted && own.has_value();
+    area += take ? own->area : fa.Mass();
+    area_error += take ? own->area_error : ea * fa.Mass();
+    replaced += take || (own && volume_wanted);
+    if (own) {
+      volume += own->volume;
+      volume_error += own->volume_error;
+    }
+  }
+  r.area = area;
+  double estimate_volume = volume_estimate;
+  if (volume_wanted && every_face) {
+    r.volume = volume;
+    estimate_volume = volume != 0 ? volume_error / std::abs(volume) : 0.0;
+  }
+  r.faces_by_tensor_rule = replaced;
+  r.estimate = std::max(area_error / std::abs(area), estimate_volume);
+  return r;
+}
+}  // namespace nefem::cad
