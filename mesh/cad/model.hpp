@@ -75,8 +75,7 @@ struct ReferenceFigures {
   /// Estimated relative error of the integrated figures (0 for closed forms): the larger of
   /// area's and volume's, each sum_f |e_f| over the faces' absolute error estimates / |total|.
   double estimate = 0;
-  /// Faces whose figures BRepGProp could not bring to 1e-12 and that nefem integrated itself
-  /// (see integrate_figures).
+  /// Faces integrated by nefem's tensor rule rather than BRepGProp's (see integrate_figures).
   int faces_by_tensor_rule = 0;
 };
 
@@ -194,17 +193,25 @@ struct LoadOptions {
 /// Throws Error(BadInput) naming the file and the remedy.
 Model load_model(const std::string& spec, const LoadOptions& options = {});
 
+/// How integrate_figures integrates a face.
+enum class FigureRule {
+  Best,       ///< the tensor rule on untrimmed faces, BRepGProp's on the others
+  BRepGProp,  ///< BRepGProp's adaptive rule everywhere (to compare the two)
+};
+
 /// The figures of a model's shape, independent of any closed form: area = sum_f |F_f| and
-/// volume = sum_f (1/3) int_F x . n dA (n outward), by BRepGProp's adaptive rule at eps 1e-12.
-/// BRepGProp reports its own error estimate; where a face's estimate exceeds 1e-12 relative
-/// and the face is its whole parameter box (one loop of iso-lines around the box: an
-/// untrimmed patch), the face is integrated by a tensor Gauss-Legendre rule on every knot
-/// span of its surface instead (8, 16, 32, ... points per direction until two orders agree to
-/// 1e-13 relative): the integrand is smooth on each span, so this converges exponentially,
-/// where the adaptive rule stalled (onera_m6_blunt_te.igs: 2.4e-5 on its 47-span patches).
-/// `tensor_everywhere` takes the tensor rule on every such face, whatever BRepGProp's estimate
-/// (to compare the two rules where both converge).
-ReferenceFigures integrate_figures(const Model& m, bool tensor_everywhere = false);
+/// volume = sum_f (1/3) int_F (x - o) . n dA (n outward).
+/// - A face that is its whole parameter box (one loop of iso-lines around the box: an untrimmed
+///   patch) is integrated by a tensor Gauss-Legendre rule on every knot span of its surface,
+///   8, 16, 32 points per direction until two orders agree to 1e-13 relative: the integrand is
+///   smooth on each span, so this converges exponentially.
+/// - Other faces take BRepGProp's adaptive rule at eps 1e-12. It can stall: it reports 2.4e-5
+///   as its own error on onera_m6_blunt_te.igs's 47-span patches, and is 9.3e-12 off the
+///   closed form of sphere_nurbs_face.igs while reporting 9e-16.
+/// - The volume takes the tensor rule only when every face does (BRepGProp's parts of faces
+///   are coned from different points and do not add up with it).
+/// ReferenceFigures::estimate sums the faces' own error estimates.
+ReferenceFigures integrate_figures(const Model& m, FigureRule rule = FigureRule::Best);
 
 /// The model's shape (or only the listed faces, as a compound) as OpenCASCADE BREP text.
 std::string brep_text(const Model& m, const std::vector<int>& faces = {});

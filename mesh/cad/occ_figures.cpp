@@ -29,8 +29,7 @@
 namespace nefem::cad {
 namespace {
 
-constexpr double kTrusted = 1e-12;  // BRepGProp's relative estimate accepted as it is
-constexpr double kAgree = 1e-13;    // two tensor orders agreeing this well are converged
+constexpr double kAgree = 1e-13;  // two tensor orders agreeing this well are converged
 
 struct FaceFigures {
   double area = 0, volume = 0;              // volume: (1/3) int (x - o) . n dA, n outward
@@ -143,7 +142,7 @@ std::optional<FaceFigures> box_face_figures(const TopoDS_Face& face, const gp_Pn
 
 }  // namespace
 
-ReferenceFigures integrate_figures(const Model& m, bool tensor_everywhere) {
+ReferenceFigures integrate_figures(const Model& m, FigureRule rule) {
   const TopoDS_Shape& shape = m.impl().shape;
   const bool solid = m.num_solids() > 0;
   ReferenceFigures r;
@@ -154,45 +153,43 @@ ReferenceFigures integrate_figures(const Model& m, bool tensor_everywhere) {
   r.area = sp.Mass();
   r.volume = solid ? vp.Mass() : 0;
   r.estimate = std::max(area_estimate, volume_estimate);
-  if (r.estimate <= kTrusted && !tensor_everywhere) return r;
+  if (rule == FigureRule::BRepGProp) return r;
 
-  // Areas add up face by face, so a face BRepGProp did not converge on is replaced where
-  // nefem's rule can take it. Volumes do not (BRepGProp cones each lone face from its own rough
-  // barycentre), so the volume is replaced only when every face can be taken, all coned from
-  // one point o.
+  // Areas add up face by face: each untrimmed face takes the tensor rule, the others
+  // BRepGProp's. Volumes do not (BRepGProp cones each lone face from its own rough barycentre),
+  // so the volume takes the tensor rule only when every face can, all coned from one point o.
   Bnd_Box box;
   BRepBndLib::Add(shape, box);
   double x0 = 0, y0 = 0, z0 = 0, x1 = 0, y1 = 0, z1 = 0;
   box.Get(x0, y0, z0, x1, y1, z1);
   const gp_Pnt o(0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.5 * (z0 + z1));
-  const bool volume_wanted = solid && (volume_estimate > kTrusted || tensor_everywhere);
   double area = 0, area_error = 0, volume = 0, volume_error = 0;
   bool every_face = true;
-  int replaced = 0;
+  int own_faces = 0;
   for (TopExp_Explorer ex(shape, TopAbs_FACE); ex.More(); ex.Next()) {
     const TopoDS_Face& face = TopoDS::Face(ex.Current());
-    GProp_GProps fa;
-    const double ea = std::abs(BRepGProp::SurfaceProperties(face, fa, 1e-12));
-    const bool area_wanted = ea > kTrusted || tensor_everywhere;
-    const std::optional<FaceFigures> own =
-        area_wanted || volume_wanted ? box_face_figures(face, o) : std::nullopt;
-    every_face = every_face && own.has_value();
-    const bool take = area_wanted && own.has_value();
-    area += take ? own->area : fa.Mass();
-    area_error += take ? own->area_error : ea * fa.Mass();
-    replaced += take || (own && volume_wanted);
-    if (own) {
+    if (const std::optional<FaceFigures> own = box_face_figures(face, o)) {
+      ++own_faces;
+      area += own->area;
+      area_error += own->area_error;
       volume += own->volume;
       volume_error += own->volume_error;
+      continue;
     }
+    every_face = false;
+    GProp_GProps fa;
+    const double ea = std::abs(BRepGProp::SurfaceProperties(face, fa, 1e-12));
+    area += fa.Mass();
+    area_error += ea * fa.Mass();
   }
+  if (own_faces == 0) return r;
   r.area = area;
   double estimate_volume = volume_estimate;
-  if (volume_wanted && every_face) {
+  if (solid && every_face) {
     r.volume = volume;
     estimate_volume = volume != 0 ? volume_error / std::abs(volume) : 0.0;
   }
-  r.faces_by_tensor_rule = replaced;
+  r.faces_by_tensor_rule = own_faces;
   r.estimate = std::max(area_error / std::abs(area), estimate_volume);
   return r;
 }

@@ -26,10 +26,16 @@ ModelSummary summarize(const Model& m) {
   s.closed = m.closed();
   s.closed_form = m.reference().closed_form;
   const ReferenceFigures& r = m.reference();
-  s.reference = r.closed_form ? "closed form" : "BRepGProp eps 1e-12";
-  if (!r.closed_form && r.faces_by_tensor_rule > 0)
-    s.reference += ", " + std::to_string(r.faces_by_tensor_rule) + " of " +
-                   std::to_string(m.num_faces()) + " faces by Gauss-Legendre per knot span";
+  const int own = r.faces_by_tensor_rule, faces = m.num_faces();
+  if (r.closed_form)
+    s.reference = "closed form";
+  else if (own == faces)
+    s.reference = "Gauss-Legendre per knot span on every face";
+  else
+    s.reference = "BRepGProp eps 1e-12" +
+                  (own > 0 ? ", " + std::to_string(own) + " of " + std::to_string(faces) +
+                                 " faces by Gauss-Legendre per knot span"
+                           : std::string());
   s.reference_estimate = r.closed_form ? 0.0 : r.estimate;
   s.bbox = m.bbox();
   s.size = m.tolerances().size;

@@ -62,7 +62,7 @@ TEST_CASE("regression: ONERA's reference figures are converged, not BRepGProp's 
           "[cad][figures]") {
   // BRepGProp's adaptive rule reports 2.4e-5 (area) and 4.9e-5 (volume) as its own error on
   // this file: its figures were 3e-5 off every nefem tiling of the surface. Its ten patches are
-  // untrimmed, so each is integrated span by span instead.
+  // untrimmed, so each is integrated span by span.
   const cad::Model m = cad::load_model(test::cad_path("onera_m6_blunt_te.igs"));
   CHECK(m.reference().faces_by_tensor_rule == m.num_faces());
   CHECK(m.reference().estimate <= 1e-12);
@@ -73,26 +73,33 @@ TEST_CASE("regression: ONERA's reference figures are converged, not BRepGProp's 
 TEST_CASE("the tensor rule of untrimmed faces agrees with BRepGProp and with closed forms",
           "[cad][figures]") {
   // Where BRepGProp converges (box, torus) the two rules agree to round-off; on the unit NURBS
-  // sphere the tensor rule gives 4 pi and 4 pi / 3 to 1e-14, where BRepGProp is 9.3e-12 off.
+  // sphere the tensor rule gives 4 pi and 4 pi / 3 to 1e-14, where BRepGProp is 9.3e-12 off
+  // while it reports an error below 1e-15.
   for (const char* file : {"box.brep", "torus.brep"}) {
     INFO(file);
     const cad::Model m = cad::load_model(test::cad_path(file));
-    const cad::ReferenceFigures occ = cad::integrate_figures(m);
-    const cad::ReferenceFigures own = cad::integrate_figures(m, true);
+    const cad::ReferenceFigures occ = cad::integrate_figures(m, cad::FigureRule::BRepGProp);
+    const cad::ReferenceFigures own = cad::integrate_figures(m);
     CHECK(own.faces_by_tensor_rule == m.num_faces());
+    CHECK(occ.faces_by_tensor_rule == 0);
     CHECK(rel(own.area, occ.area) < 1e-14);
     CHECK(rel(own.volume, occ.volume) < 1e-14);
   }
   const cad::Model sphere = cad::load_model(test::cad_path("sphere_nurbs_face.igs"));
-  const cad::ReferenceFigures own = cad::integrate_figures(sphere, true);
+  const cad::ReferenceFigures own = cad::integrate_figures(sphere);
+  const cad::ReferenceFigures occ = cad::integrate_figures(sphere, cad::FigureRule::BRepGProp);
   const double pi = std::acos(-1.0);
   CHECK(own.faces_by_tensor_rule == 1);
   CHECK(rel(own.area, 4 * pi) < 1e-14);
   CHECK(rel(own.volume, 4 * pi / 3) < 1e-14);
   CHECK(own.estimate < 1e-13);
-  // A trimmed face is not taken: plate_six_holes' holes keep BRepGProp's figures for 2 faces.
+  CHECK(rel(occ.area, 4 * pi) > 1e-12);  // what the model's reference was before
+  // Trimmed faces keep BRepGProp's area, and then the volume stays BRepGProp's too.
   const cad::Model plate = cad::load_model(test::cad_path("plate_six_holes.stp"));
-  CHECK(cad::integrate_figures(plate, true).faces_by_tensor_rule < plate.num_faces());
+  const cad::ReferenceFigures mixed = cad::integrate_figures(plate);
+  CHECK(mixed.faces_by_tensor_rule > 0);
+  CHECK(mixed.faces_by_tensor_rule < plate.num_faces());
+  CHECK(mixed.volume == cad::integrate_figures(plate, cad::FigureRule::BRepGProp).volume);
 }
 
 TEST_CASE("built-in plate-cylinders matches the paper's Table 1", "[cad][builtin]") {
