@@ -5,7 +5,6 @@
 #include <BRepGProp_Domain.hxx>
 #include <BRepGProp_Face.hxx>
 #include <BRepGProp_Vinert.hxx>
-#include <BRepTools.hxx>
 #include <BRep_Tool.hxx>
 #include <Bnd_Box.hxx>
 #include <GProp_GProps.hxx>
@@ -36,39 +35,57 @@ struct FaceFigures {
   double area_error = 0, volume_error = 0;  // absolute estimates
 };
 
-// Whether the face's only loop runs around its (u,v) box along the box's sides: every pcurve
-// lies on one side (sampled), and their lengths add up to the box's perimeter.
-bool is_whole_box(const TopoDS_Face& face, double u0, double u1, double v0, double v1) {
+// The face's (u,v) box if its only loop runs around it along its sides: every pcurve lies on
+// one side (sampled), and their lengths add up to the box's perimeter. The box is that of the
+// pcurves' own points (BRepTools::UVBounds widens it).
+struct UvBox {
+  double u0, u1, v0, v1;
+};
+
+std::optional<UvBox> whole_box(const TopoDS_Face& face) {
   int wires = 0;
   for (TopExp_Explorer w(face, TopAbs_WIRE); w.More(); w.Next()) ++wires;
-  if (wires != 1) return false;
-  const double du = u1 - u0, dv = v1 - v0;
-  if (!(du > 0 && dv > 0)) return false;
-  const double tol = 1e-9;
-  double covered = 0;  // in units of the box's sides
+  if (wires != 1) return std::nullopt;
+  constexpr int kSamples = 9;
+  std::vector<std::vector<gp_Pnt2d>> curves;
+  UvBox b{1e300, -1e300, 1e300, -1e300};
   for (TopExp_Explorer ex(face, TopAbs_EDGE); ex.More(); ex.Next()) {
     double t0 = 0, t1 = 0;
     const Handle(Geom2d_Curve) c =
         BRep_Tool::CurveOnSurface(TopoDS::Edge(ex.Current()), face, t0, t1);
-    if (c.IsNull()) return false;
-    bool on[4] = {true, true, true, true};  // u = u0, u = u1, v = v0, v = v1
-    constexpr int kSamples = 9;
+    if (c.IsNull()) return std::nullopt;
+    auto& pts = curves.emplace_back();
     for (int i = 0; i < kSamples; ++i) {
       const gp_Pnt2d p = c->Value(t0 + (t1 - t0) * i / (kSamples - 1));
-      on[0] = on[0] && std::abs(p.X() - u0) <= tol * du;
-      on[1] = on[1] && std::abs(p.X() - u1) <= tol * du;
-      on[2] = on[2] && std::abs(p.Y() - v0) <= tol * dv;
-      on[3] = on[3] && std::abs(p.Y() - v1) <= tol * dv;
+      pts.push_back(p);
+      b = {std::min(b.u0, p.X()), std::max(b.u1, p.X()), std::min(b.v0, p.Y()),
+           std::max(b.v1, p.Y())};
     }
-    const gp_Pnt2d a = c->Value(t0), b = c->Value(t1);
-    if (on[0] || on[1])
-      covered += std::abs(b.Y() - a.Y()) / dv;
-    else if (on[2] || on[3])
-      covered += std::abs(b.X() - a.X()) / du;
-    else
-      return false;
   }
-  return std::abs(covered - 4) <= 1e-9;
+  const double du = b.u1 - b.u0, dv = b.v1 - b.v0;
+  if (!(du > 0 && dv > 0)) return std::nullopt;
+  const double tol = 1e-9;
+  double covered = 0;  // in units of the box's sides
+  for (const auto& pts : curves) {
+    bool on[4] = {true, true, true, true};  // u = u0, u = u1, v = v0, v = v1
+    for (const gp_Pnt2d& p : pts) {
+      on[0] = on[0] && std::abs(p.X() - b.u0) <= tol * du;
+      on[1] = on[1] && std::abs(p.X() - b.u1) <= tol * du;
+      on[2] = on[2] && std::abs(p.Y() - b.v0) <= tol * dv;
+      on[3] = on[3] && std::abs(p.Y() - b.v1) <= tol * dv;
+    }
+    if (on[0] || on[1])
+      covered += std::abs(pts.back().Y() - pts.front().Y()) / dv;
+    else if (on[2] || on[3])
+      covered += std::abs(pts.back().X() - pts.front().X()) / du;
+    else
+      return std::nullopt;
+  }
+  // The loop closes on the box's corners: plate_six_holes.stp's half-cylinders whose straight
+  // edges stand at u = pi + 2e-11 while their arcs end at pi (a loop not closed by 6e-12 of its
+  // width) are left to BRepGProp, which follows the arcs.
+  if (std::abs(covered - 4) > 1e-13) return std::nullopt;
+  return b;
 }
 
 // The surface's smooth spans within [lo, hi] along one direction.
@@ -121,11 +138,11 @@ TensorFigures tensor_figures(const BRepAdaptor_Surface& s, const std::vector<dou
 // The face's figures by the tensor rule, if it is its whole parameter box and the rule
 // converges; the error estimates are the last two orders' differences.
 std::optional<FaceFigures> box_face_figures(const TopoDS_Face& face, const gp_Pnt& origin) {
-  double u0 = 0, u1 = 0, v0 = 0, v1 = 0;
-  BRepTools::UVBounds(face, u0, u1, v0, v1);
-  if (!is_whole_box(face, u0, u1, v0, v1)) return std::nullopt;
+  const std::optional<UvBox> b = whole_box(face);
+  if (!b) return std::nullopt;
   const BRepAdaptor_Surface s(face);
-  const std::vector<double> us = spans(s, true, u0, u1), vs = spans(s, false, v0, v1);
+  const std::vector<double> us = spans(s, true, b->u0, b->u1);
+  const std::vector<double> vs = spans(s, false, b->v0, b->v1);
   const double sign = face.Orientation() == TopAbs_REVERSED ? -1 : 1;
   auto prev = tensor_figures(s, us, vs, 8, sign, origin);
   for (int n = 16; n <= math::GaussPointsMax(); n *= 2) {

@@ -94,11 +94,15 @@ TEST_CASE("the tensor rule of untrimmed faces agrees with BRepGProp and with clo
   CHECK(rel(own.volume, 4 * pi / 3) < 1e-14);
   CHECK(own.estimate < 1e-13);
   CHECK(rel(occ.area, 4 * pi) > 1e-12);  // what the model's reference was before
-  // Trimmed faces keep BRepGProp's area, and then the volume stays BRepGProp's too.
+  // Trimmed faces keep BRepGProp's area, and then the volume stays BRepGProp's too. So do the
+  // half-cylinders whose loop does not close (straight edges at u = pi + 2e-11, arcs ending at
+  // pi): their box would have added 2e-9 each, 1.1e-13 of the total.
   const cad::Model plate = cad::load_model(test::cad_path("plate_six_holes.stp"));
   const cad::ReferenceFigures mixed = cad::integrate_figures(plate);
+  const cad::ReferenceFigures plate_occ = cad::integrate_figures(plate, cad::FigureRule::BRepGProp);
   CHECK(mixed.faces_by_tensor_rule > 0);
   CHECK(mixed.faces_by_tensor_rule < plate.num_faces());
+  CHECK(rel(mixed.area, plate_occ.area) < 1e-14);
   CHECK(mixed.volume == cad::integrate_figures(plate, cad::FigureRule::BRepGProp).volume);
 }
 
