@@ -100,6 +100,8 @@ nlohmann::json nefem_surface_json(const surface::RemeshReport& rep,
           {"min_normalized_edge", rep.min_normalized_edge},
           {"max_normalized_edge", rep.max_normalized_edge},
           {"area_rel_error", fig.area_rel_error},
+          {"max_face_area_rel_error", fig.max_face_rel_error},
+          {"worst_face", fig.worst_face},
           {"inverted_cells", fig.inverted_cells},
           {"min_cell_jacobian_ratio", fig.min_jacobian_ratio},
           {"collapses", rep.collapses},
@@ -291,6 +293,9 @@ int run_mesh(const MeshOptions& o) {
                   rep.gs_points);
       std::printf("  %-34s %.3g\n", "surface area rel. error",
                   j["nefem_surface"]["area_rel_error"].get<double>());
+      std::printf("  %-34s %.3g (face %d)\n", "worst face's area rel. error",
+                  j["nefem_surface"]["max_face_area_rel_error"].get<double>(),
+                  j["nefem_surface"]["worst_face"].get<int>());
       std::printf("  %-34s %.2f s\n", "total time", timings["total"].get<double>());
     }
     return 0;

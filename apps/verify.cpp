@@ -24,7 +24,11 @@ int verify_surface_file(const VerifyArgs& a, const io::NefemFile& f, const cad::
   nlohmann::json j;
   j["mesh"] = a.mesh;
   j["stage"] = "surface";
-  j["area"] = {{"exact", r.area_exact}, {"nefem", r.area_nefem}, {"rel_error", r.area_rel_error}};
+  j["area"] = {{"exact", r.area_exact},
+               {"nefem", r.area_nefem},
+               {"rel_error", r.area_rel_error},
+               {"max_face_rel_error", r.max_face_rel_error},
+               {"worst_face", r.worst_face}};
   j["jacobians"] = {{"negative", r.inverted_cells}, {"min_ratio", r.min_jacobian_ratio}};
   j["conformity"] = {{"conforming", r.problem.empty()}, {"problem", r.problem}};
   j["triangles"] = f.mesh.boundary.faces.size();
@@ -36,6 +40,8 @@ int verify_surface_file(const VerifyArgs& a, const io::NefemFile& f, const cad::
     std::printf("%s (surface mesh)\n", a.mesh.c_str());
     std::printf("  %-12s exact %.15g  nefem %.15g  rel. error %.2e\n", "area", r.area_exact,
                 r.area_nefem, r.area_rel_error);
+    std::printf("  %-12s worst CAD face %d, rel. error %.2e\n", "face areas", r.worst_face,
+                r.max_face_rel_error);
     std::printf("  %-12s %d inverted cells, min ratio %.3g\n", "jacobians", r.inverted_cells,
                 r.min_jacobian_ratio);
     std::printf("  %-12s %s\n", "conformity", r.problem.empty() ? "yes" : r.problem.c_str());

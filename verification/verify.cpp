@@ -162,6 +162,15 @@ SurfaceReport verify_surface(const cad::Model& model, const surface::BoundaryMes
     if (!r.problem.empty()) break;
   }
   for (double a : r.face_area) r.area_nefem += a;
+  const std::vector<double>& exact = model.reference().face_area;
+  if (exact.size() == r.face_area.size())
+    for (std::size_t f = 0; f < exact.size(); ++f) {
+      const double e = exact[f] > 0 ? std::abs(r.face_area[f] - exact[f]) / exact[f] : 0.0;
+      if (r.worst_face < 0 || e > r.max_face_rel_error) {
+        r.max_face_rel_error = e;
+        r.worst_face = static_cast<int>(f);
+      }
+    }
   r.area_exact = model.reference().area;
   r.area_rel_error = std::abs(r.area_nefem - r.area_exact) / r.area_exact;
   return r;

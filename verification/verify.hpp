@@ -49,7 +49,11 @@ VerifyReport verify(const cad::Model& model, const volume::VolumeMesh& mesh,
 struct SurfaceReport {
   double area_exact = 0, area_nefem = 0, area_rel_error = 0;
   std::vector<double> face_area;  ///< per CAD face
-  int inverted_cells = 0;         ///< cells with a non-positive Jacobian at a sample point
+  /// max_f |face_area[f] - A_f| / A_f against the model's per-face reference areas A_f
+  /// (cad::ReferenceFigures::face_area), and the face where it is reached (-1: no reference).
+  double max_face_rel_error = 0;
+  int worst_face = -1;
+  int inverted_cells = 0;  ///< cells with a non-positive Jacobian at a sample point
   double min_jacobian_ratio = 0;
   int traversing = 0;   ///< triangles with cells on more than one CAD face
   std::string problem;  ///< first manifold or curve problem; empty when none

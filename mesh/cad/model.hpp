@@ -75,6 +75,9 @@ struct ReferenceFigures {
   /// Estimated relative error of the integrated figures (0 for closed forms): the larger of
   /// area's and volume's, each sum_f |e_f| over the faces' absolute error estimates / |total|.
   double estimate = 0;
+  /// Each face's integrated area, indexed by face id (integrate_figures; kept when a closed
+  /// form or a file's figures override the totals).
+  std::vector<double> face_area;
   /// Faces integrated by nefem's tensor rule rather than BRepGProp's (see integrate_figures).
   int faces_by_tensor_rule = 0;
 };

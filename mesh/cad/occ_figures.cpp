@@ -170,7 +170,16 @@ ReferenceFigures integrate_figures(const Model& m, FigureRule rule) {
   r.area = sp.Mass();
   r.volume = solid ? vp.Mass() : 0;
   r.estimate = std::max(area_estimate, volume_estimate);
-  if (rule == FigureRule::BRepGProp) return r;
+  r.face_area.assign(m.num_faces(), 0.0);
+  const auto face_id = [&](const TopoDS_Face& f) { return m.impl().faces.FindIndex(f) - 1; };
+  if (rule == FigureRule::BRepGProp) {
+    for (TopExp_Explorer ex(shape, TopAbs_FACE); ex.More(); ex.Next()) {
+      GProp_GProps fa;
+      BRepGProp::SurfaceProperties(ex.Current(), fa, 1e-12);
+      if (const int id = face_id(TopoDS::Face(ex.Current())); id >= 0) r.face_area[id] += fa.Mass();
+    }
+    return r;
+  }
 
   // Areas add up face by face: each untrimmed face takes the tensor rule, the others
   // BRepGProp's. Volumes do not (BRepGProp cones each lone face from its own rough barycentre),
@@ -185,8 +194,10 @@ ReferenceFigures integrate_figures(const Model& m, FigureRule rule) {
   int own_faces = 0;
   for (TopExp_Explorer ex(shape, TopAbs_FACE); ex.More(); ex.Next()) {
     const TopoDS_Face& face = TopoDS::Face(ex.Current());
+    const int id = face_id(face);
     if (const std::optional<FaceFigures> own = box_face_figures(face, o)) {
       ++own_faces;
+      if (id >= 0) r.face_area[id] += own->area;
       area += own->area;
       area_error += own->area_error;
       volume += own->volume;
@@ -196,10 +207,11 @@ ReferenceFigures integrate_figures(const Model& m, FigureRule rule) {
     every_face = false;
     GProp_GProps fa;
     const double ea = std::abs(BRepGProp::SurfaceProperties(face, fa, 1e-12));
+    if (id >= 0) r.face_area[id] += fa.Mass();
     area += fa.Mass();
     area_error += ea * fa.Mass();
   }
-  if (own_faces == 0) return r;
+  if (own_faces == 0) return r;  // BRepGProp's totals, bit for bit
   r.area = area;
   double estimate_volume = volume_estimate;
   if (solid && every_face) {

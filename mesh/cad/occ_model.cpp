@@ -244,7 +244,11 @@ class ModelBuilder {
     // Closed: at least one solid, no free edges, positive volume.
     m.reference_ = integrate_figures(m);
     m.closed_ = m.num_solids_ > 0 && m.free_edges().empty() && m.reference_.volume > 0;
-    if (closed_form) m.reference_ = *closed_form;
+    if (closed_form) {
+      std::vector<double> faces = std::move(m.reference_.face_area);
+      m.reference_ = *closed_form;
+      m.reference_.face_area = std::move(faces);
+    }
     return m;
   }
 };

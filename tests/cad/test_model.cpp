@@ -68,6 +68,14 @@ TEST_CASE("regression: ONERA's reference figures are converged, not BRepGProp's 
   CHECK(m.reference().estimate <= 1e-12);
   CHECK(rel(m.reference().area, 1612586.55146518) > 1e-5);  // BRepGProp's, in the README
   CHECK(rel(m.reference().volume, 34213510.1874298) > 1e-5);
+  // The per-face areas the verifier checks each face against add up to the total.
+  REQUIRE(m.reference().face_area.size() == static_cast<std::size_t>(m.num_faces()));
+  double sum = 0;
+  for (double a : m.reference().face_area) {
+    CHECK(a > 0);
+    sum += a;
+  }
+  CHECK(rel(sum, m.reference().area) < 1e-14);
 }
 
 TEST_CASE("the tensor rule of untrimmed faces agrees with BRepGProp and with closed forms",

@@ -144,4 +144,10 @@ TEST_CASE("regression: the ONERA tip's pole nodes collapse, the same surface eve
   // area (once 3e-5 off: cells straddling knot lines, and BRepGProp's stalled reference).
   const auto tiling = test::check_face_tiling(r.model, r.nefem, r.standard);
   CHECK(tiling.area_rel_error <= 1e-12);
+  // And each face against its own reference area (at the verifier's order 16; order 12 leaves
+  // 1.4e-11 on the tip's pole face 7).
+  const auto faces = verification::verify_surface(r.model, r.nefem, 16);
+  INFO("worst face " << faces.worst_face);
+  CHECK(faces.worst_face >= 0);
+  CHECK(faces.max_face_rel_error <= 1e-12);
 }
