@@ -2,9 +2,6 @@
 #include <BRepAdaptor_Surface.hxx>
 #include <BRepBndLib.hxx>
 #include <BRepGProp.hxx>
-#include <BRepGProp_Domain.hxx>
-#include <BRepGProp_Face.hxx>
-#include <BRepGProp_Vinert.hxx>
 #include <BRep_Tool.hxx>
 #include <Bnd_Box.hxx>
 #include <GProp_GProps.hxx>
@@ -104,7 +101,7 @@ std::vector<double> spans(const BRepAdaptor_Surface& s, bool u_dir, double lo, d
 }
 
 struct TensorFigures {
-  double area = 0, volume = 0, radius = 0;  // radius: the largest |x| at a point
+  double area = 0, volume = 0, radius = 0;  // radius: the largest |x - o| at a point
 };
 
 // Area and volume contribution of the face by an n-point Gauss-Legendre rule per direction on
@@ -149,7 +146,7 @@ std::optional<FaceFigures> box_face_figures(const TopoDS_Face& face, const gp_Pn
     const auto next = tensor_figures(s, us, vs, n, sign, origin);
     const FaceFigures f{next.area, next.volume, std::abs(next.area - prev.area),
                         std::abs(next.volume - prev.volume)};
-    // The volume integrand is at most |x| per unit area, which scales its error.
+    // The volume integrand is at most |x - o| per unit area, which scales its error.
     if (f.area_error <= kAgree * f.area && f.volume_error <= kAgree * f.area * next.radius)
       return f;
     prev = next;
