@@ -207,7 +207,8 @@ enum class FigureRule {
 /// - A face that is its whole parameter box (one loop of iso-lines around the box: an untrimmed
 ///   patch) is integrated by a tensor Gauss-Legendre rule on every knot span of its surface,
 ///   8, 16, 32 points per direction until two orders agree to 1e-13 relative: the integrand is
-///   smooth on each span, so this converges exponentially.
+///   smooth on each span, so this converges exponentially. A face of more than 4096 span
+///   rectangles keeps BRepGProp's figures (a bound on the work).
 /// - Other faces take BRepGProp's adaptive rule at eps 1e-12. It can stall: it reports 2.4e-5
 ///   as its own error on onera_m6_blunt_te.igs's 47-span patches, and is 9.3e-12 off the
 ///   closed form of sphere_nurbs_face.igs while reporting 9e-16.

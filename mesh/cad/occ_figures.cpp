@@ -25,7 +25,8 @@
 namespace nefem::cad {
 namespace {
 
-constexpr double kAgree = 1e-13;  // two tensor orders agreeing this well are converged
+constexpr double kAgree = 1e-13;         // two tensor orders agreeing this well are converged
+constexpr std::size_t kMaxSpans = 4096;  // span rectangles of a face the tensor rule takes
 
 struct FaceFigures {
   double area = 0, volume = 0;              // volume: (1/3) int (x - o) . n dA, n outward
@@ -140,6 +141,9 @@ std::optional<FaceFigures> box_face_figures(const TopoDS_Face& face, const gp_Pn
   const BRepAdaptor_Surface s(face);
   const std::vector<double> us = spans(s, true, b->u0, b->u1);
   const std::vector<double> vs = spans(s, false, b->v0, b->v1);
+  // A bound on the work (8^2 + 16^2 points per span rectangle, 32^2 more if needed): a face of
+  // more spans (a dense scanned patch) keeps BRepGProp's figures.
+  if ((us.size() - 1) * (vs.size() - 1) > kMaxSpans) return std::nullopt;
   const double sign = face.Orientation() == TopAbs_REVERSED ? -1 : 1;
   auto prev = tensor_figures(s, us, vs, 8, sign, origin);
   for (int n = 16; n <= math::GaussPointsMax(); n *= 2) {
