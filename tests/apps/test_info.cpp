@@ -10,8 +10,8 @@
 #include "tests/support/cad_files.hpp"
 #include "tests/support/run_cli.hpp"
 
-using nefem::test::run_cli;
 using Catch::Matchers::Contains;
+using nefem::test::run_cli;
 namespace fs = std::filesystem;
 
 namespace {
@@ -61,6 +61,9 @@ TEST_CASE("info --json reproduces every shared file's faces, volume and area", "
   CHECK(j["closed"] == true);
   CHECK(j["volume"].get<double>() == Approx(ref.volume).epsilon(1e-9));
   CHECK(j["area"].get<double>() == Approx(ref.area).epsilon(1e-9));
+  // The figures' own error estimate (the largest: t20_part.step, 1.2e-12, BRepGProp's).
+  CHECK(j["reference_estimate"].get<double>() < 1e-11);
+  CHECK(!j["reference"].get<std::string>().empty());
 }
 
 TEST_CASE("info --farfield gives the flow domain's exact volume", "[cli]") {
@@ -68,7 +71,8 @@ TEST_CASE("info --farfield gives the flow domain's exact volume", "[cli]") {
   const auto r = run_cli("info builtin:sphere --farfield box:4 --json");
   REQUIRE(r.code == 0);
   const auto j = nlohmann::json::parse(r.out);
-  CHECK(j["volume"].get<double>() == Approx(8.0 * 8 * 8 - body["volume"].get<double>()).epsilon(1e-14));
+  CHECK(j["volume"].get<double>() ==
+        Approx(8.0 * 8 * 8 - body["volume"].get<double>()).epsilon(1e-14));
 }
 
 TEST_CASE("info prints a human-readable table without --json", "[cli]") {
@@ -92,11 +96,14 @@ TEST_CASE("bad inputs exit non-zero with one clear line on stderr", "[cli]") {
   const std::vector<Case> cases = {
       {"missing file", "info /nonexistent/part.step", 3, "no such file"},
       {"empty file", "info " + temp_file("empty.step", ""), 3, "empty"},
-      {"truncated STEP", "info " + temp_file("trunc.step", screw.substr(0, screw.size() / 3)), 3, "trunc.step"},
+      {"truncated STEP", "info " + temp_file("trunc.step", screw.substr(0, screw.size() / 3)), 3,
+       "trunc.step"},
       {"random bytes", "info " + temp_file("noise.step", noise), 3, "noise.step"},
       {"unknown extension", "info " + temp_file("part.xyz", "solid"), 3, "unknown extension"},
       {"unknown built-in", "info builtin:teapot", 3, "builtin:teapot"},
-      {"open shell", "info " + std::string(NEFEM_SOURCE_DIR) + "/tests/data/open_shell_fixture.brep", 3, "open shell"},
+      {"open shell",
+       "info " + std::string(NEFEM_SOURCE_DIR) + "/tests/data/open_shell_fixture.brep", 3,
+       "open shell"},
       {"bad farfield", "info builtin:sphere --farfield cube:3", 2, "--farfield"},
       {"no model", "info", 2, "model"},
       {"unknown command", "frobnicate", 2, "subcommand"},
