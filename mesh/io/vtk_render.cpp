@@ -55,6 +55,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <thread>
 #include <unordered_set>
 
 #include "core/error.hpp"
@@ -71,27 +72,48 @@ class XDisplay {
  public:
   explicit XDisplay(const std::string& what) {
     if (const char* d = std::getenv("DISPLAY"); d && *d) dpy_ = XOpenDisplay(d);
-    if (!dpy_) start_xvfb(what);
+    // A display Xvfb has just reported can refuse the first connections when other Xvfb servers
+    // start or stop beside it (two renders at once under ctest -j2 gave "cannot open Xvfb's
+    // display :1"): a few tries, then a new server, before giving up.
+    for (int attempt = 0; !dpy_; ++attempt) {
+      std::string name;
+      try {
+        name = start_xvfb(what);
+      } catch (...) {
+        stop_xvfb();  // a server that did not report its display is not left running
+        throw;
+      }
+      for (int k = 0; k < 20 && !dpy_; ++k) {
+        if (k > 0) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        dpy_ = XOpenDisplay(name.c_str());
+      }
+      if (dpy_) break;
+      stop_xvfb();
+      if (attempt == 2)
+        throw Error(ErrorKind::BadUsage, what + kRemedy + "cannot open Xvfb's display " + name +
+                                             " (3 servers tried)" + kFix);
+    }
   }
   ~XDisplay() {
     if (dpy_) XCloseDisplay(dpy_);
-    if (xvfb_ > 0) {
-      kill(xvfb_, SIGTERM);
-      int status = 0;
-      while (waitpid(xvfb_, &status, 0) < 0 && errno == EINTR) {
-      }
-    }
+    stop_xvfb();
   }
   XDisplay(const XDisplay&) = delete;
   XDisplay& operator=(const XDisplay&) = delete;
   void* id() const { return dpy_; }
 
  private:
-  void start_xvfb(const std::string& what) {
+  static constexpr const char* kRemedy =
+      ": VTK needs an X display and none could be opened, and no private Xvfb could be started (";
+  static constexpr const char* kFix =
+      "); install xvfb (./run deps does) or run under `xvfb-run -a`";
+
+  // Starts a private Xvfb and returns its display name once it reports one.
+  std::string start_xvfb(const std::string& what) {
     const std::string remedy = ": VTK needs an X display and none could be opened (DISPLAY='" +
                                std::string(std::getenv("DISPLAY") ? std::getenv("DISPLAY") : "") +
                                "'), and no private Xvfb could be started (";
-    const std::string fix = "); install xvfb (./run deps does) or run under `xvfb-run -a`";
+    const std::string fix = kFix;
     int fds[2];
     if (pipe2(fds, O_CLOEXEC) != 0)
       throw Error(ErrorKind::Internal, what + remedy + "pipe: " + std::strerror(errno) + fix);
@@ -134,10 +156,16 @@ class XDisplay {
     if (number.find('\n') == std::string::npos)
       throw Error(ErrorKind::BadUsage,
                   what + remedy + "Xvfb did not report a display within 30 s" + fix);
-    const std::string name = ":" + number.substr(0, number.find('\n'));
-    dpy_ = XOpenDisplay(name.c_str());
-    if (!dpy_)
-      throw Error(ErrorKind::BadUsage, what + remedy + "cannot open Xvfb's display " + name + fix);
+    return ":" + number.substr(0, number.find('\n'));
+  }
+
+  void stop_xvfb() {
+    if (xvfb_ <= 0) return;
+    kill(xvfb_, SIGTERM);
+    int status = 0;
+    while (waitpid(xvfb_, &status, 0) < 0 && errno == EINTR) {
+    }
+    xvfb_ = -1;
   }
 
   Display* dpy_ = nullptr;
