@@ -73,7 +73,8 @@ struct ReferenceFigures {
   double area = 0;
   bool closed_form = false;
   /// Estimated relative error of the integrated figures (0 for closed forms): the larger of
-  /// area's and volume's, each sum_f |e_f| over the faces' absolute error estimates / |total|.
+  /// area's and volume's; BRepGProp's own (its largest over the faces) where it took every
+  /// face, else sum_f |e_f| over the faces' absolute error estimates / |total|.
   double estimate = 0;
   /// Each face's integrated area, indexed by face id (integrate_figures; kept when a closed
   /// form or a file's figures override the totals).

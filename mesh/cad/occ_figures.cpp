@@ -164,63 +164,55 @@ ReferenceFigures integrate_figures(const Model& m, FigureRule rule) {
   const TopoDS_Shape& shape = m.impl().shape;
   const bool solid = m.num_solids() > 0;
   ReferenceFigures r;
-  GProp_GProps sp, vp;
-  const double area_estimate = std::abs(BRepGProp::SurfaceProperties(shape, sp, 1e-12));
-  const double volume_estimate =
-      solid ? std::abs(BRepGProp::VolumeProperties(shape, vp, 1e-12)) : 0;
-  r.area = sp.Mass();
-  r.volume = solid ? vp.Mass() : 0;
-  r.estimate = std::max(area_estimate, volume_estimate);
   r.face_area.assign(m.num_faces(), 0.0);
-  const auto face_id = [&](const TopoDS_Face& f) { return m.impl().faces.FindIndex(f) - 1; };
-  if (rule == FigureRule::BRepGProp) {
-    for (TopExp_Explorer ex(shape, TopAbs_FACE); ex.More(); ex.Next()) {
-      GProp_GProps fa;
-      BRepGProp::SurfaceProperties(ex.Current(), fa, 1e-12);
-      if (const int id = face_id(TopoDS::Face(ex.Current())); id >= 0) r.face_area[id] += fa.Mass();
-    }
-    return r;
+  // Areas add up face by face: each untrimmed face takes the tensor rule (FigureRule::Best), the
+  // others BRepGProp's. Volumes do not (BRepGProp cones each lone face from its own rough
+  // barycentre), so the volume takes the tensor rule only when every face can, all coned from
+  // one point o.
+  gp_Pnt o;
+  if (rule == FigureRule::Best) {
+    Bnd_Box box;
+    BRepBndLib::Add(shape, box);
+    double x0 = 0, y0 = 0, z0 = 0, x1 = 0, y1 = 0, z1 = 0;
+    box.Get(x0, y0, z0, x1, y1, z1);
+    o = gp_Pnt(0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.5 * (z0 + z1));
   }
-
-  // Areas add up face by face: each untrimmed face takes the tensor rule, the others
-  // BRepGProp's. Volumes do not (BRepGProp cones each lone face from its own rough barycentre),
-  // so the volume takes the tensor rule only when every face can, all coned from one point o.
-  Bnd_Box box;
-  BRepBndLib::Add(shape, box);
-  double x0 = 0, y0 = 0, z0 = 0, x1 = 0, y1 = 0, z1 = 0;
-  box.Get(x0, y0, z0, x1, y1, z1);
-  const gp_Pnt o(0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.5 * (z0 + z1));
-  double area = 0, area_error = 0, volume = 0, volume_error = 0;
-  bool every_face = true;
-  int own_faces = 0;
+  double area_error = 0, area_estimate = 0, volume = 0, volume_error = 0;
   for (TopExp_Explorer ex(shape, TopAbs_FACE); ex.More(); ex.Next()) {
     const TopoDS_Face& face = TopoDS::Face(ex.Current());
-    const int id = face_id(face);
-    if (const std::optional<FaceFigures> own = box_face_figures(face, o)) {
-      ++own_faces;
-      if (id >= 0) r.face_area[id] += own->area;
-      area += own->area;
+    const int id = m.impl().faces.FindIndex(face) - 1;
+    const std::optional<FaceFigures> own =
+        rule == FigureRule::Best ? box_face_figures(face, o) : std::nullopt;
+    double a = 0;
+    if (own) {
+      ++r.faces_by_tensor_rule;
+      a = own->area;
       area_error += own->area_error;
       volume += own->volume;
       volume_error += own->volume_error;
-      continue;
+    } else {
+      GProp_GProps fa;  // as BRepGProp::SurfaceProperties of the shape takes each face
+      const double ea = std::abs(BRepGProp::SurfaceProperties(face, fa, 1e-12));
+      a = fa.Mass();
+      area_estimate = std::max(area_estimate, ea);
+      area_error += ea * a;
     }
-    every_face = false;
-    GProp_GProps fa;
-    const double ea = std::abs(BRepGProp::SurfaceProperties(face, fa, 1e-12));
-    if (id >= 0) r.face_area[id] += fa.Mass();
-    area += fa.Mass();
-    area_error += ea * fa.Mass();
+    if (id >= 0) r.face_area[id] += a;
+    r.area += a;
   }
-  if (own_faces == 0) return r;  // BRepGProp's totals, bit for bit
-  r.area = area;
-  double estimate_volume = volume_estimate;
-  if (solid && every_face) {
+  const bool tensor = r.faces_by_tensor_rule > 0;
+  const bool tensor_volume = tensor && r.faces_by_tensor_rule == m.num_faces();
+  double volume_estimate = 0;
+  if (solid && tensor_volume) {
     r.volume = volume;
-    estimate_volume = volume != 0 ? volume_error / std::abs(volume) : 0.0;
+    volume_estimate = volume != 0 ? volume_error / std::abs(volume) : 0.0;
+  } else if (solid) {
+    GProp_GProps vp;
+    volume_estimate = std::abs(BRepGProp::VolumeProperties(shape, vp, 1e-12));
+    r.volume = vp.Mass();
   }
-  r.faces_by_tensor_rule = own_faces;
-  r.estimate = std::max(area_error / std::abs(area), estimate_volume);
+  // BRepGProp's own estimate is the largest over the faces; with tensor faces, the summed one.
+  r.estimate = std::max(tensor ? area_error / std::abs(r.area) : area_estimate, volume_estimate);
   return r;
 }
 }  // namespace nefem::cad

@@ -19,8 +19,8 @@ struct ModelSummary {
   double max_gap_healed = 0;  ///< the largest of their gaps before healing
   double volume = 0, area = 0;
   bool closed = false, closed_form = false;
-  /// How volume and area were found: "closed form", "BRepGProp eps 1e-12", or that with the
-  /// faces BRepGProp did not converge on integrated span by span (integrate_figures).
+  /// How volume and area were found: "closed form", "BRepGProp eps 1e-12" (with how many of
+  /// the faces took Gauss-Legendre per knot span), or that rule on every face (integrate_figures).
   std::string reference;
   double reference_estimate = 0;  ///< their estimated relative error
   Box3 bbox;

@@ -90,8 +90,8 @@ class XDisplay {
       if (dpy_) break;
       stop_xvfb();
       if (attempt == 2)
-        throw Error(ErrorKind::BadUsage, what + kRemedy + "cannot open Xvfb's display " + name +
-                                             " (3 servers tried)" + kFix);
+        throw no_display(ErrorKind::BadUsage, what,
+                         "cannot open Xvfb's display " + name + " (3 servers tried)");
     }
   }
   ~XDisplay() {
@@ -103,20 +103,19 @@ class XDisplay {
   void* id() const { return dpy_; }
 
  private:
-  static constexpr const char* kRemedy =
-      ": VTK needs an X display and none could be opened, and no private Xvfb could be started (";
-  static constexpr const char* kFix =
-      "); install xvfb (./run deps does) or run under `xvfb-run -a`";
+  // The error of `what` without a display, for the reason `why`.
+  static Error no_display(ErrorKind kind, const std::string& what, const std::string& why) {
+    const char* d = std::getenv("DISPLAY");
+    return Error(kind, what + ": VTK needs an X display and none could be opened (DISPLAY='" +
+                           std::string(d ? d : "") + "'), and no private Xvfb could be started (" +
+                           why + "); install xvfb (./run deps does) or run under `xvfb-run -a`");
+  }
 
   // Starts a private Xvfb and returns its display name once it reports one.
   std::string start_xvfb(const std::string& what) {
-    const std::string remedy = ": VTK needs an X display and none could be opened (DISPLAY='" +
-                               std::string(std::getenv("DISPLAY") ? std::getenv("DISPLAY") : "") +
-                               "'), and no private Xvfb could be started (";
-    const std::string fix = kFix;
     int fds[2];
     if (pipe2(fds, O_CLOEXEC) != 0)
-      throw Error(ErrorKind::Internal, what + remedy + "pipe: " + std::strerror(errno) + fix);
+      throw no_display(ErrorKind::Internal, what, std::string("pipe: ") + std::strerror(errno));
     const int target = fds[1] == 3 ? 4 : 3;  // the fd Xvfb writes its display number to
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
@@ -136,7 +135,7 @@ class XDisplay {
     close(fds[1]);
     if (rc != 0) {
       close(fds[0]);
-      throw Error(ErrorKind::BadUsage, what + remedy + "Xvfb: " + std::strerror(rc) + fix);
+      throw no_display(ErrorKind::BadUsage, what, std::string("Xvfb: ") + std::strerror(rc));
     }
     xvfb_ = pid;
     // Xvfb writes "N\n" once it accepts connections.
@@ -154,8 +153,7 @@ class XDisplay {
     }
     close(fds[0]);
     if (number.find('\n') == std::string::npos)
-      throw Error(ErrorKind::BadUsage,
-                  what + remedy + "Xvfb did not report a display within 30 s" + fix);
+      throw no_display(ErrorKind::BadUsage, what, "Xvfb did not report a display within 30 s");
     return ":" + number.substr(0, number.find('\n'));
   }
 
