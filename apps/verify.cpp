@@ -28,7 +28,9 @@ int verify_surface_file(const VerifyArgs& a, const io::NefemFile& f, const cad::
                {"nefem", r.area_nefem},
                {"rel_error", r.area_rel_error},
                {"max_face_rel_error", r.max_face_rel_error},
-               {"worst_face", r.worst_face}};
+               {"worst_face", r.worst_face},
+               {"max_face_error_ratio", r.max_face_error_ratio},
+               {"worst_ratio_face", r.worst_ratio_face}};
   j["jacobians"] = {{"negative", r.inverted_cells}, {"min_ratio", r.min_jacobian_ratio}};
   j["conformity"] = {{"conforming", r.problem.empty()}, {"problem", r.problem}};
   j["triangles"] = f.mesh.boundary.faces.size();
@@ -42,6 +44,8 @@ int verify_surface_file(const VerifyArgs& a, const io::NefemFile& f, const cad::
                 r.area_nefem, r.area_rel_error);
     std::printf("  %-12s worst CAD face %d, rel. error %.2e\n", "face areas", r.worst_face,
                 r.max_face_rel_error);
+    std::printf("  %-12s worst CAD face %d, error %.3g of max(1e-12 A_f, the file's loop gaps)\n",
+                "", r.worst_ratio_face, r.max_face_error_ratio);
     std::printf("  %-12s %d inverted cells, min ratio %.3g\n", "jacobians", r.inverted_cells,
                 r.min_jacobian_ratio);
     std::printf("  %-12s %s\n", "conformity", r.problem.empty() ? "yes" : r.problem.c_str());

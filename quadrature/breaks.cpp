@@ -112,6 +112,65 @@ std::vector<FanTriangle> fan(const CurvedPolygon& p, std::size_t k) {
   return out;
 }
 
+// Whether the cell of corners c and sides e is positively oriented: its chord triangle for a
+// straight cell, the quadrature's sampled Jacobian test for a curved one. Returns its chord
+// shape, or -1 when it is not.
+double valid_shape(const cad::FaceGeometry* face, const std::array<Vec2, 3>& c,
+                   const std::array<CellSide, 3>& e, const CellRules& check, double cell_tol,
+                   double sign, std::vector<SurfaceCell>* keep = nullptr) {
+  SurfaceCell cell(face, c, e, cell_tol);
+  const double shape = chord_shape(c[0], c[1], c[2], sign);
+  if (cell.curved_sides() > 0 ? !orientation(cell, check).valid() : !(shape > 0)) return -1;
+  if (keep) keep->push_back(std::move(cell));
+  return shape;
+}
+
+// Ear clipping, where no fan is valid (a thin wedge between two curved sides, each with knots:
+// every fan holds a triangle of three points on one of them). The best-shaped ear
+// (v_{i-1}, v_i, v_{i+1}) whose cell is valid is cut off along a straight diagonal, one at a
+// time; where no ear is valid, the longest curved edge is halved first (at most 16 times).
+// Positively oriented cells whose sides chain into the polygon's boundary tile it exactly: the
+// winding numbers of their images are >= 0 and sum to the polygon's (1 inside, 0 outside), so
+// no overlap test is needed.
+bool ear_clip(CurvedPolygon p, const cad::FaceGeometry* face, const CellRules& check,
+              double cell_tol, std::vector<SurfaceCell>& out) {
+  const double sign = face->reversed() ? -1.0 : 1.0;
+  std::vector<SurfaceCell> cells;
+  for (int halvings = 0;;) {
+    const std::size_t n = p.size();
+    std::size_t best = n;
+    double best_q = -1;
+    for (std::size_t i = 0; i < (n == 3 ? 1 : n); ++i) {
+      const std::size_t prev = (i + n - 1) % n, next = (i + 1) % n;
+      const double q = valid_shape(face, {p.v[prev], p.v[i], p.v[next]},
+                                   {p.e[prev], p.e[i], n == 3 ? p.e[next] : CellSide::straight()},
+                                   check, cell_tol, sign);
+      if (q > best_q) best_q = q, best = i;
+    }
+    if (best == n) {  // no valid ear: halve the longest curved edge
+      std::size_t longest = n;
+      double len = 0;
+      for (std::size_t i = 0; i < n; ++i)
+        if (p.e[i].curved() && (p.v[(i + 1) % n] - p.v[i]).norm() >= len)
+          len = (p.v[(i + 1) % n] - p.v[i]).norm(), longest = i;
+      if (longest == n || ++halvings > 16) return false;
+      insert_vertex(p, longest, 0.5);
+      continue;
+    }
+    const std::size_t prev = (best + n - 1) % n, next = (best + 1) % n;
+    valid_shape(face, {p.v[prev], p.v[best], p.v[next]},
+                {p.e[prev], p.e[best], n == 3 ? p.e[next] : CellSide::straight()}, check, cell_tol,
+                sign, &cells);
+    if (n == 3) break;
+    p.e[prev] = CellSide::straight();  // the diagonal from v_{i-1} to v_{i+1}
+    p.v.erase(p.v.begin() + long(best));
+    p.e.erase(p.e.begin() + long(best));
+  }
+  out.insert(out.end(), std::make_move_iterator(cells.begin()),
+             std::make_move_iterator(cells.end()));
+  return true;
+}
+
 // Cells of a fan of p on `face`, the fan chosen as the best-shaped valid one; false if none is.
 bool triangulate(CurvedPolygon p, const cad::FaceGeometry* face, const CellRules& check, double eps,
                  double cell_tol, std::vector<SurfaceCell>& out) {
@@ -140,7 +199,7 @@ bool triangulate(CurvedPolygon p, const cad::FaceGeometry* face, const CellRules
       best = std::move(cells);
     }
   }
-  if (best.empty()) return false;
+  if (best.empty()) return ear_clip(std::move(p), face, check, cell_tol, out);
   out.insert(out.end(), std::make_move_iterator(best.begin()), std::make_move_iterator(best.end()));
   return true;
 }

@@ -28,8 +28,8 @@ rows=(
   "builtin:blunt-wing examples/spacing/blunt_wing.json"
   "builtin:blunt-wing examples/spacing/blunt_wing.json --farfield box:5"
 )
-echo "| model | H | Gmsh min | nefem min | nefem max | triangles FEM -> NEFEM | traversing | GS-points | area rel. error | worst face (order 12) | short edges left |"
-echo "|---|---|---|---|---|---|---|---|---|---|---|"
+echo "| model | H | Gmsh min | nefem min | nefem max | triangles FEM -> NEFEM | traversing | GS-points | area rel. error | worst face (order 16) | worst face / allowed | short edges left |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
 for r in "${rows[@]}"; do
   read -r model size rest <<<"$r"
   # H is --size H, or a spacing file (--spacing FILE) when it ends in .json.
@@ -42,9 +42,10 @@ import json, sys
 d = json.load(open(sys.argv[1])); n = d["nefem_surface"]; f = d["fem_surface"]
 print(f"| {sys.argv[2].strip()} | {sys.argv[3]} | {f['min_normalized_edge']:.4f} | {n['min_normalized_edge']:.4f} | "
       f"{n['max_normalized_edge']:.3f} | {f['triangles']} -> {n['triangles']} | {n['traversing']} | {n['gs_points']} | "
-      f"{n['area_rel_error']:.1e} | {n['max_face_area_rel_error']:.1e} (face {n['worst_face']}) | {len(n['blocked'])} |")
+      f"{n['area_rel_error']:.1e} | {n['max_face_area_rel_error']:.1e} (face {n['worst_face']}) | "
+      f"{n['max_face_error_ratio']:.2g} (face {n['worst_ratio_face']}) | {len(n['blocked'])} |")
 PY
   else
-    echo "| $model $rest | $size | failed (exit $?): $(tail -1 "$out/err.txt" | cut -c1-120) | | | | | | | | |"
+    echo "| $model $rest | $size | failed (exit $?): $(tail -1 "$out/err.txt" | cut -c1-120) | | | | | | | | | |"
   fi
 done

@@ -163,12 +163,20 @@ SurfaceReport verify_surface(const cad::Model& model, const surface::BoundaryMes
   }
   for (double a : r.face_area) r.area_nefem += a;
   const std::vector<double>& exact = model.reference().face_area;
+  const std::vector<double>& bound = model.reference().face_area_bound;
   if (exact.size() == r.face_area.size())
     for (std::size_t f = 0; f < exact.size(); ++f) {
-      const double e = exact[f] > 0 ? std::abs(r.face_area[f] - exact[f]) / exact[f] : 0.0;
+      const double d = std::abs(r.face_area[f] - exact[f]);
+      const double e = exact[f] > 0 ? d / exact[f] : 0.0;
       if (r.worst_face < 0 || e > r.max_face_rel_error) {
         r.max_face_rel_error = e;
         r.worst_face = static_cast<int>(f);
+      }
+      const double allowed = std::max(1e-12 * exact[f], f < bound.size() ? bound[f] : 0.0);
+      const double ratio = allowed > 0 ? d / allowed : 0.0;
+      if (r.worst_ratio_face < 0 || ratio > r.max_face_error_ratio) {
+        r.max_face_error_ratio = ratio;
+        r.worst_ratio_face = static_cast<int>(f);
       }
     }
   r.area_exact = model.reference().area;

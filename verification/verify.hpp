@@ -53,6 +53,12 @@ struct SurfaceReport {
   /// (cad::ReferenceFigures::face_area), and the face where it is reached (-1: no reference).
   double max_face_rel_error = 0;
   int worst_face = -1;
+  /// max_f |face_area[f] - A_f| / max(1e-12 A_f, B_f), where B_f is how far the file itself
+  /// defines the face's area (cad::ReferenceFigures::face_area_bound: its loops' closure gaps).
+  /// <= 1: every face tiles to 1e-12, or to the file's own definition; and the face where the
+  /// largest ratio is reached (-1: no reference).
+  double max_face_error_ratio = 0;
+  int worst_ratio_face = -1;
   int inverted_cells = 0;  ///< cells with a non-positive Jacobian at a sample point
   double min_jacobian_ratio = 0;
   int traversing = 0;   ///< triangles with cells on more than one CAD face
@@ -60,6 +66,6 @@ struct SurfaceReport {
   bool valid() const { return inverted_cells == 0 && problem.empty(); }
 };
 SurfaceReport verify_surface(const cad::Model& model, const surface::BoundaryMesh& b,
-                             int order = 12);
+                             int order = 16);
 
 }  // namespace nefem::verification

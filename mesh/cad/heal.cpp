@@ -135,6 +135,31 @@ double measure_gap(const std::vector<Face>& faces, const Edge& edge) {
   return gap;
 }
 
+double loop_closure_bound(const std::vector<Face>& faces, const std::vector<Edge>& edges, int f) {
+  const Face& face = faces[f];
+  const FaceGeometry& g = *face.geometry;
+  Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+  double gaps = 0;
+  for (const Loop& loop : face.loops) {
+    std::vector<std::pair<Vec3, Vec3>> ends;  // images of each use's start and end, loop order
+    for (std::size_t i = 0; i < loop.edges.size(); ++i) {
+      const EdgeUse& use = edges[loop.edges[i]].uses[loop.uses[i]];
+      if (!use.pcurve) return 0;  // no pcurve: nothing to measure
+      for (int k = 0; k <= 16; ++k) {
+        const Vec3 x = g.eval(use.pcurve->eval(use.range.lo + use.range.length() * k / 16.0)).x;
+        lo = lo.cwiseMin(x);
+        hi = hi.cwiseMax(x);
+      }
+      const Vec3 a = g.eval(use.pcurve->eval(use.range.lo)).x,
+                 b = g.eval(use.pcurve->eval(use.range.hi)).x;
+      ends.emplace_back(use.forward ? a : b, use.forward ? b : a);
+    }
+    for (std::size_t i = 0; i < ends.size(); ++i)
+      gaps += (ends[i].second - ends[(i + 1) % ends.size()].first).norm();
+  }
+  return gaps > 0 ? gaps * (hi - lo).norm() : 0.0;
+}
+
 std::vector<HealedEdge> heal_by_traces(std::vector<Face>& faces, std::vector<Edge>& edges,
                                        std::vector<Vertex>& vertices, double gap_tol,
                                        double on_surface) {

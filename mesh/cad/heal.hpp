@@ -33,4 +33,11 @@ std::vector<HealedEdge> heal_by_traces(std::vector<Face>& faces, std::vector<Edg
 /// at 17 samples each (Edge::gap).
 double measure_gap(const std::vector<Face>& faces, const Edge& edge);
 
+/// How well the file defines face f's area: its loops close only to within the gaps g_j
+/// between the image of one pcurve's end and the next one's start (S_f at both), and a region
+/// bounded by such a loop is fixed only up to the slivers that close them, each of area at most
+/// g_j D_f, where D_f is the diagonal of the 3D box of the loops (17 samples per pcurve).
+/// Returns D_f sum_j g_j (0 for loops that close exactly; ReferenceFigures::face_area_bound).
+double loop_closure_bound(const std::vector<Face>& faces, const std::vector<Edge>& edges, int f);
+
 }  // namespace nefem::cad

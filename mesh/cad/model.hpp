@@ -79,8 +79,17 @@ struct ReferenceFigures {
   /// Each face's integrated area, indexed by face id (integrate_figures; kept when a closed
   /// form or a file's figures override the totals).
   std::vector<double> face_area;
+  /// How far the file itself defines each face's area (absolute, by face id): its loops' closure
+  /// gaps times its extent (loop_closure_bound in heal.hpp); 0 where the loops close exactly.
+  /// A tiling of face f is exact when it is within max(1e-12 face_area[f], face_area_bound[f]).
+  std::vector<double> face_area_bound;
   /// Faces integrated by nefem's tensor rule rather than BRepGProp's (see integrate_figures).
   int faces_by_tensor_rule = 0;
+  /// Trimmed faces integrated by nefem's Green's-theorem rule rather than BRepGProp's.
+  int faces_by_green_rule = 0;
+  /// The volume is the sum of those faces' cones from one point (every face took one of nefem's
+  /// rules and the faces meet within the model's tolerance), not BRepGProp's.
+  bool volume_by_faces = false;
 };
 
 enum class ModelSource { File, Builtin, Farfield };
@@ -199,7 +208,7 @@ Model load_model(const std::string& spec, const LoadOptions& options = {});
 
 /// How integrate_figures integrates a face.
 enum class FigureRule {
-  Best,       ///< the tensor rule on untrimmed faces, BRepGProp's on the others
+  Best,       ///< the tensor rule on untrimmed faces, Green's theorem on trimmed ones
   BRepGProp,  ///< BRepGProp's adaptive rule everywhere (to compare the two)
 };
 
@@ -210,12 +219,21 @@ enum class FigureRule {
 ///   8, 16, 32 points per direction until two orders agree to 1e-13 relative: the integrand is
 ///   smooth on each span, so this converges exponentially. A face of more than 4096 span
 ///   rectangles keeps BRepGProp's figures (a bound on the work).
-/// - Other faces take BRepGProp's adaptive rule at eps 1e-12. It can stall: it reports 2.4e-5
-///   as its own error on onera_m6_blunt_te.igs's 47-span patches, and is 9.3e-12 off the
-///   closed form of sphere_nurbs_face.igs while reporting 9e-16.
-/// - The volume takes the tensor rule only when every face does (BRepGProp's parts of faces
-///   are coned from different points and do not add up with it).
-/// ReferenceFigures::estimate sums the faces' own error estimates.
+/// - A trimmed face is integrated by Green's theorem in its (u,v): with
+///   H(u,v) = int_{u0}^{u} h(s,v) ds, h = |S_u x S_v| (area) or (S - o) . (S_u x S_v) (volume),
+///   int_D h = +-oint H dv over its loops' pcurves. The inner integral is cut at the surface's u
+///   knots; the loop at each pcurve's knots and where it crosses a knot line of the face, so
+///   both integrands are smooth on every piece; Gauss-Legendre at 8, 16, 24, 32, 48 points until
+///   two orders agree to 1e-13. A face too costly (over 2e5 pieces times u spans), one with an edge
+///   without a pcurve or one that does not converge keeps BRepGProp's adaptive rule (eps 1e-12).
+///   BRepGProp stalls: it reports 2.4e-5 as its own error on onera_m6_blunt_te.igs's 47-span
+///   patches, is 9.3e-12 off the closed form of sphere_nurbs_face.igs while reporting 9e-16, and
+///   1.7e-10 off the Green figure on crank_arm.brep's face 38 while reporting 1.7e-14.
+/// - The volume is the sum of the faces' cones from one point o (the box centre) only when every
+///   face took one of these rules (BRepGProp's parts are coned from other points) and the faces
+///   meet within the model's tolerance (max_edge_gap <= tolerances().length(): otherwise the sum
+///   depends on o); else BRepGProp's volume of the shape (ReferenceFigures::volume_by_faces).
+/// ReferenceFigures::estimate sums the faces' own error estimates (the last two orders apart).
 ReferenceFigures integrate_figures(const Model& m, FigureRule rule = FigureRule::Best);
 
 /// The model's shape (or only the listed faces, as a compound) as OpenCASCADE BREP text.

@@ -5,10 +5,12 @@
 #include <BRep_Tool.hxx>
 #include <Bnd_Box.hxx>
 #include <GProp_GProps.hxx>
+#include <Geom2dAdaptor_Curve.hxx>
 #include <Geom2d_Curve.hxx>
 #include <TColStd_Array1OfReal.hxx>
 #include <TopExp_Explorer.hxx>
 #include <TopoDS.hxx>
+#include <TopoDS_Edge.hxx>
 #include <TopoDS_Face.hxx>
 #include <gp_Pnt.hxx>
 #include <gp_Vec.hxx>
@@ -158,6 +160,168 @@ std::optional<FaceFigures> box_face_figures(const TopoDS_Face& face, const gp_Pn
   return std::nullopt;
 }
 
+// Green's theorem on a trimmed face. With h(u,v) = |S_u x S_v| (area) or
+// g(u,v) = (S - o) . (S_u x S_v) (volume), and H(u,v) = int_{u0}^{u} h(s,v) ds,
+//   int_D h du dv = eps oint_{dD} H dv,
+// eps = +-1 the loops' orientation in (u,v). The inner integral is cut at the surface's u knots,
+// the outer one at each pcurve's own knots and where it crosses a knot line of the face (H is
+// smooth between those), and both take n-point Gauss-Legendre on every piece.
+class GreenRule {
+ public:
+  GreenRule(const TopoDS_Face& face, const gp_Pnt& origin)
+      : s_(face), origin_(origin), face_(face) {
+    const BRepAdaptor_Surface& s = s_;
+    u_knots_ = spans(s, true, -1e300, 1e300);
+    v_knots_ = spans(s, false, -1e300, 1e300);
+    u_knots_ = {u_knots_.begin() + 1, u_knots_.end() - 1};
+    v_knots_ = {v_knots_.begin() + 1, v_knots_.end() - 1};
+    for (TopExp_Explorer ex(face, TopAbs_EDGE); ex.More(); ex.Next()) {
+      const TopoDS_Edge& e = TopoDS::Edge(ex.Current());
+      double t0 = 0, t1 = 0;
+      const Handle(Geom2d_Curve) c = BRep_Tool::CurveOnSurface(e, face, t0, t1);
+      if (c.IsNull()) {
+        ok_ = false;
+        return;
+      }
+      if (e.Orientation() == TopAbs_REVERSED) std::swap(t0, t1);
+      pieces_of(c, t0, t1);
+    }
+    ok_ = !pieces_.empty();
+  }
+  bool ok() const { return ok_; }
+  std::size_t pieces() const { return pieces_.size(); }
+
+  // {signed area integral, signed volume integral} of the loops at n points.
+  std::pair<double, double> integrate(int n) const {
+    math_Vector x(1, n), w(1, n);
+    math::GaussPoints(n, x);
+    math::GaussWeights(n, w);
+    double area = 0, volume = 0;
+    for (const Piece& p : pieces_) {
+      const double ht = 0.5 * (p.t1 - p.t0);
+      for (int i = 1; i <= n; ++i) {
+        gp_Pnt2d uv;
+        gp_Vec2d d;
+        p.curve->D1(p.t0 + ht * (1 + x(i)), uv, d);
+        const auto [ha, hv] = inner(uv.X(), uv.Y(), x, w);
+        area += w(i) * ht * ha * d.Y();
+        volume += w(i) * ht * hv * d.Y();
+      }
+    }
+    return {area, volume};
+  }
+
+ private:
+  struct Piece {
+    Handle(Geom2d_Curve) curve;
+    double t0, t1;
+  };
+
+  void pieces_of(const Handle(Geom2d_Curve) & c, double t0, double t1) {
+    const Geom2dAdaptor_Curve a(c, std::min(t0, t1), std::max(t0, t1));
+    const int n = a.NbIntervals(GeomAbs_CN);
+    TColStd_Array1OfReal knots(1, n + 1);
+    a.Intervals(knots, GeomAbs_CN);
+    std::vector<double> ts{t0, t1};
+    for (int i = knots.Lower(); i <= knots.Upper(); ++i)
+      if (knots(i) > std::min(t0, t1) && knots(i) < std::max(t0, t1)) ts.push_back(knots(i));
+    // Crossings of the face's knot lines: sign changes over 32 samples per span, bisected.
+    std::sort(ts.begin(), ts.end());
+    std::vector<double> cuts = ts;
+    for (int axis = 0; axis < 2; ++axis)
+      for (double k : axis == 0 ? u_knots_ : v_knots_)
+        for (std::size_t j = 0; j + 1 < ts.size(); ++j) {
+          const auto f = [&](double t) {
+            const gp_Pnt2d p = c->Value(t);
+            return (axis == 0 ? p.X() : p.Y()) - k;
+          };
+          constexpr int kSamples = 32;
+          double a0 = ts[j], fa = f(a0);
+          for (int q = 1; q <= kSamples; ++q) {
+            const double b0 = ts[j] + (ts[j + 1] - ts[j]) * q / kSamples, fb = f(b0);
+            if (fa != 0 && fb != 0 && (fa < 0) != (fb < 0)) {
+              double lo = a0, hi = b0, flo = fa;
+              for (int it = 0; it < 100 && hi - lo > 1e-15 * (std::abs(lo) + std::abs(hi)); ++it) {
+                const double mid = 0.5 * (lo + hi), fm = f(mid);
+                if ((fm < 0) == (flo < 0))
+                  lo = mid, flo = fm;
+                else
+                  hi = mid;
+              }
+              cuts.push_back(0.5 * (lo + hi));
+            }
+            if (fb != 0) a0 = b0, fa = fb;
+          }
+        }
+    std::sort(cuts.begin(), cuts.end());
+    if (t0 > t1) std::reverse(cuts.begin(), cuts.end());
+    for (std::size_t j = 0; j + 1 < cuts.size(); ++j)
+      if (cuts[j + 1] != cuts[j]) pieces_.push_back({c, cuts[j], cuts[j + 1]});
+    for (const gp_Pnt2d p : {c->Value(t0), c->Value(t1)}) u0_ = std::min(u0_, p.X());
+  }
+
+  // {int_{u0}^{u} h(s, v) ds, the same of g}, cut at the surface's u knots.
+  std::pair<double, double> inner(double u, double v, const math_Vector& x,
+                                  const math_Vector& w) const {
+    std::vector<double> cuts{u0_};
+    for (double k : u_knots_)
+      if (k > std::min(u0_, u) && k < std::max(u0_, u)) cuts.push_back(k);
+    if (u < u0_)
+      std::sort(cuts.begin(), cuts.end(), std::greater<>());
+    else
+      std::sort(cuts.begin(), cuts.end());
+    cuts.push_back(u);
+    double a = 0, g = 0;
+    for (std::size_t j = 0; j + 1 < cuts.size(); ++j) {
+      const double hs = 0.5 * (cuts[j + 1] - cuts[j]);
+      for (int i = x.Lower(); i <= x.Upper(); ++i) {
+        gp_Pnt pt;
+        gp_Vec su, sv;
+        s_.D1(cuts[j] + hs * (1 + x(i)), v, pt, su, sv);
+        const gp_Vec nrm = su.Crossed(sv);
+        a += w(i) * hs * nrm.Magnitude();
+        g += w(i) * hs * gp_Vec(origin_, pt).Dot(nrm);
+      }
+    }
+    return {a, g};
+  }
+
+  BRepAdaptor_Surface s_;
+  gp_Pnt origin_;
+  TopoDS_Face face_;
+  std::vector<double> u_knots_, v_knots_;
+  std::vector<Piece> pieces_;
+  double u0_ = 1e300;
+  bool ok_ = true;
+};
+
+// A trimmed face's figures by GreenRule at 8, 16, 24, 32, 48 points until two orders agree to
+// kAgree; nothing if they do not, or if the face is too costly (more than kMaxGreen outer
+// pieces times inner u spans).
+constexpr std::size_t kMaxGreen = 200000;
+
+std::optional<FaceFigures> green_face_figures(const TopoDS_Face& face, const gp_Pnt& origin,
+                                              double radius) {
+  const GreenRule g(face, origin);
+  if (!g.ok()) return std::nullopt;
+  const BRepAdaptor_Surface s(face);
+  if (g.pieces() * static_cast<std::size_t>(s.NbUIntervals(GeomAbs_CN)) > kMaxGreen)
+    return std::nullopt;
+  const double sign = face.Orientation() == TopAbs_REVERSED ? -1 : 1;
+  auto prev = g.integrate(8);
+  for (int n : {16, 24, 32, 48}) {
+    const auto next = g.integrate(n);
+    // The loops' orientation in (u,v) is that of the area integral (h > 0).
+    const double eps = next.first < 0 ? -1 : 1;
+    const FaceFigures f{eps * next.first, eps * sign * next.second / 3,
+                        std::abs(next.first - prev.first), std::abs(next.second - prev.second) / 3};
+    if (f.area > 0 && f.area_error <= kAgree * f.area && f.volume_error <= kAgree * f.area * radius)
+      return f;
+    prev = next;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 ReferenceFigures integrate_figures(const Model& m, FigureRule rule) {
@@ -165,27 +329,33 @@ ReferenceFigures integrate_figures(const Model& m, FigureRule rule) {
   const bool solid = m.num_solids() > 0;
   ReferenceFigures r;
   r.face_area.assign(m.num_faces(), 0.0);
-  // Areas add up face by face: each untrimmed face takes the tensor rule (FigureRule::Best), the
-  // others BRepGProp's. Volumes do not (BRepGProp cones each lone face from its own rough
-  // barycentre), so the volume takes the tensor rule only when every face can, all coned from
+  // Areas add up face by face: an untrimmed face takes the tensor rule, a trimmed one the
+  // Green rule (FigureRule::Best), any other BRepGProp's. The volume takes nefem's rules only
+  // when every face does and they meet (see ReferenceFigures::volume_by_faces), all coned from
   // one point o.
   gp_Pnt o;
+  double radius = 0;  // of the box around o: bounds |x - o| on the shape
   if (rule == FigureRule::Best) {
     Bnd_Box box;
     BRepBndLib::Add(shape, box);
     double x0 = 0, y0 = 0, z0 = 0, x1 = 0, y1 = 0, z1 = 0;
     box.Get(x0, y0, z0, x1, y1, z1);
     o = gp_Pnt(0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.5 * (z0 + z1));
+    radius = 0.5 * gp_Pnt(x0, y0, z0).Distance(gp_Pnt(x1, y1, z1));
   }
   double area_error = 0, area_estimate = 0, volume = 0, volume_error = 0;
   for (TopExp_Explorer ex(shape, TopAbs_FACE); ex.More(); ex.Next()) {
     const TopoDS_Face& face = TopoDS::Face(ex.Current());
     const int id = m.impl().faces.FindIndex(face) - 1;
-    const std::optional<FaceFigures> own =
+    std::optional<FaceFigures> own =
         rule == FigureRule::Best ? box_face_figures(face, o) : std::nullopt;
+    if (own) ++r.faces_by_tensor_rule;
+    if (!own && rule == FigureRule::Best) {
+      own = green_face_figures(face, o, radius);
+      if (own) ++r.faces_by_green_rule;
+    }
     double a = 0;
     if (own) {
-      ++r.faces_by_tensor_rule;
       a = own->area;
       area_error += own->area_error;
       volume += own->volume;
@@ -200,10 +370,16 @@ ReferenceFigures integrate_figures(const Model& m, FigureRule rule) {
     if (id >= 0) r.face_area[id] += a;
     r.area += a;
   }
-  const bool tensor = r.faces_by_tensor_rule > 0;
-  const bool tensor_volume = tensor && r.faces_by_tensor_rule == m.num_faces();
+  const int own_faces = r.faces_by_tensor_rule + r.faces_by_green_rule;
+  const bool tensor = own_faces > 0;
+  // The volume is a sum over faces only where they meet: with edge gaps beyond the model's
+  // tolerance, (1/3) sum_f int (x - o) . n dA depends on o (sum_f int n dA != 0), so such a
+  // model keeps BRepGProp's figure (screw.step, t20_part.step: 4e-7 and 3e-6 apart).
+  const bool tensor_volume =
+      tensor && own_faces == m.num_faces() && m.max_edge_gap() <= m.tolerances().length();
   double volume_estimate = 0;
-  if (solid && tensor_volume) {
+  r.volume_by_faces = solid && tensor_volume;
+  if (r.volume_by_faces) {
     r.volume = volume;
     volume_estimate = volume != 0 ? volume_error / std::abs(volume) : 0.0;
   } else if (solid) {

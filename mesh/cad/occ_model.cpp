@@ -249,6 +249,8 @@ class ModelBuilder {
       m.reference_ = *closed_form;
       m.reference_.face_area = std::move(faces);
     }
+    for (int f = 0; f < m.num_faces(); ++f)
+      m.reference_.face_area_bound.push_back(loop_closure_bound(m.faces_, m.edges_, f));
     return m;
   }
 };

@@ -26,16 +26,17 @@ ModelSummary summarize(const Model& m) {
   s.closed = m.closed();
   s.closed_form = m.reference().closed_form;
   const ReferenceFigures& r = m.reference();
-  const int own = r.faces_by_tensor_rule, faces = m.num_faces();
+  const int tensor = r.faces_by_tensor_rule, green = r.faces_by_green_rule, faces = m.num_faces(),
+            occ = faces - tensor - green;
+  // "areas: 9 faces by Gauss-Legendre per knot span, 44 by Green's theorem, 0 by BRepGProp".
+  std::string how = std::to_string(tensor) + " faces by Gauss-Legendre per knot span, " +
+                    std::to_string(green) + " by Green's theorem, " + std::to_string(occ) +
+                    " by BRepGProp";
   if (r.closed_form)
     s.reference = "closed form";
-  else if (own == faces)
-    s.reference = "Gauss-Legendre per knot span on every face";
   else
-    s.reference = "BRepGProp eps 1e-12" +
-                  (own > 0 ? ", " + std::to_string(own) + " of " + std::to_string(faces) +
-                                 " faces by Gauss-Legendre per knot span"
-                           : std::string());
+    s.reference =
+        how + (r.volume_by_faces ? "; volume the same way" : "; volume by BRepGProp eps 1e-12");
   s.reference_estimate = r.closed_form ? 0.0 : r.estimate;
   s.bbox = m.bbox();
   s.size = m.tolerances().size;

@@ -102,16 +102,58 @@ TEST_CASE("the tensor rule of untrimmed faces agrees with BRepGProp and with clo
   CHECK(rel(own.volume, 4 * pi / 3) < 1e-14);
   CHECK(own.estimate < 1e-13);
   CHECK(rel(occ.area, 4 * pi) > 1e-12);  // what the model's reference was before
-  // Trimmed faces keep BRepGProp's area, and then the volume stays BRepGProp's too. So do the
-  // half-cylinders whose loop does not close (straight edges at u = pi + 2e-11, arcs ending at
-  // pi): their box would have added 2e-9 each, 1.1e-13 of the total.
+  // Trimmed faces take the Green rule, and so do the half-cylinders whose loop does not close
+  // (straight edges at u = pi + 2e-11, arcs ending at pi): their box would have added 2e-9
+  // each. The plate's hole curves miss the cylinders by 4.5e-5, so the volume stays BRepGProp's.
   const cad::Model plate = cad::load_model(test::cad_path("plate_six_holes.stp"));
   const cad::ReferenceFigures mixed = cad::integrate_figures(plate);
   const cad::ReferenceFigures plate_occ = cad::integrate_figures(plate, cad::FigureRule::BRepGProp);
   CHECK(mixed.faces_by_tensor_rule > 0);
   CHECK(mixed.faces_by_tensor_rule < plate.num_faces());
+  CHECK(mixed.faces_by_tensor_rule + mixed.faces_by_green_rule == plate.num_faces());
   CHECK(rel(mixed.area, plate_occ.area) < 1e-14);
-  CHECK(mixed.volume == cad::integrate_figures(plate, cad::FigureRule::BRepGProp).volume);
+  CHECK_FALSE(mixed.volume_by_faces);
+  CHECK(mixed.volume == plate_occ.volume);
+}
+
+TEST_CASE("the Green rule of trimmed faces reaches closed forms and takes every shared file",
+          "[cad][figures]") {
+  // cylinder.brep and cone.brep (r = 100, h = 300): the discs are trimmed planes (Green), the
+  // lateral faces untrimmed (tensor); the faces meet, so the volume is the faces' sum too.
+  const double pi = std::acos(-1.0), r = 100, h = 300, slant = std::sqrt(r * r + h * h);
+  const cad::ReferenceFigures cyl =
+      cad::integrate_figures(cad::load_model(test::cad_path("cylinder.brep")));
+  CHECK(cyl.faces_by_green_rule == 2);
+  CHECK(cyl.volume_by_faces);
+  CHECK(rel(cyl.area, 2 * pi * r * h + 2 * pi * r * r) < 1e-14);
+  CHECK(rel(cyl.volume, pi * r * r * h) < 1e-14);
+  const cad::ReferenceFigures cone =
+      cad::integrate_figures(cad::load_model(test::cad_path("cone.brep")));
+  CHECK(cone.faces_by_green_rule == 1);
+  CHECK(cone.volume_by_faces);
+  CHECK(rel(cone.area, pi * r * slant + pi * r * r) < 1e-14);
+  CHECK(rel(cone.volume, pi * r * r * h / 3) < 1e-14);
+  // Every face of every shared file takes one of nefem's rules, within 2e-12 by its own
+  // estimate, and agrees with BRepGProp's per-face area to 1e-9 (crank_arm.brep's face 38:
+  // BRepGProp 1.7e-10 off while it reports 1.7e-14), except where BRepGProp is erratic:
+  // simple_wing.brep's B-spline faces (5.2e-8 and 1.8e-8 off at eps 1e-12, and off the other way
+  // at 1e-14) and ONERA's 47-span patches.
+  for (const auto& ref : test::cad_references()) {
+    INFO(ref.file);
+    const cad::Model m = cad::load_model(test::cad_path(ref.file));
+    const cad::ReferenceFigures own = cad::integrate_figures(m);
+    const cad::ReferenceFigures occ = cad::integrate_figures(m, cad::FigureRule::BRepGProp);
+    CHECK(own.faces_by_tensor_rule + own.faces_by_green_rule == m.num_faces());
+    CHECK(own.estimate <= 2e-12);
+    for (int f = 0; f < m.num_faces(); ++f) {
+      INFO("face " << f);
+      const double tol = ref.file == "onera_m6_blunt_te.igs" ? 1e-4
+                         : ref.file == "simple_wing.brep"    ? 1e-7
+                                                             : 1e-9;
+      CHECK(rel(own.face_area[f], occ.face_area[f]) < tol);
+    }
+    CHECK(own.volume_by_faces == (m.max_edge_gap() <= m.tolerances().length()));
+  }
 }
 
 TEST_CASE("built-in plate-cylinders matches the paper's Table 1", "[cad][builtin]") {

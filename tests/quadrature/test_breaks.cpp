@@ -263,6 +263,64 @@ TEST_CASE("regression: a curved side that meets a knot line at one of its sample
   }
 }
 
+TEST_CASE("regression: a thin wedge between two curved sides with knots is cut by ear clipping",
+          "[quadrature][breaks]") {
+  // Caught by t20_part.step: a cell of face 13 with two pcurve sides (4 and 2 knots inside their
+  // ranges) meeting at a 9-degree corner, the third side straight. Every fan of the 9-gon holds a
+  // triangle of three points on one curve, which bends the wrong way for one of them, so no fan
+  // was valid and the cell was left straddling its pcurves' knots: its area moved by 1.6e-7
+  // between orders 20 and 40, and the face's by 8e-9 of its area. The cell's corners and the
+  // midpoints of its sides (translated), on arcs through them:
+  const Vec2 a(0.06946706, -0.5934902), b(-0.03480857, 0.5333333), c(-0.08155413, -0.0166107);
+  const auto arc_through = [](const Vec2& p, const Vec2& q, const Vec2& r, int knots) {
+    const double d =
+        2 * (p.x() * (q.y() - r.y()) + q.x() * (r.y() - p.y()) + r.x() * (p.y() - q.y()));
+    const Vec2 o((p.squaredNorm() * (q.y() - r.y()) + q.squaredNorm() * (r.y() - p.y()) +
+                  r.squaredNorm() * (p.y() - q.y())) /
+                     d,
+                 (p.squaredNorm() * (r.x() - q.x()) + q.squaredNorm() * (p.x() - r.x()) +
+                  r.squaredNorm() * (q.x() - p.x())) /
+                     d);
+    const auto angle = [&](const Vec2& x) { return std::atan2(x.y() - o.y(), x.x() - o.x()); };
+    const double t0 = angle(p), t1 = angle(r);  // a short arc: no wrap at +-pi here
+    std::vector<double> k;
+    for (int i = 1; i <= knots; ++i) k.push_back(t0 + (t1 - t0) * i / (knots + 1));
+    struct Arc {
+      std::shared_ptr<ArcPCurve> curve;
+      double t0, t1;
+    };
+    return Arc{std::make_shared<ArcPCurve>(o, (p - o).norm(), k), t0, t1};
+  };
+  const auto ab = arc_through(a, Vec2(0.01670306, -0.0684313), b, 4);
+  const auto bc = arc_through(b, Vec2(-0.05800772, 0.2507498), c, 2);
+  const GraphFace face(false, {}, {});
+  const SurfaceCell cell(&face,
+                         {ab.curve->eval(ab.t0), bc.curve->eval(bc.t0), bc.curve->eval(bc.t1)},
+                         {CellSide::on_pcurve(ab.curve, ab.t0, ab.t1),
+                          CellSide::on_pcurve(bc.curve, bc.t0, bc.t1), CellSide::straight()});
+  const CellRules check(8);
+  REQUIRE(orientation(cell, check).valid());
+  CellSplitter splitter(check);
+  std::vector<SurfaceCell> pieces;
+  splitter.split(cell, pieces);
+  CHECK(splitter.stats().split == 1);
+  CHECK(splitter.stats().unsplit == 0);
+  REQUIRE(pieces.size() >= 7);
+  for (const auto& p : pieces) {
+    CHECK(orientation(p, check).valid());
+    for (int k = 0; k < 3; ++k) {  // no pcurve side straddles a knot of its curve
+      const CellSide& side = p.side(k);
+      if (side.kind != SideKind::PCurve) continue;
+      for (double t : side.pcurve->breaks()) CHECK_FALSE((t - side.t0) * (t - side.t1) < -1e-24);
+    }
+  }
+  const CellRules rules(24);
+  const Integrals whole = integrate({cell}, rules), cut = integrate(pieces, rules);
+  // 1e-13 apart at orders 24 and 48 alike: the whole cell's blend across its 9-degree corner.
+  CHECK(std::abs(cut.area - whole.area) <= 1e-12 * whole.area);
+  CHECK(std::abs(cut.flux - whole.flux) <= 1e-12 * (std::abs(whole.flux) + whole.area));
+}
+
 TEST_CASE("blended faces are cut along the rays of their edges' breaks; the pieces tile the face",
           "[quadrature][breaks]") {
   // Two curved sides (circular arcs) with breaks; cones from a point below over the pieces

@@ -37,7 +37,11 @@ inline const std::vector<CadReference>& cad_references() {
        24859.0169941425},
       {"pump_nut.brep", 1, 25, 67, 0, 0.00217358695, 100.5309649, 24130.3105554027,
        7080.23283442475},
-      {"simple_wing.brep", 1, 4, 6, 0, 196.3503302, 345.442766, 1291399.87116164, 123796.229653496},
+      // The README's area (123796.229653496) is BRepGProp's, 1.8e-8 off on the upper B-spline
+      // face at eps 1e-12 (it agrees with this at eps 1e-14); this is the Green rule's, whose
+      // orders 32 and 48 agree to 1e-13 on every face. The volume is still BRepGProp's: the
+      // faces leave gaps up to 0.65, so a sum of face cones depends on its apex.
+      {"simple_wing.brep", 1, 4, 6, 0, 196.3503302, 345.442766, 1291399.87116164, 123796.233521674},
       // The README's volume and area (34213510.1874298, 1612586.55146518) are BRepGProp's, which
       // stalls at 4.9e-5 and 2.4e-5 on these 47-span patches (its own estimates); these are
       // the tensor rule's (cad::integrate_figures), which every nefem tiling reproduces.

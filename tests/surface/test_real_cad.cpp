@@ -9,6 +9,8 @@
 #include "mesh/cad/distance.hpp"
 #include "mesh/surface/remesh.hpp"
 #include "mesh/surface/standard_mesh.hpp"
+#include "quadrature/cells.hpp"
+#include "quadrature/element_rules.hpp"
 #include "tests/support/cad_files.hpp"
 #include "tests/support/tiling.hpp"
 #include "verification/verify.hpp"
@@ -149,4 +151,39 @@ TEST_CASE(
   INFO(report.problem);
   CHECK(report.valid());
   CHECK(report.area_rel_error <= 1e-12);
+}
+
+TEST_CASE(
+    "every CAD face of the shared files tiles to 1e-12 of its area or to the file's own loop "
+    "gaps, before and after remeshing",
+    "[surface][remesh][tiling]") {
+  // Issue 3's per-face figure. A face whose loops do not close (screw.step: 2e-11 at its
+  // vertices, crank_arm.brep: 1e-5) has an area defined only up to the slivers that close them
+  // (cad::ReferenceFigures::face_area_bound); every other face must tile to 1e-12. Caught:
+  // t20_part.step's face 13, 8e-9 off after remeshing (a thin wedge cell left straddling its
+  // pcurves' knots), and crank_arm.brep's face 38, 1.7e-10 off BRepGProp's reference; with
+  // crank_arm's loop gaps, its remeshed faces differ from the standard mesh's by up to 6e-7.
+  const std::vector<std::pair<const char*, double>> cases = {{"screw.step", 3},
+                                                             {"t20_part.step", 5},
+                                                             {"plate_six_holes.stp", 20},
+                                                             {"crank_arm.brep", 4},
+                                                             {"pump_nut.brep", 8}};
+  for (const auto& [file, size] : cases) {
+    INFO(file << " at " << size);
+    const cad::Model m = cad::load_model(test::cad_path(file));
+    const surface::RawSurface raw = surface_mesh(m, size);
+    surface::RemeshOptions o;  // with the cell check `nefem mesh` passes
+    o.cell_check = [&m](const surface::CellSpec& c) {
+      return quad::orientation(quad::make_cell(m, c), 8).negative_points == 0;
+    };
+    const surface::BoundaryMesh b = surface::remesh(m, raw, surface::Spacing(size), o);
+    const auto report = verification::verify_surface(m, b);
+    INFO("worst face " << report.worst_ratio_face << ", rel. error " << report.max_face_rel_error);
+    CHECK(report.valid());
+    CHECK(report.max_face_error_ratio <= 1);
+    // The standard mesh too, where Gmsh's is valid (plate_six_holes.stp's planar faces have
+    // cells inverted by bulging hole sides, which the remesher mends).
+    const auto standard = verification::verify_surface(m, surface::build_boundary(m, raw));
+    if (standard.valid()) CHECK(standard.max_face_error_ratio <= 1);
+  }
 }
