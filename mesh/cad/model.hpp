@@ -78,11 +78,11 @@ struct ReferenceFigures {
   double estimate = 0;
   /// Each face's integrated area, indexed by face id (integrate_figures; kept when a closed
   /// form or a file's figures override the totals).
-  std::vector<double> face_area;
+  std::vector<double> face_area{};
   /// How far the file itself defines each face's area (absolute, by face id): its loops' closure
   /// gaps times its extent (loop_closure_bound in heal.hpp); 0 where the loops close exactly.
   /// A tiling of face f is exact when it is within max(1e-12 face_area[f], face_area_bound[f]).
-  std::vector<double> face_area_bound;
+  std::vector<double> face_area_bound{};
   /// Faces integrated by nefem's tensor rule rather than BRepGProp's (see integrate_figures).
   int faces_by_tensor_rule = 0;
   /// Trimmed faces integrated by nefem's Green's-theorem rule rather than BRepGProp's.
