@@ -43,6 +43,7 @@ void Spacing::add(const PointSource& s) {
 void Spacing::add(const LineSource& s) {
   check_source(s.h, s.radius, s.ratio, "line source");
   lines_.push_back(s);
+  line_bounds_.push_back({0.5 * (s.a + s.b), 0.5 * (s.b - s.a).norm()});
 }
 
 void Spacing::set_growth(Growth g) {
@@ -64,7 +65,14 @@ double Spacing::operator()(const Vec3& x) const {
     }
     h = std::min(h, source_size(std::sqrt(d2), s.h, s.radius, s.ratio));
   }
-  for (const LineSource& s : lines_) {
+  for (std::size_t i = 0; i < lines_.size(); ++i) {  // the same skip, beyond the segment's ball
+    const LineSource& s = lines_[i];
+    if (s.h >= h) continue;
+    if (s.ratio > 1) {
+      const double far = s.radius * (1 + (h / s.h - 1) / (s.ratio - 1)) * (1 + 1e-9) +
+                         line_bounds_[i].half * (1 + 1e-9);
+      if ((x - line_bounds_[i].mid).squaredNorm() > far * far) continue;
+    }
     const Vec3 ab = s.b - s.a;
     const double t = std::clamp((x - s.a).dot(ab) / std::max(ab.squaredNorm(), 1e-300), 0.0, 1.0);
     h = std::min(h, source_size((x - (s.a + t * ab)).norm(), s.h, s.radius, s.ratio));

@@ -64,6 +64,12 @@ class Spacing {
   double background_;
   std::vector<PointSource> points_;
   std::vector<LineSource> lines_;
+  /// Per line source: its segment's midpoint and half length (a bound on its distance).
+  struct Bound {
+    Vec3 mid;
+    double half;
+  };
+  std::vector<Bound> line_bounds_;
   Growth growth_;
   bool has_growth_ = false;
 };

@@ -124,3 +124,36 @@ TEST_CASE("spacing: sources that cannot lower h are skipped without changing a b
   CHECK(below > 0);  // the skip was exercised
   CHECK(distance_calls < 2000);
 }
+
+TEST_CASE("spacing: line sources beyond their segment's ball are skipped without changing a bit",
+          "[surface][spacing]") {
+  // The respacing of invalid tets adds a line source per CAD-edge chord (hundreds on ONERA),
+  // and h(x) is evaluated everywhere: a source is skipped where its segment's ball is farther
+  // than the distance at which it reaches the running minimum. Against every source in full:
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1), pos(0.02, 0.5);
+  std::vector<surface::LineSource> lines;
+  surface::Spacing h(1.0);
+  for (int i = 0; i < 300; ++i) {
+    const Vec3 a(u(rng), u(rng), u(rng));
+    const surface::LineSource s{a, a + 0.3 * Vec3(u(rng), u(rng), u(rng)), pos(rng), pos(rng),
+                                i % 7 == 0 ? 1.0 : 1 + 3 * pos(rng)};
+    lines.push_back(s);
+    h.add(s);
+  }
+  int lowered = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const Vec3 x(1.5 * u(rng), 1.5 * u(rng), 1.5 * u(rng));
+    double ref = 1.0;
+    for (const auto& s : lines) {
+      const Vec3 ab = s.b - s.a;
+      const double t = std::clamp((x - s.a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+      const double d = (x - (s.a + t * ab)).norm();
+      ref = std::min(ref,
+                     d <= s.radius ? s.h : s.h * (1 + (s.ratio - 1) * (d - s.radius) / s.radius));
+    }
+    lowered += ref < 1.0;
+    CHECK(h(x) == ref);  // the same bits
+  }
+  CHECK(lowered > 1000);
+}
