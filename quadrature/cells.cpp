@@ -11,8 +11,12 @@
 namespace nefem::quad {
 namespace {
 
-constexpr int next(int k) { return (k + 1) % 3; }
-constexpr int opposite(int k) { return (k + 2) % 3; }  // corner opposite side k
+constexpr int next(int k) {
+  return (k + 1) % 3;
+}
+constexpr int opposite(int k) {
+  return (k + 2) % 3;
+}  // corner opposite side k
 std::string sci(double x) {  // 3 significant digits: tolerances are far below %f's 1e-6
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.3g", x);
@@ -183,7 +187,8 @@ SurfaceCell::SurfaceCell(const cad::FaceGeometry* face, const std::array<Vec2, 3
     const Vec2& a = corners_[k];
     const Vec2& b = corners_[next(k)];
     if (s.kind == SideKind::PCurve && !s.pcurve)
-      throw_bad_input("surface cell: side " + std::to_string(k) + " is a pcurve piece without a pcurve");
+      throw_bad_input("surface cell: side " + std::to_string(k) +
+                      " is a pcurve piece without a pcurve");
     ends_[k] = s.curved() ? std::array<Vec2, 2>{curve_point(s, 0), curve_point(s, 1)}
                           : std::array<Vec2, 2>{a, b};
     const double da = (ends_[k][0] - a).cwiseAbs().maxCoeff();
@@ -294,12 +299,14 @@ const TriangleRule& CellRules::for_sides(const std::array<bool, 3>& curved) cons
 
 const TriangleRule& CellRules::for_corners(const std::array<bool, 3>& singular) const {
   switch (int(singular[0]) + int(singular[1]) + int(singular[2])) {
-    case 0: return straight_;
+    case 0:
+      return straight_;
     case 1:
       for (int i = 0; i < 3; ++i)
         if (singular[i]) return collapsed_[i];
       [[fallthrough]];
-    default: return split_;
+    default:
+      return split_;
   }
 }
 
@@ -308,7 +315,8 @@ namespace {
 // place. uv_of(xi, eta) gives U and |det dU/d(xi,eta)| by map_uv()'s arithmetic, so the rule is
 // bitwise map()'s (bench/bench_quadrature.cpp times this loop against the bare evaluation).
 template <class UvOf>
-void fill_surface_rule(const SurfaceCell& cell, const TriangleRule& ref, FaceRule& out, UvOf&& uv_of) {
+void fill_surface_rule(const SurfaceCell& cell, const TriangleRule& ref, FaceRule& out,
+                       UvOf&& uv_of) {
   const cad::FaceGeometry& face = cell.face();
   const double sigma = cell.sigma();
   const std::size_t nq = ref.size(), base = out.points.size();  // appends after `base`
@@ -369,7 +377,9 @@ void append_surface_rule(const SurfaceCell& cell, const CellRules& rules, FaceRu
   }
 }
 
-FaceRule surface_rule(const SurfaceCell& cell, int order) { return surface_rule(cell, CellRules(order)); }
+FaceRule surface_rule(const SurfaceCell& cell, int order) {
+  return surface_rule(cell, CellRules(order));
+}
 
 double area(const SurfaceCell& cell, int order) {
   double a = 0;
@@ -379,14 +389,18 @@ double area(const SurfaceCell& cell, int order) {
 
 JacobianReport orientation(const SurfaceCell& cell, const CellRules& rules) {
   Sampler s;
-  const auto add = [&](double xi, double eta) { s.add(cell.sigma() * cell.map_uv(xi, eta).jac.determinant()); };
+  const auto add = [&](double xi, double eta) {
+    s.add(cell.sigma() * cell.map_uv(xi, eta).jac.determinant());
+  };
   const TriangleRule& ref = rules.for_cell(cell);
   for (const auto& p : ref.points) add(p[0], p[1]);
   for_lattice(rules.order(), add);
   return s.report();
 }
 
-JacobianReport orientation(const SurfaceCell& cell, int order) { return orientation(cell, CellRules(order)); }
+JacobianReport orientation(const SurfaceCell& cell, int order) {
+  return orientation(cell, CellRules(order));
+}
 
 // ---- blended triangles ----------------------------------------------------------------------
 
@@ -398,8 +412,8 @@ cad::CurvePoint blend_curve(const BlendSide& side, double s) {
 }
 }  // namespace
 
-BlendedTriangle::BlendedTriangle(const std::array<Vec3, 3>& corners, const std::array<BlendSide, 3>& sides,
-                                 double tol)
+BlendedTriangle::BlendedTriangle(const std::array<Vec3, 3>& corners,
+                                 const std::array<BlendSide, 3>& sides, double tol)
     : corners_(corners), sides_(sides) {
   double scale = 1;
   for (const auto& c : corners_) scale = std::max(scale, c.cwiseAbs().maxCoeff());
@@ -407,13 +421,15 @@ BlendedTriangle::BlendedTriangle(const std::array<Vec3, 3>& corners, const std::
   for (int k = 0; k < 3; ++k) {
     const Vec3& a = corners_[k];
     const Vec3& b = corners_[next(k)];
-    ends_[k] = sides_[k].curved() ? std::array<Vec3, 2>{blend_curve(sides_[k], 0).x, blend_curve(sides_[k], 1).x}
-                                  : std::array<Vec3, 2>{a, b};
-    const double d = std::max((ends_[k][0] - a).cwiseAbs().maxCoeff(), (ends_[k][1] - b).cwiseAbs().maxCoeff());
+    ends_[k] = sides_[k].curved()
+                   ? std::array<Vec3, 2>{blend_curve(sides_[k], 0).x, blend_curve(sides_[k], 1).x}
+                   : std::array<Vec3, 2>{a, b};
+    const double d =
+        std::max((ends_[k][0] - a).cwiseAbs().maxCoeff(), (ends_[k][1] - b).cwiseAbs().maxCoeff());
     if (!(d <= eps))
-      throw_bad_input("blended triangle: side " + std::to_string(k) + " curve ends miss its corners by " +
-                      std::to_string(d) + " (tolerance " + std::to_string(eps) +
-                      "); the edge curve must run between the face's nodes");
+      throw_bad_input("blended triangle: side " + std::to_string(k) +
+                      " curve ends miss its corners by " + std::to_string(d) + " (tolerance " +
+                      std::to_string(eps) + "); the edge curve must run between the face's nodes");
   }
 }
 
@@ -475,8 +491,8 @@ ConeBasePoint BlendedTriangle::map(double xi, double eta) const {
 
 ConeBasePoint BlendedTriangle::map_whole(double xi, double eta) const {
   const double l[3] = {1 - xi - eta, xi, eta};
-  ConeBasePoint p{l[0] * corners_[0] + l[1] * corners_[1] + l[2] * corners_[2], corners_[1] - corners_[0],
-                  corners_[2] - corners_[0]};
+  ConeBasePoint p{l[0] * corners_[0] + l[1] * corners_[1] + l[2] * corners_[2],
+                  corners_[1] - corners_[0], corners_[2] - corners_[0]};
   for (int k = 0; k < 3; ++k) {
     if (!sides_[k].curved()) continue;
     const int a = k, b = next(k);
@@ -513,7 +529,8 @@ ConeBasePoint ConeCell::base_point(double xi, double eta) const {
   const SurfaceCell& cell = std::get<SurfaceCell>(base);
   const UvMap m = cell.map_uv(xi, eta);
   const cad::SurfacePoint sp = cell.face().eval(m.uv);
-  return {sp.x, sp.du * m.jac(0, 0) + sp.dv * m.jac(1, 0), sp.du * m.jac(0, 1) + sp.dv * m.jac(1, 1)};
+  return {sp.x, sp.du * m.jac(0, 0) + sp.dv * m.jac(1, 0),
+          sp.du * m.jac(0, 1) + sp.dv * m.jac(1, 1)};
 }
 
 Vec3 ConeCell::map(double xi, double eta, double theta) const {
@@ -528,8 +545,8 @@ double ConeCell::base_jacobian(double xi, double eta) const {
 namespace {
 // The reference tet mapped by x = o + xi e0 + eta e1 + zeta e2, weights times `scale`
 // (|det| for a straight tet, the signed cone Jacobian for a flat cone).
-VolumeRule affine_tet_rule(const Vec3& o, const Vec3& e0, const Vec3& e1, const Vec3& e2, const TetRule& ref,
-                           double scale) {
+VolumeRule affine_tet_rule(const Vec3& o, const Vec3& e0, const Vec3& e1, const Vec3& e2,
+                           const TetRule& ref, double scale) {
   VolumeRule out;
   out.points.reserve(ref.size());
   out.weights.reserve(ref.size());
@@ -571,7 +588,9 @@ VolumeRule cone_rule(const ConeCell& cone, const CellRules& rules) {
   return out;
 }
 
-VolumeRule cone_rule(const ConeCell& cone, int order) { return cone_rule(cone, CellRules(order)); }
+VolumeRule cone_rule(const ConeCell& cone, int order) {
+  return cone_rule(cone, CellRules(order));
+}
 
 double volume(const ConeCell& cone, int order) {
   double v = 0;
@@ -598,8 +617,19 @@ ConeBaseSamples::ConeBaseSamples(const ConeCell& cone, const CellRules& rules) {
     const ConeBasePoint b = cone.base_point(p[0], p[1]);
     n.push_back(b.dxi.cross(b.deta));
     x.push_back(b.x);
-    nx.push_back(n.back().dot(b.x));
   }
+  // At a pole corner the area density |n| vanishes (linearly: the lattice stops 1e-6 short of
+  // it), so every cone over the cell has a Jacobian ratio near 0 whatever its apex. Such
+  // samples (|n| below kFloor of the mean) are judged as if the density there were the mean,
+  // in their own direction: no sign changes, and a cell whose |n| stays above kFloor of the
+  // mean everywhere keeps its samples as they are.
+  constexpr double kFloor = 1e-3;
+  double mean = 0;
+  for (const Vec3& v : n) mean += v.norm();
+  mean /= std::max<std::size_t>(n.size(), 1);
+  for (Vec3& v : n)
+    if (const double l = v.norm(); l > 0 && l < kFloor * mean) v *= mean / l;
+  for (std::size_t i = 0; i < n.size(); ++i) nx.push_back(n[i].dot(x[i]));
 }
 
 JacobianReport validity(const ConeBaseSamples& samples, const Vec3& apex) {
@@ -608,8 +638,9 @@ JacobianReport validity(const ConeBaseSamples& samples, const Vec3& apex) {
   return s.report();
 }
 
-JacobianReport validity(const ConeCell& cone, int order) { return validity(cone, CellRules(order)); }
-
+JacobianReport validity(const ConeCell& cone, int order) {
+  return validity(cone, CellRules(order));
+}
 
 VolumeRule straight_tet_rule(const std::array<Vec3, 4>& v, const CellRules& rules) {
   return mapped_tet(v, rules.tet());

@@ -211,14 +211,16 @@ TEST_CASE("meshing failures on real CAD name the file and the CAD entities invol
     std::string file, size, says, also, options;
   };
   // With the spacing not refined where a pass fails (--max-passes 0): the straight surface
-  // crosses itself (a spacing far coarser than crank_arm's parts), or a tet has no valid cone
-  // split (the solid cone.brep: tets at the cone's apex that meet it at a curved edge, which
-  // neither a star over the edge nor an edge removal mends; the message names its curved edges
-  // and CAD faces); a seam edge gets two different curves. (The cone in its farfield box at 17.2,
-  // the case here before, is mended in place since mend_invalid_tets.)
+  // crosses itself (a spacing far coarser than crank_arm's parts), or a tet is not valid (ONERA
+  // in its farfield box at 200: a face-cone tet over a traversing triangle at the tip, whose
+  // cells no top sees; the message names its curved edges and CAD faces); a seam edge gets two
+  // different curves. (The solid cone.brep at 17.2, the case here before, meshes since its
+  // apex's pole no longer keeps the layer's tops off: ConeBaseSamples; in its farfield box it
+  // was mended in place since mend_invalid_tets.)
   const std::vector<Case> cases = {
       {"crank_arm.brep", "80", "intersects itself: ", "boundary triangle", " --max-passes 0"},
-      {"cone.brep", "17.2", "the mesh is not valid (", "curved edges [(", " --max-passes 0"},
+      {"onera_m6_blunt_te.igs", "200", "the mesh is not valid (", "curved edges [(",
+       " --farfield box:5 --max-passes 0"},
       {"screw.step", "20", "two different curves from its triangles (CAD face 7 uv", "CAD face",
        ""},
   };

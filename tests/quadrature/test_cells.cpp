@@ -24,19 +24,25 @@ const double kPi = std::acos(-1.0);
 
 // ---- analytic faces -------------------------------------------------------------------------
 
-double wrap_angle(double a) { return a < 0 ? a + 2 * kPi : a; }
+double wrap_angle(double a) {
+  return a < 0 ? a + 2 * kPi : a;
+}
 
 /// S(u,v) = o + u a + v b.
 class PlaneFace : public cad::FaceGeometry {
  public:
   PlaneFace(Vec3 o, Vec3 a, Vec3 b, bool reversed = false, bool report_planar = true)
       : o_(o), a_(a), b_(b), reversed_(reversed), planar_(report_planar) {}
-  cad::SurfacePoint eval(const Vec2& uv) const override { return {o_ + uv.x() * a_ + uv.y() * b_, a_, b_}; }
+  cad::SurfacePoint eval(const Vec2& uv) const override {
+    return {o_ + uv.x() * a_ + uv.y() * b_, a_, b_};
+  }
   cad::ParamBox bounds() const override { return {{-10, 10}, {-10, 10}}; }
   bool reversed() const override { return reversed_; }
   cad::SurfaceKind kind() const override { return cad::SurfaceKind::Plane; }
   bool is_planar() const override { return planar_; }
-  bool contains(const Vec2& uv) const override { return bounds().u.contains(uv.x()) && bounds().v.contains(uv.y()); }
+  bool contains(const Vec2& uv) const override {
+    return bounds().u.contains(uv.x()) && bounds().v.contains(uv.y());
+  }
   cad::SurfaceProjection project(const Vec3& x, const std::optional<Vec2>&) const override {
     Eigen::Matrix<double, 3, 2> m;
     m << a_, b_;
@@ -56,17 +62,22 @@ class SphereFace : public cad::FaceGeometry {
  public:
   SphereFace(Vec3 c, double r) : c_(c), r_(r) {}
   cad::SurfacePoint eval(const Vec2& uv) const override {
-    const double cu = std::cos(uv.x()), su = std::sin(uv.x()), cv = std::cos(uv.y()), sv = std::sin(uv.y());
-    return {c_ + r_ * Vec3(cu * sv, su * sv, cv), r_ * Vec3(-su * sv, cu * sv, 0), r_ * Vec3(cu * cv, su * cv, -sv)};
+    const double cu = std::cos(uv.x()), su = std::sin(uv.x()), cv = std::cos(uv.y()),
+                 sv = std::sin(uv.y());
+    return {c_ + r_ * Vec3(cu * sv, su * sv, cv), r_ * Vec3(-su * sv, cu * sv, 0),
+            r_ * Vec3(cu * cv, su * cv, -sv)};
   }
   cad::ParamBox bounds() const override { return {{0, 2 * kPi}, {0, kPi}}; }
   bool reversed() const override { return true; }
   cad::SurfaceKind kind() const override { return cad::SurfaceKind::Sphere; }
   bool is_planar() const override { return false; }
-  bool contains(const Vec2& uv) const override { return bounds().u.contains(uv.x()) && bounds().v.contains(uv.y()); }
+  bool contains(const Vec2& uv) const override {
+    return bounds().u.contains(uv.x()) && bounds().v.contains(uv.y());
+  }
   cad::SurfaceProjection project(const Vec3& x, const std::optional<Vec2>&) const override {
     const Vec3 d = x - c_;
-    const Vec2 uv(wrap_angle(std::atan2(d.y(), d.x())), std::acos(std::clamp(d.z() / d.norm(), -1.0, 1.0)));
+    const Vec2 uv(wrap_angle(std::atan2(d.y(), d.x())),
+                  std::acos(std::clamp(d.z() / d.norm(), -1.0, 1.0)));
     return {uv, eval(uv).x, std::abs(d.norm() - r_)};
   }
 
@@ -87,7 +98,9 @@ class CylinderFace : public cad::FaceGeometry {
   bool reversed() const override { return false; }
   cad::SurfaceKind kind() const override { return cad::SurfaceKind::Cylinder; }
   bool is_planar() const override { return false; }
-  bool contains(const Vec2& uv) const override { return bounds().u.contains(uv.x()) && bounds().v.contains(uv.y()); }
+  bool contains(const Vec2& uv) const override {
+    return bounds().u.contains(uv.x()) && bounds().v.contains(uv.y());
+  }
   cad::SurfaceProjection project(const Vec3& x, const std::optional<Vec2>&) const override {
     const Vec3 d = x - c_;
     const Vec2 uv(wrap_angle(std::atan2(d.y(), d.x())), d.z());
@@ -123,7 +136,9 @@ double h_complete(const std::vector<double>& alpha, int q) {
   return h[q];
 }
 
-double factorial(int n) { return n <= 1 ? 1.0 : n * factorial(n - 1); }
+double factorial(int n) {
+  return n <= 1 ? 1.0 : n * factorial(n - 1);
+}
 
 /// Integral of (c.x + d)^q over the triangle x0 x1 x2.
 double exact_triangle(const std::array<Vec3, 3>& x, const Vec3& c, double d, int q) {
@@ -154,15 +169,18 @@ double sum(const std::vector<double>& w) {
   return s;
 }
 
-const std::vector<Vec3> kDirections = {Vec3(0.7, -0.4, 0.3), Vec3(-0.2, 0.5, 0.9), Vec3(0.45, 0.35, -0.6)};
+const std::vector<Vec3> kDirections = {Vec3(0.7, -0.4, 0.3), Vec3(-0.2, 0.5, 0.9),
+                                       Vec3(0.45, 0.35, -0.6)};
 
 // ---- tilings of closed solids ---------------------------------------------------------------
 
 Vec3 field(const Vec3& x) {
-  return {std::sin(x.x()) * x.y() * x.y(), std::cos(x.y()) * x.z(), x.x() * x.y() * std::pow(x.z(), 3)};
+  return {std::sin(x.x()) * x.y() * x.y(), std::cos(x.y()) * x.z(),
+          x.x() * x.y() * std::pow(x.z(), 3)};
 }
 double div_field(const Vec3& x) {
-  return std::cos(x.x()) * x.y() * x.y() - std::sin(x.y()) * x.z() + 3 * x.x() * x.y() * x.z() * x.z();
+  return std::cos(x.x()) * x.y() * x.y() - std::sin(x.y()) * x.z() +
+         3 * x.x() * x.y() * x.z() * x.z();
 }
 
 /// A closed surface as cells, with an interior apex for its cones.
@@ -175,24 +193,30 @@ struct Solid {
 
 /// Cells of the (u,v) rectangle grid [u0,u1]x[v0,v1], two triangles per rectangle, oriented by
 /// the face's sigma; optionally each rectangle's diagonal is a cubic shared by its two triangles.
-void add_grid(Solid& s, const cad::FaceGeometry* f, double u0, double u1, int nu, double v0, double v1,
-              int nv, bool cubic_diagonals) {
+void add_grid(Solid& s, const cad::FaceGeometry* f, double u0, double u1, int nu, double v0,
+              double v1, int nv, bool cubic_diagonals) {
   const double du = (u1 - u0) / nu, dv = (v1 - v0) / nv;
   for (int i = 0; i < nu; ++i)
     for (int j = 0; j < nv; ++j) {
-      const Vec2 a(u0 + i * du, v0 + j * dv), b = a + Vec2(du, 0), c = a + Vec2(du, dv), d = a + Vec2(0, dv);
+      const Vec2 a(u0 + i * du, v0 + j * dv), b = a + Vec2(du, 0), c = a + Vec2(du, dv),
+                                              d = a + Vec2(0, dv);
       // Bulge the diagonal a->c sideways, differently at both interior control points.
       const Vec2 perp(-dv, du);
       const Vec2 b1 = a + (c - a) / 3 + 0.08 * perp, b2 = a + 2 * (c - a) / 3 - 0.05 * perp;
       const CellSide diag = cubic_diagonals ? CellSide::cubic(a, b1, b2, c) : CellSide::straight();
-      const CellSide diag_rev = cubic_diagonals ? CellSide::cubic(c, b2, b1, a) : CellSide::straight();
+      const CellSide diag_rev =
+          cubic_diagonals ? CellSide::cubic(c, b2, b1, a) : CellSide::straight();
       const CellSide st = CellSide::straight();
       if (f->reversed()) {  // clockwise in (u,v): (a, c, b) and (a, d, c)
-        s.cells.emplace_back(f, std::array<Vec2, 3>{a, c, b}, std::array<CellSide, 3>{diag, st, st});
-        s.cells.emplace_back(f, std::array<Vec2, 3>{a, d, c}, std::array<CellSide, 3>{st, st, diag_rev});
+        s.cells.emplace_back(f, std::array<Vec2, 3>{a, c, b},
+                             std::array<CellSide, 3>{diag, st, st});
+        s.cells.emplace_back(f, std::array<Vec2, 3>{a, d, c},
+                             std::array<CellSide, 3>{st, st, diag_rev});
       } else {  // counter-clockwise: (a, b, c) and (a, c, d)
-        s.cells.emplace_back(f, std::array<Vec2, 3>{a, b, c}, std::array<CellSide, 3>{st, st, diag_rev});
-        s.cells.emplace_back(f, std::array<Vec2, 3>{a, c, d}, std::array<CellSide, 3>{diag, st, st});
+        s.cells.emplace_back(f, std::array<Vec2, 3>{a, b, c},
+                             std::array<CellSide, 3>{st, st, diag_rev});
+        s.cells.emplace_back(f, std::array<Vec2, 3>{a, c, d},
+                             std::array<CellSide, 3>{diag, st, st});
       }
     }
 }
@@ -221,7 +245,8 @@ Solid cylinder() {
   Solid s;
   s.faces.push_back(std::make_unique<CylinderFace>(c, r, h));
   s.faces.push_back(std::make_unique<PlaneFace>(c, Vec3(1, 0, 0), Vec3(0, 1, 0), true));
-  s.faces.push_back(std::make_unique<PlaneFace>(c + Vec3(0, 0, h), Vec3(1, 0, 0), Vec3(0, 1, 0), false));
+  s.faces.push_back(
+      std::make_unique<PlaneFace>(c + Vec3(0, 0, h), Vec3(1, 0, 0), Vec3(0, 1, 0), false));
   add_grid(s, s.faces[0].get(), 0, 2 * kPi, n, 0, h, 2, false);
   auto circle = std::make_shared<EllipsePCurve>(Vec2(0, 0), r, r);
   const Vec2 m(0.25 * r, -0.15 * r);
@@ -250,7 +275,8 @@ SolidSums integrate_solid(const Solid& s, int order) {
   for (const auto& cell : s.cells) {
     const FaceRule fr = surface_rule(cell, rules);
     r.area += sum(fr.weights);
-    for (std::size_t i = 0; i < fr.size(); ++i) r.flux += fr.weights[i] * field(fr.points[i]).dot(fr.normals[i]);
+    for (std::size_t i = 0; i < fr.size(); ++i)
+      r.flux += fr.weights[i] * field(fr.points[i]).dot(fr.normals[i]);
     const VolumeRule vr = cone_rule(ConeCell{cell, s.apex}, rules);
     r.volume += sum(vr.weights);
     r.divergence += integrate(vr, div_field);
@@ -273,7 +299,8 @@ struct MixedCell {
   SurfaceCell cell() const {
     const Vec2 c1 = circle->eval(0.2), c2 = circle->eval(1.1);
     return SurfaceCell(&plane, {c0, c1, c2},
-                       {CellSide::cubic(c0, Vec2(0.4, -0.05), Vec2(0.7, 0.05), c1), CellSide::on_pcurve(circle, 0.2, 1.1),
+                       {CellSide::cubic(c0, Vec2(0.4, -0.05), Vec2(0.7, 0.05), c1),
+                        CellSide::on_pcurve(circle, 0.2, 1.1),
                         CellSide::cubic(c2, Vec2(0.25, 0.6), Vec2(0.05, 0.35), c0)});
   }
 };
@@ -285,20 +312,23 @@ TEST_CASE("planar affine cells: area, moments and normals exact", "[quadrature][
   for (bool reversed : {false, true}) {
     const PlaneFace plane(Vec3(0.3, -0.1, 0.7), Vec3(1, 0.2, -0.3), Vec3(0.1, 0.9, 0.4), reversed);
     // Same plane, not declared affine: takes the general (per-point) path.
-    const PlaneFace general(Vec3(0.3, -0.1, 0.7), Vec3(1, 0.2, -0.3), Vec3(0.1, 0.9, 0.4), reversed, false);
+    const PlaneFace general(Vec3(0.3, -0.1, 0.7), Vec3(1, 0.2, -0.3), Vec3(0.1, 0.9, 0.4), reversed,
+                            false);
     const std::array<Vec2, 3> uv = {Vec2(0.1, 0.2), Vec2(0.8, 0.3), Vec2(0.3, 0.9)};
     const SurfaceCell cell(&plane, uv), cell_g(&general, uv);
     REQUIRE(cell.affine());
     REQUIRE_FALSE(cell_g.affine());
     const std::array<Vec3, 3> x = {plane.eval(uv[0]).x, plane.eval(uv[1]).x, plane.eval(uv[2]).x};
-    const Vec3 n = (reversed ? -1.0 : 1.0) * Vec3(1, 0.2, -0.3).cross(Vec3(0.1, 0.9, 0.4)).normalized();
+    const Vec3 n =
+        (reversed ? -1.0 : 1.0) * Vec3(1, 0.2, -0.3).cross(Vec3(0.1, 0.9, 0.4)).normalized();
     for (const SurfaceCell* c : {&cell, &cell_g}) {
       const FaceRule r = surface_rule(*c, q);
       CHECK(sum(r.weights) == Approx(0.5 * (x[1] - x[0]).cross(x[2] - x[0]).norm()).epsilon(1e-14));
       for (const auto& nq : r.normals) CHECK((nq - n).norm() < 1e-15);
       for (const Vec3& dir : kDirections) {
         const double exact = exact_triangle(x, dir, 1.5, q);
-        const double got = integrate(r, [&](const Vec3& p) { return std::pow(dir.dot(p) + 1.5, q); });
+        const double got =
+            integrate(r, [&](const Vec3& p) { return std::pow(dir.dot(p) + 1.5, q); });
         CHECK(std::abs(got - exact) <= 1e-14 * std::abs(exact));
       }
     }
@@ -315,9 +345,10 @@ TEST_CASE("planar cells with a circle pcurve side tile a disc exactly", "[quadra
   const double t[] = {0, 1.0, 2.2, 3.9, 5.1, 2 * kPi};  // unequal sectors
   for (int k = 0; k < 5; ++k) {
     const double t0 = t[k], t1 = t[k + 1];
-    cells.emplace_back(&plane, std::array<Vec2, 3>{m, circle->eval(t0), circle->eval(t1)},
-                       std::array<CellSide, 3>{CellSide::straight(), CellSide::on_pcurve(circle, t0, t1),
-                                               CellSide::straight()});
+    cells.emplace_back(
+        &plane, std::array<Vec2, 3>{m, circle->eval(t0), circle->eval(t1)},
+        std::array<CellSide, 3>{CellSide::straight(), CellSide::on_pcurve(circle, t0, t1),
+                                CellSide::straight()});
   }
   const double exact = kPi * rho * rho;
   double err = 1;
@@ -346,7 +377,8 @@ TEST_CASE("blended map interpolates corners and curved sides exactly", "[quadrat
   for (int j = 0; j <= 20; ++j) {
     const double s = j / 20.0;
     // side 0: (s, 0); side 1: (1-s, s); side 2: (0, 1-s).
-    const Vec2 on_side[3] = {cell.map_uv(s, 0).uv, cell.map_uv(1 - s, s).uv, cell.map_uv(0, 1 - s).uv};
+    const Vec2 on_side[3] = {cell.map_uv(s, 0).uv, cell.map_uv(1 - s, s).uv,
+                             cell.map_uv(0, 1 - s).uv};
     for (int k = 0; k < 3; ++k) {
       CHECK((on_side[k] - cell.side_point(k, s)).norm() < 1e-14);
     }
@@ -360,18 +392,22 @@ TEST_CASE("cells reject sides whose endpoints miss their corners", "[quadrature]
   const MixedCell mc;
   const Vec2 c1 = mc.circle->eval(0.2), c2 = mc.circle->eval(1.1);
   const CellSide st = CellSide::straight();
+  CHECK(
+      kind_of_error([&] {
+        SurfaceCell(&mc.plane, {mc.c0, c1, c2}, {st, CellSide::on_pcurve(mc.circle, 0.2, 1.2), st});
+      }) == ErrorKind::BadInput);
   CHECK(kind_of_error([&] {
-          SurfaceCell(&mc.plane, {mc.c0, c1, c2}, {st, CellSide::on_pcurve(mc.circle, 0.2, 1.2), st});
+          SurfaceCell(&mc.plane, {mc.c0, c1, c2},
+                      {CellSide::cubic(mc.c0 + Vec2(1e-3, 0), mc.c0, c1, c1), st, st});
         }) == ErrorKind::BadInput);
   CHECK(kind_of_error([&] {
-          SurfaceCell(&mc.plane, {mc.c0, c1, c2}, {CellSide::cubic(mc.c0 + Vec2(1e-3, 0), mc.c0, c1, c1), st, st});
+          SurfaceCell(&mc.plane, {mc.c0, c1, c2}, {st, CellSide::on_pcurve(nullptr, 0, 1), st});
         }) == ErrorKind::BadInput);
-  CHECK(kind_of_error([&] { SurfaceCell(&mc.plane, {mc.c0, c1, c2}, {st, CellSide::on_pcurve(nullptr, 0, 1), st}); }) ==
-        ErrorKind::BadInput);
   CHECK(kind_of_error([&] { SurfaceCell(nullptr, {mc.c0, c1, c2}); }) == ErrorKind::BadInput);
   // Within the tolerance: accepted.
   CHECK(kind_of_error([&] {
-          SurfaceCell(&mc.plane, {mc.c0, c1, c2}, {st, CellSide::on_pcurve(mc.circle, 0.2 + 1e-9, 1.1), st});
+          SurfaceCell(&mc.plane, {mc.c0, c1, c2},
+                      {st, CellSide::on_pcurve(mc.circle, 0.2 + 1e-9, 1.1), st});
         }) == ErrorKind::Internal);
   CHECK(kind_of_error([&] { CellRules(-1); }) == ErrorKind::BadUsage);
 }
@@ -390,10 +426,13 @@ TEST_CASE("blended map Jacobians match finite differences", "[quadrature][cells]
   const SurfaceCell mixed = mc.cell();
   for (const SurfaceCell* cell : {&on_sphere, &mixed}) {
     const double h = 1e-6;
-    for (const auto& p : {Vec2(0.2, 0.3), Vec2(0.6, 0.1), Vec2(0.05, 0.9), Vec2(0.33, 0.33), Vec2(0.9, 0.05)}) {
+    for (const auto& p :
+         {Vec2(0.2, 0.3), Vec2(0.6, 0.1), Vec2(0.05, 0.9), Vec2(0.33, 0.33), Vec2(0.9, 0.05)}) {
       const UvMap m = cell->map_uv(p.x(), p.y());
-      const Vec2 fd_xi = (cell->map_uv(p.x() + h, p.y()).uv - cell->map_uv(p.x() - h, p.y()).uv) / (2 * h);
-      const Vec2 fd_eta = (cell->map_uv(p.x(), p.y() + h).uv - cell->map_uv(p.x(), p.y() - h).uv) / (2 * h);
+      const Vec2 fd_xi =
+          (cell->map_uv(p.x() + h, p.y()).uv - cell->map_uv(p.x() - h, p.y()).uv) / (2 * h);
+      const Vec2 fd_eta =
+          (cell->map_uv(p.x(), p.y() + h).uv - cell->map_uv(p.x(), p.y() - h).uv) / (2 * h);
       CHECK((m.jac.col(0) - fd_xi).norm() < 1e-8 * (1 + fd_xi.norm()));
       CHECK((m.jac.col(1) - fd_eta).norm() < 1e-8 * (1 + fd_eta.norm()));
       const CellPoint c = cell->map(p.x(), p.y());
@@ -409,7 +448,8 @@ TEST_CASE("blended map Jacobians match finite differences", "[quadrature][cells]
   }
 }
 
-TEST_CASE("sphere: area, volume and the divergence theorem converge to round-off", "[quadrature][cells]") {
+TEST_CASE("sphere: area, volume and the divergence theorem converge to round-off",
+          "[quadrature][cells]") {
   const bool cubic = GENERATE(false, true);
   const Solid s = sphere(cubic);
   std::ostringstream table;
@@ -437,7 +477,8 @@ TEST_CASE("sphere: area, volume and the divergence theorem converge to round-off
   }
 }
 
-TEST_CASE("closed cylinder with pcurve caps: area, volume, divergence theorem", "[quadrature][cells]") {
+TEST_CASE("closed cylinder with pcurve caps: area, volume, divergence theorem",
+          "[quadrature][cells]") {
   const Solid s = cylinder();
   std::ostringstream table;
   SolidSums r;
@@ -473,7 +514,8 @@ TEST_CASE("cells with three curved sides (split rule) tile a disc", "[quadrature
   for (int k = 0; k < 3; ++k) {
     const double t0 = 2 * kPi * k / 3, t1 = 2 * kPi * (k + 1) / 3;
     cells.emplace_back(&plane, std::array<Vec2, 3>{m, circle->eval(t0), circle->eval(t1)},
-                       std::array<CellSide, 3>{spokes[k], CellSide::on_pcurve(circle, t0, t1), spokes_rev[(k + 1) % 3]});
+                       std::array<CellSide, 3>{spokes[k], CellSide::on_pcurve(circle, t0, t1),
+                                               spokes_rev[(k + 1) % 3]});
     REQUIRE(cells.back().curved_sides() == 3);
     REQUIRE(orientation(cells.back(), 8).valid());
   }
@@ -509,15 +551,16 @@ TEST_CASE("straight cones and tets are exact for polynomials", "[quadrature][cel
   REQUIRE(over_affine.flat());
   REQUIRE_FALSE(over_general.flat());
 
-  const std::vector<VolumeRule> vrules = {cone_rule(flat, rules), cone_rule(over_affine, rules),
-                                          cone_rule(over_general, rules), straight_tet_rule(tet, rules),
-                                          straight_tet_rule({apex, base[0], base[1], base[2]}, q)};
+  const std::vector<VolumeRule> vrules = {
+      cone_rule(flat, rules), cone_rule(over_affine, rules), cone_rule(over_general, rules),
+      straight_tet_rule(tet, rules), straight_tet_rule({apex, base[0], base[1], base[2]}, q)};
   const double vol = std::abs((base[1] - base[0]).cross(base[2] - base[0]).dot(apex - base[0])) / 6;
   for (const auto& vr : vrules) {
     CHECK(sum(vr.weights) == Approx(vol).epsilon(1e-14));
     for (const Vec3& dir : kDirections) {
       const double exact = exact_tet(tet, dir, 1.5, q);
-      const double got = integrate(vr, [&](const Vec3& x) { return std::pow(dir.dot(x) + 1.5, q); });
+      const double got =
+          integrate(vr, [&](const Vec3& x) { return std::pow(dir.dot(x) + 1.5, q); });
       CHECK(std::abs(got - exact) <= 1e-14 * std::abs(exact));
     }
   }
@@ -527,12 +570,14 @@ TEST_CASE("straight cones and tets are exact for polynomials", "[quadrature][cel
   CHECK((flat.map(0.2, 0.3, 1) - apex).norm() < 1e-15);
 }
 
-TEST_CASE("Jacobian validity: valid cones pass, inverted ones are detected", "[quadrature][cells]") {
+TEST_CASE("Jacobian validity: valid cones pass, inverted ones are detected",
+          "[quadrature][cells]") {
   const SphereFace sphere(kSphereCentre, kSphereR);
   // A cell on the sphere around (u,v) = (1, 1.2), clockwise in (u,v) (the face is reversed).
   const std::array<Vec2, 3> uv = {Vec2(0.8, 1.0), Vec2(1.0, 1.4), Vec2(1.2, 1.0)};
-  const SurfaceCell cell(&sphere, uv, {CellSide::cubic(uv[0], Vec2(0.85, 1.15), Vec2(0.95, 1.3), uv[1]),
-                                       CellSide::straight(), CellSide::straight()});
+  const SurfaceCell cell(&sphere, uv,
+                         {CellSide::cubic(uv[0], Vec2(0.85, 1.15), Vec2(0.95, 1.3), uv[1]),
+                          CellSide::straight(), CellSide::straight()});
   REQUIRE(orientation(cell, 6).valid());
   const Vec3 centroid = cell.map(1.0 / 3, 1.0 / 3).x;
   const Vec3 out = (centroid - kSphereCentre).normalized();
@@ -549,7 +594,8 @@ TEST_CASE("Jacobian validity: valid cones pass, inverted ones are detected", "[q
   CHECK(all_bad.negative_points == all_bad.samples);
   // Apex just outside the cell (beyond the curved surface's chord): mixed signs.
   const Vec3 corner = cell.map(0, 0).x;
-  const JacobianReport mixed = validity(ConeCell{cell, corner + 0.02 * out + 0.05 * (centroid - corner)}, 6);
+  const JacobianReport mixed =
+      validity(ConeCell{cell, corner + 0.02 * out + 0.05 * (centroid - corner)}, 6);
   CHECK_FALSE(mixed.valid());
   CHECK(mixed.negative_points > 0);
   CHECK(mixed.negative_points < mixed.samples);
@@ -567,4 +613,32 @@ TEST_CASE("Jacobian validity: valid cones pass, inverted ones are detected", "[q
   const JacobianReport inv = orientation(inverted, 4);
   CHECK_FALSE(inv.valid());
   CHECK(inv.negative_points == inv.samples);
+}
+
+TEST_CASE("regression: a cone over a cell with a pole corner is judged by its height there",
+          "[quadrature][cells]") {
+  // Caught by onera_m6_blunt_te.igs in a farfield box: triangles on its tip caps, whose patches
+  // have poles, got no layer top, since |S_u x S_v| -> 0 at the pole made the Jacobian ratio of
+  // every cone over their cells about 1e-6, below the layer's bound (0.05) from any apex. Their
+  // tets went to TetGen: 4 of the 7 invalid tets of the first pass. A cell with a corner at the
+  // sphere's pole v = 0 (the pole cell (P_a, a, b) of boundary_mesh.hpp):
+  const SphereFace sphere(kSphereCentre, kSphereR);
+  const std::array<Vec2, 3> uv = {Vec2(0.3, 0.0), Vec2(0.3, 0.4), Vec2(0.8, 0.4)};  // clockwise
+  const SurfaceCell cell(&sphere, uv);
+  REQUIRE(orientation(cell, 6).valid());
+  const CellRules rules(6);
+  const ConeBaseSamples samples(ConeCell{cell, Vec3::Zero()}, rules);
+  // Seen from the centre, the cone's heights are all R: a sound cone, whatever |n| does.
+  const JacobianReport centre = validity(samples, kSphereCentre);
+  CHECK(centre.valid());
+  CHECK(centre.min_ratio > 0.1);
+  // The verdicts keep their signs: from outside the sphere every sample is negative.
+  const Vec3 out = cell.map(1.0 / 3, 1.0 / 3).x;
+  const JacobianReport outside = validity(samples, kSphereCentre + 2 * (out - kSphereCentre));
+  CHECK(outside.negative_points == outside.samples);
+  // A cell away from the pole keeps its samples: the ratio is that of the cone itself.
+  const SurfaceCell away(&sphere, {Vec2(0.3, 1.0), Vec2(0.3, 1.4), Vec2(0.8, 1.4)});
+  const ConeBaseSamples plain(ConeCell{away, Vec3::Zero()}, rules);
+  CHECK(validity(plain, kSphereCentre).min_ratio ==
+        validity(ConeCell{away, kSphereCentre}, rules).min_ratio);
 }
