@@ -612,7 +612,7 @@ JacobianReport validity(const ConeCell& cone, const CellRules& rules) {
   return s.report();
 }
 
-ConeBaseSamples::ConeBaseSamples(const ConeCell& cone, const CellRules& rules) {
+ConeBaseSamples::ConeBaseSamples(const ConeCell& cone, const CellRules& rules, bool lift_poles) {
   for (const auto& p : validity_points(cone, rules)) {
     const ConeBasePoint b = cone.base_point(p[0], p[1]);
     n.push_back(b.dxi.cross(b.deta));
@@ -623,12 +623,14 @@ ConeBaseSamples::ConeBaseSamples(const ConeCell& cone, const CellRules& rules) {
   // samples (|n| below kFloor of the mean) are judged as if the density there were the mean,
   // in their own direction: no sign changes, and a cell whose |n| stays above kFloor of the
   // mean everywhere keeps its samples as they are.
-  constexpr double kFloor = 1e-3;
-  double mean = 0;
-  for (const Vec3& v : n) mean += v.norm();
-  mean /= std::max<std::size_t>(n.size(), 1);
-  for (Vec3& v : n)
-    if (const double l = v.norm(); l > 0 && l < kFloor * mean) v *= mean / l;
+  if (lift_poles) {
+    constexpr double kFloor = 1e-3;
+    double mean = 0;
+    for (const Vec3& v : n) mean += v.norm();
+    mean /= std::max<std::size_t>(n.size(), 1);
+    for (Vec3& v : n)
+      if (const double l = v.norm(); l > 0 && l < kFloor * mean) v *= mean / l;
+  }
   for (std::size_t i = 0; i < n.size(); ++i) nx.push_back(n[i].dot(x[i]));
 }
 

@@ -87,8 +87,8 @@ enum class SideKind { Straight, Cubic, PCurve };
 /// One side of a surface cell, from corner a to corner b, as a curve g(s), s in [0,1], in (u,v).
 struct CellSide {
   SideKind kind = SideKind::Straight;
-  std::array<Vec2, 4> control{};                ///< Cubic: Bezier control points b0..b3 (b0, b3 = corners)
-  std::shared_ptr<const cad::PCurve> pcurve;   ///< PCurve: g(s) = p(t0 + s (t1 - t0))
+  std::array<Vec2, 4> control{};  ///< Cubic: Bezier control points b0..b3 (b0, b3 = corners)
+  std::shared_ptr<const cad::PCurve> pcurve;  ///< PCurve: g(s) = p(t0 + s (t1 - t0))
   double t0 = 0, t1 = 0;
   /// A pcurve that is a line in (u,v) (cad::PCurve::is_line): g(s) is its chord, so the edge
   /// blend adds nothing and map_uv() skips it. The side keeps its kind (and its rules).
@@ -115,9 +115,9 @@ struct UvMap {
 /// The full map at one reference point.
 struct CellPoint {
   Vec2 uv;
-  Mat2 jac;          ///< d(u,v)/d(xi,eta)
-  Vec3 x, dxi, deta; ///< S(U), dx/dxi, dx/deta
-  Vec3 normal;       ///< exact outward unit normal (zero where S_u x S_v = 0, e.g. at a pole)
+  Mat2 jac;           ///< d(u,v)/d(xi,eta)
+  Vec3 x, dxi, deta;  ///< S(U), dx/dxi, dx/deta
+  Vec3 normal;        ///< exact outward unit normal (zero where S_u x S_v = 0, e.g. at a pole)
   double area_density = 0;  ///< |dx/dxi x dx/deta| = |det jac| |S_u x S_v|
 };
 
@@ -314,7 +314,11 @@ JacobianReport validity(const ConeCell& cone, int order);
 struct ConeBaseSamples {
   std::vector<Vec3> n, x;
   std::vector<double> nx;
-  ConeBaseSamples(const ConeCell& cone, const CellRules& rules);
+  /// `lift_poles`: a sample whose area density |n| is below 1e-3 of the cell's mean (at a pole,
+  /// where S_u x S_v vanishes and every cone's Jacobian ratio with it) counts as if it had the
+  /// mean, in its own direction (no sign changes). For the layer's choice of tops; the element
+  /// rules' own apex search keeps the plain samples.
+  ConeBaseSamples(const ConeCell& cone, const CellRules& rules, bool lift_poles = false);
   double j_affine(std::size_t i, const Vec3& a) const { return nx[i] - n[i].dot(a); }
 };
 JacobianReport validity(const ConeBaseSamples& samples, const Vec3& apex);

@@ -33,10 +33,11 @@ std::vector<int> tets_with_nonpositive_weights(const ElementRules& rules, int or
 
 }  // namespace
 
-CellSamples sample_cells(const std::vector<SurfaceCell>& cells, const CellRules& rules) {
+CellSamples sample_cells(const std::vector<SurfaceCell>& cells, const CellRules& rules,
+                         bool lift_poles) {
   CellSamples out;
   out.reserve(cells.size());
-  for (const auto& c : cells) out.emplace_back(ConeCell{c, Vec3::Zero()}, rules);  // base only
+  for (const auto& c : cells) out.emplace_back(ConeCell{c, Vec3::Zero()}, rules, lift_poles);
   return out;
 }
 
@@ -226,19 +227,26 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
 
     // The layer's apex test on each face's cells (cut at knot lines as the rules cut them),
     // sampled once per face.
-    std::vector<std::optional<CellSamples>> samples(surface.faces.size());
+    std::vector<std::optional<CellSamples>> samples(surface.faces.size()),
+        lifted(surface.faces.size());
     CellSplitter splitter(check);
     volume::LayerOptions lopt = options.layer;
+    const auto cells_of = [&](int f) {
+      std::vector<SurfaceCell> cells;
+      for (const auto& c : surface.faces[f].cells) splitter.split(make_cell(model, c), cells);
+      return cells;
+    };
     const auto samples_of = [&](int f) -> const CellSamples* {
-      if (!samples[f]) {
-        std::vector<SurfaceCell> cells;
-        for (const auto& c : surface.faces[f].cells) splitter.split(make_cell(model, c), cells);
-        samples[f] = sample_cells(cells, check);
-      }
+      if (!samples[f]) samples[f] = sample_cells(cells_of(f), check);
       return &*samples[f];
     };
     if (!lopt.apex_quality)
       lopt.apex_quality = [&](int f, const Vec3& p) { return apex_quality(*samples_of(f), p); };
+    if (!lopt.apex_quality_at_poles)
+      lopt.apex_quality_at_poles = [&](int f, const Vec3& p) {
+        if (!lifted[f]) lifted[f] = sample_cells(cells_of(f), check, /*lift_poles=*/true);
+        return apex_quality(*lifted[f], p);
+      };
     // The layer's regrowth rounds place the same shared tops again (same faces, same start):
     // those results are kept for the pass, keyed by the exact arguments.
     std::map<std::tuple<std::vector<int>, double, double, double, double>, std::optional<Vec3>>

@@ -128,7 +128,9 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
 /// order's validity points) and tests every candidate top against those samples: j is affine in
 /// the apex, so the result is bit for bit that of validity(ConeCell{cell, p}) per candidate.
 using CellSamples = std::vector<ConeBaseSamples>;
-CellSamples sample_cells(const std::vector<SurfaceCell>& cells, const CellRules& rules);
+/// `lift_poles`: see ConeBaseSamples (the layer's second try at triangles over poles).
+CellSamples sample_cells(const std::vector<SurfaceCell>& cells, const CellRules& rules,
+                         bool lift_poles = false);
 
 /// Smallest validity ratio of the cones from p over the sampled cells (of `faces`); -1 when there
 /// are none.

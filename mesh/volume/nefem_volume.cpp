@@ -272,51 +272,62 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
       const auto& t = surface.faces[f].nodes;
       const Vec3 c = (x[t[0]] + x[t[1]] + x[t[2]]) / 3.0;
       const double d0 = opt.height * h(c);
-      bool placed = false;
-      // The best valid top below min_apex_quality, taken when no top reaches it: a tet that is
-      // valid with a small margin is better than leaving the curved face to the interior mesher.
-      std::optional<Grown> weak;
-      double weak_quality = 0.2 * opt.min_apex_quality;
-      for (const Vec3& n :
-           {mean_cell_normal(model, surface.faces[f]), unit_normal(x[t[0]], x[t[1]], x[t[2]])}) {
-        if (!(n.norm() > 0.5)) continue;
-        double d = d0;
-        for (int s = 0; s <= opt.shrink_steps && !placed; ++s, d *= 0.5) {
-          Vec3 p = c - d * n;
-          if (opt.place_apex) {
-            const std::optional<Vec3> q = opt.place_apex({f}, p, opt.margin * d);
-            if (!q) continue;
-            p = *q;
-          }
-          // A projected top can land next to a corner of its triangle (a box corner's octant):
-          // move it further in along n while it still sees the face.
-          const auto nearest = [&](const Vec3& y) {
-            return std::min({(y - x[t[0]]).norm(), (y - x[t[1]]).norm(), (y - x[t[2]]).norm()});
-          };
-          for (int k = 0; k < 8 && nearest(p) < opt.min_top_distance * d0; ++k) {
-            const Vec3 further = p - 0.25 * d0 * n;
-            if (quality(f, further) < opt.min_apex_quality) break;
-            p = further;
-          }
-          if (orientation(x[t[0]], x[t[1]], x[t[2]], p) >= 0) continue;
-          if (const double q = quality(f, p); q < opt.min_apex_quality) {
-            if (q > weak_quality) {
-              weak_quality = q;
-              weak = Grown{f, static_cast<int>(nodes.size()), c, n, d, p};
+      // Tries the tops along the two normals under quality q; true when one is taken.
+      const auto try_place = [&](const auto& quality) {
+        bool placed = false;
+        // The best valid top below min_apex_quality, taken when no top reaches it: a tet that is
+        // valid with a small margin is better than leaving the curved face to the interior mesher.
+        std::optional<Grown> weak;
+        double weak_quality = 0.2 * opt.min_apex_quality;
+        for (const Vec3& n :
+             {mean_cell_normal(model, surface.faces[f]), unit_normal(x[t[0]], x[t[1]], x[t[2]])}) {
+          if (!(n.norm() > 0.5)) continue;
+          double d = d0;
+          for (int s = 0; s <= opt.shrink_steps && !placed; ++s, d *= 0.5) {
+            Vec3 p = c - d * n;
+            if (opt.place_apex) {
+              const std::optional<Vec3> q = opt.place_apex({f}, p, opt.margin * d);
+              if (!q) continue;
+              p = *q;
             }
-            continue;
+            // A projected top can land next to a corner of its triangle (a box corner's octant):
+            // move it further in along n while it still sees the face.
+            const auto nearest = [&](const Vec3& y) {
+              return std::min({(y - x[t[0]]).norm(), (y - x[t[1]]).norm(), (y - x[t[2]]).norm()});
+            };
+            for (int k = 0; k < 8 && nearest(p) < opt.min_top_distance * d0; ++k) {
+              const Vec3 further = p - 0.25 * d0 * n;
+              if (quality(f, further) < opt.min_apex_quality) break;
+              p = further;
+            }
+            if (orientation(x[t[0]], x[t[1]], x[t[2]], p) >= 0) continue;
+            if (const double q = quality(f, p); q < opt.min_apex_quality) {
+              if (q > weak_quality) {
+                weak_quality = q;
+                weak = Grown{f, static_cast<int>(nodes.size()), c, n, d, p};
+              }
+              continue;
+            }
+            grown.push_back(Grown{f, static_cast<int>(nodes.size()), c, n, d, p});
+            nodes.push_back(p);
+            placed = true;
           }
-          grown.push_back(Grown{f, static_cast<int>(nodes.size()), c, n, d, p});
-          nodes.push_back(p);
+          if (placed) break;
+        }
+        if (!placed && weak) {
+          grown.push_back(*weak);
+          nodes.push_back(weak->placed);
           placed = true;
         }
-        if (placed) break;
-      }
-      if (!placed && weak) {
-        grown.push_back(*weak);
-        nodes.push_back(weak->placed);
-        placed = true;
-      }
+        return placed;
+      };
+      bool placed = try_place(quality);
+      // A triangle over a pole (|S_u x S_v| -> 0, so every cone's Jacobian ratio is near 0 from
+      // any apex): its cells judged by their heights there instead (apex_quality_at_poles).
+      // Only traversing triangles: on a single face (a cone's apex) TetGen's tet is mended in
+      // place, and a top placed there crowds the apex (cone.brep at 29.5: min edge 0.45 -> 0.12).
+      if (!placed && opt.apex_quality_at_poles && trav[f])
+        placed = try_place([&](int g, const Vec3& y) { return opt.apex_quality_at_poles(g, y); });
       if (placed)
         used[f] = 1;
       else

@@ -81,6 +81,10 @@ struct LayerOptions {
   /// Smallest Jacobian ratio of the cones from p over boundary face f's cells (> 0: valid).
   /// Empty: every top is accepted.
   std::function<double(int face, const Vec3& p)> apex_quality;
+  /// The same with a cell's samples at a pole judged by their height (quad::ConeBaseSamples'
+  /// lift_poles), tried only for a traversing triangle no top reaches under apex_quality; empty:
+  /// not tried.
+  std::function<double(int face, const Vec3& p)> apex_quality_at_poles;
   /// A top near p that sees the cells of every face in `faces` with a margin (a length), or
   /// nothing (quadrature's visible_apex). Empty: p itself.
   std::function<std::optional<Vec3>(const std::vector<int>& faces, const Vec3& p, double margin)>

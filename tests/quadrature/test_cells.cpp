@@ -620,25 +620,31 @@ TEST_CASE("regression: a cone over a cell with a pole corner is judged by its he
   // Caught by onera_m6_blunt_te.igs in a farfield box: triangles on its tip caps, whose patches
   // have poles, got no layer top, since |S_u x S_v| -> 0 at the pole made the Jacobian ratio of
   // every cone over their cells about 1e-6, below the layer's bound (0.05) from any apex. Their
-  // tets went to TetGen: 4 of the 7 invalid tets of the first pass. A cell with a corner at the
-  // sphere's pole v = 0 (the pole cell (P_a, a, b) of boundary_mesh.hpp):
+  // tets went to TetGen: 4 of the 7 invalid tets of the first pass. The layer now tries such a
+  // triangle again with lifted samples (LayerOptions::apex_quality_at_poles). A cell with a
+  // corner at the sphere's pole v = 0 (the pole cell (P_a, a, b) of boundary_mesh.hpp):
   const SphereFace sphere(kSphereCentre, kSphereR);
   const std::array<Vec2, 3> uv = {Vec2(0.3, 0.0), Vec2(0.3, 0.4), Vec2(0.8, 0.4)};  // clockwise
   const SurfaceCell cell(&sphere, uv);
   REQUIRE(orientation(cell, 6).valid());
   const CellRules rules(6);
-  const ConeBaseSamples samples(ConeCell{cell, Vec3::Zero()}, rules);
+  const ConeBaseSamples samples(ConeCell{cell, Vec3::Zero()}, rules, /*lift_poles=*/true);
   // Seen from the centre, the cone's heights are all R: a sound cone, whatever |n| does.
   const JacobianReport centre = validity(samples, kSphereCentre);
   CHECK(centre.valid());
   CHECK(centre.min_ratio > 0.1);
+  // The element rules' plain samples keep the vanishing density (their verdicts have the same
+  // signs): a ratio of about 1e-6.
+  const ConeBaseSamples plain_pole(ConeCell{cell, Vec3::Zero()}, rules);
+  CHECK(validity(plain_pole, kSphereCentre).valid());
+  CHECK(validity(plain_pole, kSphereCentre).min_ratio < 1e-3);
   // The verdicts keep their signs: from outside the sphere every sample is negative.
   const Vec3 out = cell.map(1.0 / 3, 1.0 / 3).x;
   const JacobianReport outside = validity(samples, kSphereCentre + 2 * (out - kSphereCentre));
   CHECK(outside.negative_points == outside.samples);
   // A cell away from the pole keeps its samples: the ratio is that of the cone itself.
   const SurfaceCell away(&sphere, {Vec2(0.3, 1.0), Vec2(0.3, 1.4), Vec2(0.8, 1.4)});
-  const ConeBaseSamples plain(ConeCell{away, Vec3::Zero()}, rules);
+  const ConeBaseSamples plain(ConeCell{away, Vec3::Zero()}, rules, /*lift_poles=*/true);
   CHECK(validity(plain, kSphereCentre).min_ratio ==
         validity(ConeCell{away, kSphereCentre}, rules).min_ratio);
 }
