@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
+#include <utility>
 
 namespace nefem::quad {
 namespace {
@@ -112,17 +114,19 @@ std::vector<FanTriangle> fan(const CurvedPolygon& p, std::size_t k) {
   return out;
 }
 
-// Whether the cell of corners c and sides e is positively oriented: its chord triangle for a
-// straight cell, the quadrature's sampled Jacobian test for a curved one. Returns its chord
-// shape, or -1 when it is not.
-double valid_shape(const cad::FaceGeometry* face, const std::array<Vec2, 3>& c,
-                   const std::array<CellSide, 3>& e, const CellRules& check, double cell_tol,
-                   double sign, std::vector<SurfaceCell>* keep = nullptr) {
+// The cell of corners c and sides e with its chord shape, or nothing when it is not positively
+// oriented: its chord triangle for a straight cell, the quadrature's sampled Jacobian test for a
+// curved one (whose chord may then have any shape).
+std::optional<std::pair<double, SurfaceCell>> valid_cell(const cad::FaceGeometry* face,
+                                                         const std::array<Vec2, 3>& c,
+                                                         const std::array<CellSide, 3>& e,
+                                                         const CellRules& check, double cell_tol,
+                                                         double sign) {
   SurfaceCell cell(face, c, e, cell_tol);
   const double shape = chord_shape(c[0], c[1], c[2], sign);
-  if (cell.curved_sides() > 0 ? !orientation(cell, check).valid() : !(shape > 0)) return -1;
-  if (keep) keep->push_back(std::move(cell));
-  return shape;
+  if (cell.curved_sides() > 0 ? !orientation(cell, check).valid() : !(shape > 0))
+    return std::nullopt;
+  return std::make_pair(shape, std::move(cell));
 }
 
 // Ear clipping, where no fan is valid (a thin wedge between two curved sides, each with knots:
@@ -139,15 +143,15 @@ bool ear_clip(CurvedPolygon p, const cad::FaceGeometry* face, const CellRules& c
   for (int halvings = 0;;) {
     const std::size_t n = p.size();
     std::size_t best = n;
-    double best_q = -1;
+    std::optional<std::pair<double, SurfaceCell>> ear;
     for (std::size_t i = 0; i < (n == 3 ? 1 : n); ++i) {
       const std::size_t prev = (i + n - 1) % n, next = (i + 1) % n;
-      const double q = valid_shape(face, {p.v[prev], p.v[i], p.v[next]},
-                                   {p.e[prev], p.e[i], n == 3 ? p.e[next] : CellSide::straight()},
-                                   check, cell_tol, sign);
-      if (q > best_q) best_q = q, best = i;
+      auto cell = valid_cell(face, {p.v[prev], p.v[i], p.v[next]},
+                             {p.e[prev], p.e[i], n == 3 ? p.e[next] : CellSide::straight()}, check,
+                             cell_tol, sign);
+      if (cell && cell->first > (ear ? ear->first : -1.0)) ear = std::move(cell), best = i;
     }
-    if (best == n) {  // no valid ear: halve the longest curved edge
+    if (!ear) {  // no valid ear: halve the longest curved edge
       std::size_t longest = n;
       double len = 0;
       for (std::size_t i = 0; i < n; ++i)
@@ -157,12 +161,9 @@ bool ear_clip(CurvedPolygon p, const cad::FaceGeometry* face, const CellRules& c
       insert_vertex(p, longest, 0.5);
       continue;
     }
-    const std::size_t prev = (best + n - 1) % n, next = (best + 1) % n;
-    valid_shape(face, {p.v[prev], p.v[best], p.v[next]},
-                {p.e[prev], p.e[best], n == 3 ? p.e[next] : CellSide::straight()}, check, cell_tol,
-                sign, &cells);
+    cells.push_back(std::move(ear->second));
     if (n == 3) break;
-    p.e[prev] = CellSide::straight();  // the diagonal from v_{i-1} to v_{i+1}
+    p.e[(best + n - 1) % n] = CellSide::straight();  // the diagonal from v_{i-1} to v_{i+1}
     p.v.erase(p.v.begin() + long(best));
     p.e.erase(p.e.begin() + long(best));
   }
@@ -188,11 +189,10 @@ bool triangulate(CurvedPolygon p, const cad::FaceGeometry* face, const CellRules
     std::vector<SurfaceCell> cells;
     double q = std::numeric_limits<double>::infinity();
     for (const FanTriangle& t : fan(p, k)) {
-      cells.emplace_back(face, t.corners, t.sides, cell_tol);
-      double shape = chord_shape(t.corners[0], t.corners[1], t.corners[2], sign);
-      if (cells.back().curved_sides() > 0 && !orientation(cells.back(), check).valid()) shape = -1;
-      q = std::min(q, shape);
+      auto cell = valid_cell(face, t.corners, t.sides, check, cell_tol, sign);
+      q = std::min(q, cell ? cell->first : -1.0);
       if (!(q > best_q)) break;
+      cells.push_back(std::move(cell->second));
     }
     if (q > best_q) {
       best_q = q;

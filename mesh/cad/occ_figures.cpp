@@ -168,8 +168,7 @@ std::optional<FaceFigures> box_face_figures(const TopoDS_Face& face, const gp_Pn
 // smooth between those), and both take n-point Gauss-Legendre on every piece.
 class GreenRule {
  public:
-  GreenRule(const TopoDS_Face& face, const gp_Pnt& origin)
-      : s_(face), origin_(origin), face_(face) {
+  GreenRule(const TopoDS_Face& face, const gp_Pnt& origin) : s_(face), origin_(origin) {
     const BRepAdaptor_Surface& s = s_;
     u_knots_ = spans(s, true, -1e300, 1e300);
     v_knots_ = spans(s, false, -1e300, 1e300);
@@ -189,7 +188,9 @@ class GreenRule {
     ok_ = !pieces_.empty();
   }
   bool ok() const { return ok_; }
-  std::size_t pieces() const { return pieces_.size(); }
+  /// Work of one integration per point squared: outer pieces times inner u spans (u_knots_
+  /// holds the surface's span ends, its bounds included).
+  std::size_t cost() const { return pieces_.size() * (u_knots_.size() - 1); }
 
   // {signed area integral, signed volume integral} of the loops at n points.
   std::pair<double, double> integrate(int n) const {
@@ -288,7 +289,6 @@ class GreenRule {
 
   BRepAdaptor_Surface s_;
   gp_Pnt origin_;
-  TopoDS_Face face_;
   std::vector<double> u_knots_, v_knots_;
   std::vector<Piece> pieces_;
   double u0_ = 1e300;
@@ -304,9 +304,7 @@ std::optional<FaceFigures> green_face_figures(const TopoDS_Face& face, const gp_
                                               double radius) {
   const GreenRule g(face, origin);
   if (!g.ok()) return std::nullopt;
-  const BRepAdaptor_Surface s(face);
-  if (g.pieces() * static_cast<std::size_t>(s.NbUIntervals(GeomAbs_CN)) > kMaxGreen)
-    return std::nullopt;
+  if (g.cost() > kMaxGreen) return std::nullopt;
   const double sign = face.Orientation() == TopAbs_REVERSED ? -1 : 1;
   auto prev = g.integrate(8);
   for (int n : {16, 24, 32, 48}) {

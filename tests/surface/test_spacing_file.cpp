@@ -35,6 +35,11 @@ std::string write(const test::TempDir& d, const std::string& name, const std::st
   return path;
 }
 
+// A source's size at distance d, as the header states it (the reference the culling must match).
+double source_size(double d, double h, double r, double ratio) {
+  return d <= r ? h : h * (1 + (ratio - 1) * (d - r) / r);
+}
+
 }  // namespace
 
 TEST_CASE(
@@ -111,8 +116,7 @@ TEST_CASE("spacing: sources that cannot lower h are skipped without changing a b
     double ref = 2.0;
     for (const auto& s : sources) {
       const double d = (x - s.centre).norm();
-      ref = std::min(ref,
-                     d <= s.radius ? s.h : s.h * (1 + (s.ratio - 1) * (d - s.radius) / s.radius));
+      ref = std::min(ref, source_size(d, s.h, s.radius, s.ratio));
     }
     const double grown = std::min(g.size + g.rate * std::abs(x.norm() - 0.5), g.far);
     below += ref <= g.size;
@@ -149,8 +153,7 @@ TEST_CASE("spacing: line sources beyond their segment's ball are skipped without
       const Vec3 ab = s.b - s.a;
       const double t = std::clamp((x - s.a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
       const double d = (x - (s.a + t * ab)).norm();
-      ref = std::min(ref,
-                     d <= s.radius ? s.h : s.h * (1 + (s.ratio - 1) * (d - s.radius) / s.radius));
+      ref = std::min(ref, source_size(d, s.h, s.radius, s.ratio));
     }
     lowered += ref < 1.0;
     CHECK(h(x) == ref);  // the same bits
