@@ -245,9 +245,11 @@ class ModelBuilder {
     m.reference_ = integrate_figures(m);
     m.closed_ = m.num_solids_ > 0 && m.free_edges().empty() && m.reference_.volume > 0;
     if (closed_form) {
-      std::vector<double> faces = std::move(m.reference_.face_area);
+      ReferenceFigures integrated = std::move(m.reference_);
       m.reference_ = *closed_form;
-      m.reference_.face_area = std::move(faces);
+      m.reference_.face_area = std::move(integrated.face_area);
+      m.reference_.faces_by_tensor_rule = integrated.faces_by_tensor_rule;
+      m.reference_.faces_by_green_rule = integrated.faces_by_green_rule;
     }
     for (int f = 0; f < m.num_faces(); ++f)
       m.reference_.face_area_bound.push_back(loop_closure_bound(m.faces_, m.edges_, f));
@@ -608,6 +610,7 @@ Model make_farfield(const Model& body, const FarfieldSpec& spec) {
   }
   ref.volume -= body.reference().volume;
   ref.area += body.reference().area;
+  ref.estimate = body.reference().estimate;  // relative to the body's figures: an upper bound
   BRepAlgoAPI_Cut cut(outer, *static_cast<const TopoDS_Shape*>(body.native_shape()));
   if (!cut.IsDone() || cut.HasErrors())
     throw Error(ErrorKind::MeshingFailure, body.name() + ": the farfield boolean cut failed");

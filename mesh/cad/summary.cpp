@@ -34,6 +34,8 @@ ModelSummary summarize(const Model& m) {
                     " by BRepGProp";
   if (r.closed_form)
     s.reference = "closed form";
+  else if (m.source() == ModelSource::Farfield)  // make_farfield: closed form minus the body's
+    s.reference = "the outer boundary in closed form and the body's figures; faces: " + how;
   else
     s.reference =
         how + (r.volume_by_faces ? "; volume the same way" : "; volume by BRepGProp eps 1e-12");

@@ -22,6 +22,11 @@ using Tri = std::array<int, 3>;
 // 35 degrees): smoothing must not make the layer's tetrahedra harder to place.
 constexpr double kMoveSight = 0.8;
 
+// Short edges that no collapse takes are tried again below this normalised length (the edges
+// the report names): an end onto another neighbour, or a collapse after a flip around them (each
+// flip tried copies the remesher's state).
+constexpr double kRetryBelow = 0.5;
+
 double quality(const Vec3& a, const Vec3& b, const Vec3& c) {
   const double l = (b - a).squaredNorm() + (c - b).squaredNorm() + (a - c).squaredNorm();
   return l > 0 ? 2 * std::sqrt(3.0) * (b - a).cross(c - a).norm() / l : 0;
@@ -101,9 +106,13 @@ class Remesher {
       if (o_.smooth) smooth_pass(rep);
       if (rep.collapses + rep.flips + rep.moves + rep.splits == before) break;
     }
+    // The edges left below kRetryBelow are tried again with the further collapses (only now:
+    // during the passes they would take edges that the passes' own operations take better).
+    const bool retry = o_.retry && !edges_where([](double l) { return l < kRetryBelow; }).empty();
+    if (retry) collapse_pass(rep, true);
     // Moves and collapses can leave short edges that no collapse has tried yet: try them, so
     // that every edge left short has its reason.
-    for (int round = 0; round < 4 && untried_short(); ++round) collapse_pass(rep);
+    for (int round = 0; round < 4 && untried_short(); ++round) collapse_pass(rep, o_.retry);
     return output(rep);
   }
 
@@ -350,7 +359,63 @@ class Remesher {
     return c;
   }
 
-  std::optional<Change> flip(int a, int b, std::string* why) {
+  // A short edge (a, b) that no collapse takes: one of its ends goes onto another of its
+  // neighbours instead (the end removed, and the short edge with it): of the collapses that pass
+  // every check and whose new edges are all longer than (a, b), the one with the longest
+  // shortest new edge.
+  bool collapse_end_elsewhere(int a, int b, std::string* why) {
+    std::optional<Change> best;
+    double best_shortest = length(a, b);
+    for (int v : {a, b}) {
+      const std::set<int> around = link(v);
+      for (int w : around) {
+        if (w == a || w == b) continue;
+        double shortest = 1e300;
+        for (int x : around)
+          if (x != w) shortest = std::min(shortest, length(w, x));
+        if (!(shortest > best_shortest)) continue;
+        std::string ignored;
+        if (auto c = collapse(v, w, &ignored)) {
+          best = std::move(c);
+          best_shortest = shortest;
+        }
+      }
+    }
+    if (!best) return *why = "neither end goes onto another neighbour", false;
+    apply(*best);
+    return true;
+  }
+
+  // A short edge (a, b) that no collapse takes: an edge of the triangles around it is flipped
+  // (any flip that passes every check, a gain or not) and the collapses are tried again; the flip
+  // is undone where they still fail. The first flip that lets one through is kept.
+  bool collapse_after_flip(int a, int b, std::string* why) {
+    std::set<std::pair<int, int>> around;
+    for (int v : {a, b})
+      for (int t : node_tris_[v])
+        for (int k = 0; k < 3; ++k)
+          if (auto e = edge_key(tris_[t][k], tris_[t][(k + 1) % 3]); e != edge_key(a, b))
+            around.insert(e);
+    for (const auto& [x, y] : around) {
+      std::string ignored;
+      auto f = flip(x, y, &ignored, false);
+      if (!f) continue;
+      State s = save();
+      apply(*f);
+      auto c1 = collapse(a, b, &ignored);
+      auto c2 = collapse(b, a, &ignored);
+      if (c1 || c2) {
+        apply((c1 && (!c2 || c1->score >= c2->score)) ? *c1 : *c2);
+        return true;
+      }
+      if (collapse_to_middle(a, b, &ignored)) return true;
+      restore(std::move(s));
+    }
+    *why = "no flip around it lets a collapse through";
+    return false;
+  }
+
+  std::optional<Change> flip(int a, int b, std::string* why, bool gain = true) {
     std::vector<int> shared;
     for (int t : node_tris_[a])
       if (std::find(tris_[t].begin(), tris_[t].end(), b) != tris_[t].end()) shared.push_back(t);
@@ -374,7 +439,7 @@ class Remesher {
     c.changed = {i1, i2};
     c.new_tris = {Tri{a, d, cc}, Tri{b, cc, d}};
     if (!check(c, {cc, d}, why)) return std::nullopt;
-    if (c.score < 1.1 * old_q) return *why = "no gain", std::nullopt;
+    if (gain && c.score < 1.1 * old_q) return *why = "no gain", std::nullopt;
     return c;
   }
 
@@ -558,7 +623,9 @@ class Remesher {
     return false;
   }
 
-  void collapse_pass(RemeshReport& rep) {
+  // With `retry`, an edge below kRetryBelow that no collapse takes is tried again with
+  // collapse_end_elsewhere and collapse_after_flip.
+  void collapse_pass(RemeshReport& rep, bool retry = false) {
     for (const auto& e : edges_where([&](double l) { return l < o_.collapse_below; })) {
       const auto [a, b] = e;
       if (!has_edge(a, b)) continue;
@@ -572,8 +639,16 @@ class Remesher {
           blocked_.erase(e);
           continue;
         }
+        std::string why_end, why_flip;
+        if (retry && length(a, b) < kRetryBelow &&
+            (collapse_end_elsewhere(a, b, &why_end) || collapse_after_flip(a, b, &why_flip))) {
+          ++rep.collapses;
+          blocked_.erase(e);
+          continue;
+        }
         blocked_[e] = (why_ab == why_ba ? why_ab : why_ab + "; the other way: " + why_ba) +
-                      "; onto its middle: " + why_mid;
+                      "; onto its middle: " + why_mid +
+                      (why_end.empty() ? "" : "; " + why_end + "; " + why_flip);
         continue;
       }
       const int gone = (c1 && (!c2 || c1->score >= c2->score)) ? a : b;

@@ -47,6 +47,10 @@ struct RemeshOptions {
   int passes = 6;              ///< rounds of split, collapse, flip and smoothing
   bool split = true;           ///< split edges longer than max_length at their middle
   bool smooth = true;          ///< move the ends of edges still short to a better place (smoothing)
+  /// After the passes, an edge left below 0.5 h that no collapse takes is tried again: one of its
+  /// ends onto another neighbour (every new edge longer than it), or its collapses after a flip
+  /// of an edge around it (undone where they still fail).
+  bool retry = true;
   /// A further test every new cell must pass, given by the caller: the quadrature's Jacobian
   /// check, say (mesh/surface cannot depend on quadrature/). Empty: the remesher's own test only.
   std::function<bool(const CellSpec&)> cell_check;

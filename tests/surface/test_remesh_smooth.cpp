@@ -43,6 +43,7 @@ TEST_CASE("regression: smoothing lifts the blunt wing with line sources above 0.
                                                         "/examples/spacing/blunt_wing.json");
   surface::RemeshOptions fixed;
   fixed.smooth = false;
+  fixed.retry = false;  // the retries take them too (0.5154 without smoothing, 2026-12-21)
   const auto before = test::remeshed(cad::load_model("builtin:blunt-wing"), spacing, fixed);
   const auto after = test::remeshed(cad::load_model("builtin:blunt-wing"), spacing, {});
   CHECK(before.report.moves == 0);
