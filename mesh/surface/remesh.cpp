@@ -109,6 +109,7 @@ class Remesher {
     // The edges left below kRetryBelow are tried again with the further collapses (only now:
     // during the passes they would take edges that the passes' own operations take better).
     const bool retry = o_.retry && !edges_where([](double l) { return l < kRetryBelow; }).empty();
+    sight_retry_ = retry;  // the visibility test's second way, for the retries only
     if (retry) collapse_pass(rep, true);
     // Moves and collapses can leave short edges that no collapse has tried yet: try them, so
     // that every edge left short has its reason.
@@ -208,9 +209,14 @@ class Remesher {
       auto s = submesh(t, why);
       if (!s) return false;
       const Vec3 ns = (x1 - x0).cross(x2 - x0).normalized();
-      for (const Vec3& n : s->corner_normals)
-        if (ns.dot(n) < o_.visibility)
-          return *why = "a new triangle would not see its cells (visibility)", false;
+      bool seen = true;
+      for (const Vec3& n : s->corner_normals) seen = seen && ns.dot(n) >= o_.visibility;
+      if (!seen && sight_retry_ && o_.sight_margin > 0) {
+        std::vector<Vec3> all = s->corner_normals;
+        all.push_back(ns);
+        seen = sight_margin(all, o_.sight_margin) >= o_.sight_margin;
+      }
+      if (!seen) return *why = "a new triangle would not see its cells (visibility)", false;
       for (int v : targets)
         if (!normals_compatible(atlas_.normals(v), s->corner_normals, o_.normal_limit))
           return *why = "Algorithm 1: normals at the target and at the sub-nodes differ too much",
@@ -752,9 +758,35 @@ class Remesher {
   std::map<Tri, std::pair<std::optional<SubMesh>, std::string>> subs_;
   std::map<std::tuple<bool, int, double, double>, int> inserted_;  // nodes added to the atlas
   std::map<std::pair<int, int>, std::string> blocked_;
+  bool sight_retry_ = false;  // the retries are on: sight_margin may pass a new triangle
 };
 
 }  // namespace
+
+double sight_margin(const std::vector<Vec3>& normals, double enough) {
+  if (normals.empty()) return 1;
+  const auto nearest_to = [&](const Vec3& p) {  // the normal that minimises p . n
+    std::size_t best = 0;
+    for (std::size_t i = 1; i < normals.size(); ++i)
+      if (normals[i].dot(p) < normals[best].dot(p)) best = i;
+    return best;
+  };
+  Vec3 p = normals.front();
+  double lower = -1;
+  for (int it = 0; it < 200; ++it) {
+    const double norm = p.norm();
+    if (!(norm > 1e-12)) break;  // the origin is (nearly) in the hull
+    const Vec3& n = normals[nearest_to(p)];
+    lower = std::max(lower, n.dot(p) / norm);
+    if (lower >= enough || (enough <= 1 && norm < enough)) break;  // certified, or ruled out
+    const Vec3 step = n - p;
+    const double s2 = step.squaredNorm();
+    const double gap = -p.dot(step);  // Frank-Wolfe gap: 0 at the hull's nearest point
+    if (!(s2 > 0) || gap <= 1e-16) break;
+    p += std::min(1.0, gap / s2) * step;
+  }
+  return lower;
+}
 
 BoundaryMesh remesh(const cad::Model& model, const RawSurface& raw, const Spacing& h,
                     const RemeshOptions& options, RemeshReport* report) {

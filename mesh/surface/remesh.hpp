@@ -17,7 +17,10 @@
 //   - Algorithm 1: n_i . n_j >= normal_limit between the normals at the target node and those
 //     at every cell corner of the new triangles;
 //   - visibility: the straight triangle's unit normal . the exact normal >= visibility at every
-//     cell corner (the triangle can carry a tetrahedron, §4.3);
+//     cell corner (the triangle can carry a tetrahedron, §4.3); or, in the retries after the
+//     passes (RemeshOptions::retry), some unit d with d . n >= sight_margin for the straight
+//     normal and every corner normal n (sight_margin below), so that a top at c - t d sees the
+//     triangle and all its cells;
 //   - each CAD face's (u,v) area covered by the changed triangles is unchanged (no overlap, no
 //     hole);
 //   - new edges stay below max_length and new straight triangles above min_quality.
@@ -44,12 +47,18 @@ struct RemeshOptions {
       0.08;  ///< no new straight triangle below this (4 sqrt3 A / sum l^2, 1 = equilateral)
   double normal_limit = -0.5;  ///< Algorithm 1's bound on n_i . n_j
   double visibility = 0.0;     ///< bound on n_straight . n_exact at cell corners (0: no fold)
-  int passes = 6;              ///< rounds of split, collapse, flip and smoothing
-  bool split = true;           ///< split edges longer than max_length at their middle
-  bool smooth = true;          ///< move the ends of edges still short to a better place (smoothing)
-  /// After the passes, an edge left below 0.5 h that no collapse takes is tried again: one of its
-  /// ends onto another neighbour (every new edge longer than it), or its collapses after a flip
-  /// of an edge around it (undone where they still fail).
+  /// The other way to pass the visibility test in the retries: sight_margin(straight and corner
+  /// normals) >= this (0.05: about 3 degrees); <= 0 turns it off (the straight normal alone
+  /// decides). Not in the passes: there it let plate-cylinders in box:10 at 0.4 make a rim strip
+  /// that no later operation could undo (0.0475 left instead of 0.5123).
+  double sight_margin = 0.05;
+  int passes = 6;      ///< rounds of split, collapse, flip and smoothing
+  bool split = true;   ///< split edges longer than max_length at their middle
+  bool smooth = true;  ///< move the ends of edges still short to a better place (smoothing)
+  /// After the passes, an edge left below 0.5 h that no collapse takes is tried again, with the
+  /// visibility test's second way (sight_margin): its collapses, one of its ends onto another
+  /// neighbour (every new edge longer than it), or its collapses after a flip of an edge around
+  /// it (undone where they still fail).
   bool retry = true;
   /// A further test every new cell must pass, given by the caller: the quadrature's Jacobian
   /// check, say (mesh/surface cannot depend on quadrature/). Empty: the remesher's own test only.
@@ -65,6 +74,14 @@ struct RemeshReport {
   std::vector<std::string> blocked;
   double seconds = 0;
 };
+
+/// The largest m such that some unit d has d . n >= m for every n of `normals` (unit vectors):
+/// the distance from the origin to their convex hull where it does not hold the origin (the
+/// hull's nearest point p gives d = p / |p|). Computed by Frank-Wolfe steps toward the hull's
+/// nearest point, stopped once `enough` is certified (the lower bound min_n d . n of an iterate)
+/// or ruled out (the upper bound |p|; enough > 1: run to convergence, at most 200 steps);
+/// returns the best lower bound found, <= 0 where none is positive. Deterministic.
+double sight_margin(const std::vector<Vec3>& normals, double enough);
 
 /// Remeshes the standard surface `raw` of `model` to the spacing h. The result's faces carry
 /// their cells; traversing edges are in `chains` with their GS-points. Every operation keeps the
