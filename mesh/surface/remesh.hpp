@@ -55,8 +55,9 @@ struct RemeshOptions {
   int passes = 6;      ///< rounds of split, collapse, flip and smoothing
   bool split = true;   ///< split edges longer than max_length at their middle
   bool smooth = true;  ///< move the ends of edges still short to a better place (smoothing)
-  /// After the passes, an edge left below 0.5 h that no collapse takes is tried again, with the
-  /// visibility test's second way (sight_margin): its collapses, one of its ends onto another
+  /// Where the passes leave an edge below 0.5 h, the short edges (below collapse_below) are tried
+  /// once more with the visibility test's second way (sight_margin), and an edge below 0.5 h
+  /// that no collapse takes then goes another way if it can: one of its ends onto another
   /// neighbour (every new edge longer than it), or its collapses after a flip of an edge around
   /// it (undone where they still fail).
   bool retry = true;
