@@ -191,7 +191,7 @@ bool triangulate(CurvedPolygon p, const cad::FaceGeometry* face, const CellRules
     for (const FanTriangle& t : fan(p, k)) {
       auto cell = valid_cell(face, t.corners, t.sides, check, cell_tol, sign);
       q = std::min(q, cell ? cell->first : -1.0);
-      if (!(q > best_q)) break;
+      if (!cell || !(q > best_q)) break;  // an invalid cell, or no better than the best fan
       cells.push_back(std::move(cell->second));
     }
     if (q > best_q) {

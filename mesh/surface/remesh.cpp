@@ -365,6 +365,11 @@ class Remesher {
     return c;
   }
 
+  // The better-shaped of two collapses, at least one of which exists (the first on a tie).
+  static const Change& better(const std::optional<Change>& c1, const std::optional<Change>& c2) {
+    return c1 && (!c2 || c1->score >= c2->score) ? *c1 : *c2;
+  }
+
   // A short edge (a, b) that no collapse takes: one of its ends goes onto another of its
   // neighbours instead (the end removed, and the short edge with it): of the collapses that pass
   // every check and whose new edges are all longer than (a, b), the one with the longest
@@ -411,7 +416,7 @@ class Remesher {
       auto c1 = collapse(a, b, &ignored);
       auto c2 = collapse(b, a, &ignored);
       if (c1 || c2) {
-        apply((c1 && (!c2 || c1->score >= c2->score)) ? *c1 : *c2);
+        apply(better(c1, c2));
         return true;
       }
       if (collapse_to_middle(a, b, &ignored)) return true;
@@ -657,8 +662,7 @@ class Remesher {
                       (why_end.empty() ? "" : "; " + why_end + "; " + why_flip);
         continue;
       }
-      const int gone = (c1 && (!c2 || c1->score >= c2->score)) ? a : b;
-      apply(gone == a ? *c1 : *c2);
+      apply(better(c1, c2));
       blocked_.erase(e);
       ++rep.collapses;
     }
