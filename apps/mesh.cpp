@@ -357,6 +357,10 @@ int run_mesh(const MeshOptions& o) {
                   {"undone", nm.relax.undone},
                   {"min_before", nm.relax.before},
                   {"min_after", nm.relax.after}};
+    j["collapse"] = {{"collapsed", nm.collapse.collapsed},
+                     {"undone", nm.collapse.undone},
+                     {"min_before", nm.collapse.before},
+                     {"min_after", nm.collapse.after}};
     j["fem_surface"] = {{"triangles", nm.fem_triangles},
                         {"min_normalized_edge", nm.fem_surface.min},
                         {"max_normalized_edge", nm.fem_surface.max}};
@@ -393,6 +397,11 @@ int run_mesh(const MeshOptions& o) {
                                    " interior nodes off their short edges: min normalised edge at "
                                    "interior nodes " +
                                    fmt_fixed(nm.relax.before) + " -> " + fmt_fixed(nm.relax.after));
+    if (nm.collapse.collapsed > 0)
+      progress.say("interior",
+                   "collapsed " + std::to_string(nm.collapse.collapsed) +
+                       " interior nodes at edges still short: " + fmt_fixed(nm.collapse.before) +
+                       " -> " + fmt_fixed(nm.collapse.after));
   } else {
     // The standard mesh, refined where a tet is too coarse for the curvature (curved_mesh.hpp).
     progress.say("surface", "standard mesh by Gmsh");

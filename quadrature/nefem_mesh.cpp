@@ -1,5 +1,6 @@
 #include "quadrature/nefem_mesh.hpp"
 
+#include "quadrature/collapse.hpp"
 #include "quadrature/refine.hpp"
 
 #include "core/error.hpp"
@@ -151,6 +152,8 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
   surface::RemeshOptions ropt = options.remesh;
   RelaxOptions ropt_relax = options.relax;
   ropt_relax.weight_order = options.weight_order;
+  FreeCollapseOptions copt = options.collapse;
+  copt.weight_order = options.weight_order;
   surface::GmshOptions gopt = options.gmsh;
   volume::TetgenOptions topt = options.tetgen;
   ropt.cancel = gopt.cancel = topt.cancel = options.cancel;
@@ -389,6 +392,15 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
       t = std::chrono::steady_clock::now();
       out.relax = relax_short_edges(
           model, *out.mesh, out.rules, [&](const Vec3& x) { return given(x); }, ropt_relax);
+      out.collapse = collapse_free_edges(
+          model, *out.mesh, out.rules, [&](const Vec3& x) { return given(x); }, copt);
+      if (out.collapse.collapsed > 0) {  // the nodes left move again, from where they are
+        const RelaxReport again = relax_short_edges(
+            model, *out.mesh, out.rules, [&](const Vec3& x) { return given(x); }, ropt_relax);
+        out.relax.moved += again.moved;
+        out.relax.undone += again.undone;
+        out.relax.after = again.after;
+      }
       out.rules_seconds += seconds_since(t);
       return out;
     }

@@ -37,6 +37,7 @@
 #include "mesh/surface/standard_mesh.hpp"
 #include "mesh/volume/metrics.hpp"
 #include "mesh/volume/nefem_volume.hpp"
+#include "quadrature/collapse.hpp"
 #include "quadrature/element_rules.hpp"
 #include "quadrature/refine.hpp"
 #include "quadrature/relax.hpp"
@@ -83,6 +84,8 @@ struct NefemMeshOptions {
   int threads = 0;
   /// The valid mesh's short edges at free nodes, lengthened by moving those nodes (relax.hpp).
   RelaxOptions relax;
+  /// Then the short edges left at free nodes, collapsed (collapse.hpp), and relax once more.
+  FreeCollapseOptions collapse;
   /// Told one line after each pass that leads to another ("pass 2 of at most 9: 3 invalid tets,
   /// the spacing refined at 3 points, 12.4 s"), for a progress display; may be empty.
   std::function<void(const std::string&)> on_pass;
@@ -109,7 +112,8 @@ struct NefemMesh {
   /// a non-positive weight) before mend_invalid_tets, so that a pass it does not make valid
   /// refines the spacing as without it. Empty when the pass is valid.
   std::vector<std::array<int, 4>> respace_at;
-  RelaxReport relax;  ///< the free nodes moved in the valid mesh (nothing when not valid)
+  RelaxReport relax;            ///< the free nodes moved in the valid mesh (nothing when not valid)
+  FreeCollapseReport collapse;  ///< the free nodes removed from the valid mesh, after relax
   /// Wall time of each stage, summed over every pass and layer round: surface = Gmsh's
   /// standard surface mesh (and the FEM figure); remesh = the NEFEM remesher and the surface's
   /// self-crossing check; layer = nefem_volume less its interior (the layer, the PLC checks, the

@@ -73,13 +73,13 @@ bool has(const Tet& t, int v) {
 }
 
 // The link condition Lk(a) ∩ Lk(b) = Lk(ab) on the stars of a and b.
-bool link_condition(const Mesh& m, int a, int b, const std::vector<int>& sa,
+bool link_condition(const std::vector<Tet>& tets, int a, int b, const std::vector<int>& sa,
                     const std::vector<int>& sb) {
   std::set<int> va, vab;
   std::set<Edge> ea, eab;
   std::set<Tri> fa;
   for (int t : sa) {
-    const Tet& v = m.tets[t];
+    const Tet& v = tets[t];
     std::array<int, 3> o{};
     int k = 0;
     for (int w : v)
@@ -93,7 +93,7 @@ bool link_condition(const Mesh& m, int a, int b, const std::vector<int>& sa,
     if (!shared) fa.insert(tri(o[0], o[1], o[2]));
   }
   for (int t : sb) {
-    const Tet& v = m.tets[t];
+    const Tet& v = tets[t];
     if (has(v, a)) continue;
     std::array<int, 3> o{};
     int k = 0;
@@ -125,35 +125,18 @@ std::pair<double, double> star_quality(const Mesh& m, const std::vector<Tet>& te
   return {shortest, worst};
 }
 
-// What a collapse of b into a changes, whatever a's new position: the stars, the tets before
-// (the two stars) and after (b renamed a, the tets on (a, b) gone), and the old star's quality.
+// A collapse of b into a, whatever a's new position, and the old stars' quality.
 struct Plan {
   int a, b;
-  std::vector<int> sa, changed;  // a's star; b's tets without a (b becomes a)
-  std::vector<Tet> after;
+  EdgeCollapse c;
   double old_short, old_worst;
 };
 
 std::optional<Plan> plan(const Mesh& m, int a, int b) {
-  Plan p{a, b, m.star(a), {}, {}, 0, 0};
-  const std::vector<int> sb = m.star(b);
-  bool joined = false;
-  for (int t : p.sa) joined = joined || has(m.tets[t], b);
-  if (!joined || !link_condition(m, a, b, p.sa, sb)) return std::nullopt;
-  std::vector<Tet> before;
-  for (int t : p.sa) before.push_back(m.tets[t]);
-  for (int t : sb)
-    if (!has(m.tets[t], a)) before.push_back(m.tets[t]);
-  for (int t : p.sa)
-    if (!has(m.tets[t], b)) p.after.push_back(m.tets[t]);
-  for (int t : sb)
-    if (!has(m.tets[t], a)) {
-      Tet v = m.tets[t];
-      std::replace(v.begin(), v.end(), b, a);
-      p.after.push_back(v);
-      p.changed.push_back(t);
-    }
-  std::tie(p.old_short, p.old_worst) = star_quality(m, before, -1, Vec3::Zero());
+  std::optional<EdgeCollapse> c = plan_collapse(m.tets, a, b, m.star(a), m.star(b));
+  if (!c) return std::nullopt;
+  Plan p{a, b, std::move(*c), 0, 0};
+  std::tie(p.old_short, p.old_worst) = star_quality(m, p.c.before, -1, Vec3::Zero());
   return p;
 }
 
@@ -161,15 +144,14 @@ std::optional<Plan> plan(const Mesh& m, int a, int b) {
 bool try_collapse(Mesh& m, const Plan& p, const Vec3& to, const CollapseOptions& opt) {
   const int a = p.a, b = p.b;
   const auto pos = [&](int v) -> const Vec3& { return v == a ? to : m.x[v]; };
-  for (const Tet& t : p.after)
+  for (const Tet& t : p.c.after)
     if (orientation(pos(t[0]), pos(t[1]), pos(t[2]), pos(t[3])) <= 0) return false;
-  const auto [new_short, new_worst] = star_quality(m, p.after, a, to);
+  const auto [new_short, new_worst] = star_quality(m, p.c.after, a, to);
   if (!(new_short > p.old_short) || new_worst < std::min(p.old_worst, opt.min_quality))
     return false;
   m.x[a] = to;
-  for (int t : p.sa)
-    if (has(m.tets[t], b)) m.dead_tet[t] = 1;
-  for (int t : p.changed) {
+  for (int t : p.c.gone) m.dead_tet[t] = 1;
+  for (int t : p.c.changed) {
     std::replace(m.tets[t].begin(), m.tets[t].end(), b, a);
     m.around[a].push_back(t);
   }
@@ -190,6 +172,32 @@ bool collapse(Mesh& m, int a, int b, int first_free, const CollapseOptions& opt)
 }
 
 }  // namespace
+
+std::optional<EdgeCollapse> plan_collapse(const std::vector<Tet>& tets, int a, int b,
+                                          const std::vector<int>& star_a,
+                                          const std::vector<int>& star_b) {
+  bool joined = false;
+  for (int t : star_a) joined = joined || has(tets[t], b);
+  if (!joined || !link_condition(tets, a, b, star_a, star_b)) return std::nullopt;
+  EdgeCollapse c;
+  for (int t : star_a) c.before.push_back(tets[t]);
+  for (int t : star_b)
+    if (!has(tets[t], a)) c.before.push_back(tets[t]);
+  for (int t : star_a) {
+    if (has(tets[t], b))
+      c.gone.push_back(t);
+    else
+      c.after.push_back(tets[t]);
+  }
+  for (int t : star_b)
+    if (!has(tets[t], a)) {
+      Tet v = tets[t];
+      std::replace(v.begin(), v.end(), b, a);
+      c.after.push_back(v);
+      c.changed.push_back(t);
+    }
+  return c;
+}
 
 CollapseReport collapse_short_edges(std::vector<Vec3>& nodes, std::vector<Tet>& tets,
                                     int first_free, const std::function<double(const Vec3&)>& h,

@@ -20,6 +20,7 @@
 
 #include <array>
 #include <functional>
+#include <optional>
 #include <vector>
 
 #include "core/vec.hpp"
@@ -45,6 +46,20 @@ struct CollapseReport {
 CollapseReport collapse_short_edges(std::vector<Vec3>& nodes, std::vector<std::array<int, 4>>& tets,
                                     int first_free, const std::function<double(const Vec3&)>& h,
                                     const CollapseOptions& options = {}, double h_slope = -1);
+
+/// The collapse of the edge (a, b) into a, from the stars of a and b (ids into `tets`, ascending,
+/// every tet alive): the tets holding both go, b's other tets take a. nullopt unless some tet of
+/// a's star holds b and the link condition above holds. Positions are not looked at: the
+/// caller tests the orientation and the quality of `after` with a where it goes.
+struct EdgeCollapse {
+  std::vector<int> gone;                   ///< the tets holding a and b
+  std::vector<int> changed;                ///< b's tets without a (b becomes a), ascending
+  std::vector<std::array<int, 4>> before;  ///< the two stars' tets (a's, then b's without a)
+  std::vector<std::array<int, 4>> after;   ///< a's tets without b, then `changed` renamed
+};
+std::optional<EdgeCollapse> plan_collapse(const std::vector<std::array<int, 4>>& tets, int a, int b,
+                                          const std::vector<int>& star_a,
+                                          const std::vector<int>& star_b);
 
 /// The mean ratio of a tet, 12 (3 |V|)^(2/3) / sum of its six squared edge lengths, signed as V:
 /// 1 for the regular tet, 0 for a flat one.

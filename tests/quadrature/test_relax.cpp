@@ -10,6 +10,7 @@
 #include "quadrature/nefem_mesh.hpp"
 #include "quadrature/relax.hpp"
 #include "tests/support/flow_domain.hpp"
+#include "tests/support/free_edges.hpp"
 
 using namespace nefem;
 
@@ -21,22 +22,6 @@ struct Relaxed {
   quad::RelaxReport report;
 };
 
-// The smallest normalised edge at a free node, as relax.hpp defines it.
-double free_minimum(const volume::VolumeMesh& m, const surface::Spacing& h) {
-  double f = 1;
-  for (const auto& t : m.tets)
-    for (int i = 0; i < 4; ++i)
-      for (int k = i + 1; k < 4; ++k) {
-        const int a = t[i], b = t[k];
-        if (m.boundary.classes[a].on != surface::NodeOn::Volume &&
-            m.boundary.classes[b].on != surface::NodeOn::Volume)
-          continue;
-        const Vec3 &x = m.boundary.nodes[a], &y = m.boundary.nodes[b];
-        f = std::min(f, (x - y).norm() / h(0.5 * (x + y)));
-      }
-  return f;
-}
-
 }  // namespace
 
 TEST_CASE("relax: short edges at free nodes get longer, the mesh stays valid and exact",
@@ -46,11 +31,12 @@ TEST_CASE("relax: short edges at free nodes get longer, the mesh stays valid and
   quad::NefemMeshOptions o;
   o.layer.grow_curved = true;  // as nefem mesh in a farfield
   o.relax.enabled = false;
+  o.collapse.enabled = false;  // the mesh as the moves find it
   const quad::NefemMesh nm = quad::nefem_mesh(d.model, *d.h, o);
   REQUIRE(nm.rules->validity().invalid_tets == 0);
   REQUIRE(nm.weak_tets.empty());
   CHECK(nm.relax.moved == 0);  // off
-  const double before = free_minimum(*nm.mesh, h);
+  const double before = test::free_minimum(*nm.mesh, h);
   const quad::RelaxOptions ro;
   REQUIRE(before < 0.4);  // top-to-top and surface-to-top edges
 
@@ -66,7 +52,7 @@ TEST_CASE("relax: short edges at free nodes get longer, the mesh stays valid and
   CHECK(r.report.before == Approx(before));
   CHECK(r.report.after > before);
   CHECK(r.report.after >= 0.5);  // the figure of the issue
-  CHECK(free_minimum(*r.mesh, h) == Approx(r.report.after));
+  CHECK(test::free_minimum(*r.mesh, h) == Approx(r.report.after));
 
   // Only free nodes move; the tets and the boundary are as they were.
   REQUIRE(r.mesh->boundary.nodes.size() == nm.mesh->boundary.nodes.size());
@@ -107,7 +93,7 @@ TEST_CASE("relax: a mesh whose free nodes are all far enough is left as it is",
   volume::VolumeMesh m = *nm.mesh;
   auto rules = std::make_unique<quad::ElementRules>(d.model, m, nm.rules->options());
   quad::RelaxOptions ro;
-  ro.target = 0.5 * free_minimum(m, *d.h);  // every free node is already past it
+  ro.target = 0.5 * test::free_minimum(m, *d.h);  // every free node is already past it
   const quad::RelaxReport rep = quad::relax_short_edges(
       d.model, m, rules, [&](const Vec3& x) { return (*d.h)(x); }, ro);
   CHECK(rep.moved == 0);

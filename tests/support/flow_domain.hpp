@@ -31,4 +31,22 @@ inline FlowDomain flow_domain(const std::string& body, double box, double H) {
   return d;
 }
 
+/// The same with a spacing file's sources, as `nefem mesh --farfield box:K --spacing FILE`: the
+/// growth starts from the file's background, which is raised to the cap.
+inline FlowDomain flow_domain(const std::string& body, double box, surface::Spacing spacing) {
+  FlowDomain d;
+  d.body = cad::load_model(body);
+  d.model = cad::make_farfield(d.body, {cad::FarfieldShape::Box, box});
+  const double H = spacing.background();
+  d.distance = std::make_unique<cad::DistanceField>(d.body, 0.5 * H);
+  surface::Growth g;
+  g.size = H;
+  g.far = d.model.bbox().max_extent() / 10;
+  g.distance = [dist = d.distance.get()](const Vec3& x) { return (*dist)(x); };
+  spacing.set_background(std::max(H, g.far));
+  spacing.set_growth(g);
+  d.h = std::make_unique<surface::Spacing>(std::move(spacing));
+  return d;
+}
+
 }  // namespace nefem::test
