@@ -34,7 +34,7 @@ namespace nefem::quad {
 
 struct FreeCollapseOptions {
   bool enabled = true;
-  double min_edge = 0.5;     ///< collapse edges at a free node shorter than this times h
+  double min_edge = 0.6;     ///< collapse edges at a free node shorter than this times h
   int rounds = 4;            ///< rounds (each rebuilds the rules once or twice)
   double min_quality = 0.1;  ///< the new star's worst mean ratio may fall to this, no lower
   int weight_order = 20;     ///< the new stars' curved tets keep positive weights here

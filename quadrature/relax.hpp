@@ -32,7 +32,9 @@ namespace nefem::quad {
 
 struct RelaxOptions {
   bool enabled = true;
-  double target = 0.55;      ///< lengthen edges at free nodes shorter than this times h
+  /// Lengthen edges at free nodes shorter than this times h (0.55 until the collapses of
+  /// collapse.hpp followed: the blunt wing in box:5 then stopped at 0.55 h, 0.5995 now).
+  double target = 0.62;
   int rounds = 12;           ///< rounds of moves (each rebuilds the rules once or twice)
   double min_quality = 0.1;  ///< the star's worst mean ratio may fall to this, no lower
   int weight_order = 20;     ///< every moved star's curved tets keep positive weights here

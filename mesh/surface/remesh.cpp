@@ -22,11 +22,6 @@ using Tri = std::array<int, 3>;
 // 35 degrees): smoothing must not make the layer's tetrahedra harder to place.
 constexpr double kMoveSight = 0.8;
 
-// Short edges that no collapse takes are tried again below this normalised length (the edges
-// the report names): an end onto another neighbour, or a collapse after a flip around them (each
-// flip tried copies the remesher's state).
-constexpr double kRetryBelow = 0.5;
-
 double quality(const Vec3& a, const Vec3& b, const Vec3& c) {
   const double l = (b - a).squaredNorm() + (c - b).squaredNorm() + (a - c).squaredNorm();
   return l > 0 ? 2 * std::sqrt(3.0) * (b - a).cross(c - a).norm() / l : 0;
@@ -106,9 +101,10 @@ class Remesher {
       if (o_.smooth) smooth_pass(rep);
       if (rep.collapses + rep.flips + rep.moves + rep.splits == before) break;
     }
-    // The edges left below kRetryBelow are tried again with the further collapses (only now:
+    // The edges left below collapse_below are tried again with the further collapses (only now:
     // during the passes they would take edges that the passes' own operations take better).
-    const bool retry = o_.retry && !edges_where([](double l) { return l < kRetryBelow; }).empty();
+    const bool retry =
+        o_.retry && !edges_where([&](double l) { return l < o_.collapse_below; }).empty();
     sight_retry_ = retry;  // the visibility test's second way, for the retries only
     if (retry) collapse_pass(rep, true);
     // Moves and collapses can leave short edges that no collapse has tried yet: try them, so
@@ -634,8 +630,8 @@ class Remesher {
     return false;
   }
 
-  // With `retry`, an edge below kRetryBelow that no collapse takes is tried again with
-  // collapse_end_elsewhere and collapse_after_flip.
+  // With `retry`, an edge that no collapse takes is tried again with collapse_end_elsewhere and
+  // collapse_after_flip (each flip tried copies the remesher's state).
   void collapse_pass(RemeshReport& rep, bool retry = false) {
     for (const auto& e : edges_where([&](double l) { return l < o_.collapse_below; })) {
       const auto [a, b] = e;
@@ -651,7 +647,7 @@ class Remesher {
           continue;
         }
         std::string why_end, why_flip;
-        if (retry && length(a, b) < kRetryBelow &&
+        if (retry &&
             (collapse_end_elsewhere(a, b, &why_end) || collapse_after_flip(a, b, &why_flip))) {
           ++rep.collapses;
           blocked_.erase(e);

@@ -55,11 +55,12 @@ struct RemeshOptions {
   int passes = 6;      ///< rounds of split, collapse, flip and smoothing
   bool split = true;   ///< split edges longer than max_length at their middle
   bool smooth = true;  ///< move the ends of edges still short to a better place (smoothing)
-  /// Where the passes leave an edge below 0.5 h, the short edges (below collapse_below) are tried
-  /// once more with the visibility test's second way (sight_margin), and an edge below 0.5 h
-  /// that no collapse takes then goes another way if it can: one of its ends onto another
-  /// neighbour (every new edge longer than it), or its collapses after a flip of an edge around
-  /// it (undone where they still fail).
+  /// Where the passes leave an edge below collapse_below, the short edges are tried once more
+  /// with the visibility test's second way (sight_margin), and one that no collapse takes then
+  /// goes another way if it can: one of its ends onto another neighbour (every new edge longer
+  /// than it), or its collapses after a flip of an edge around it (undone where they still
+  /// fail). (Below 0.5 h only, as until 2026-12-23, the blunt wing's surface stopped at 0.535 h
+  /// in its farfield box and at 0.553 h as a solid: 0.5995 and 0.6020 now.)
   bool retry = true;
   /// A further test every new cell must pass, given by the caller: the quadrature's Jacobian
   /// check, say (mesh/surface cannot depend on quadrature/). Empty: the remesher's own test only.

@@ -1,10 +1,10 @@
 // quadrature/collapse: free nodes of a valid NEFEM mesh taken away at edges still short after
 // relax. What it mended: the blunt wing in its farfield box with the paper's line sources
-// (examples/spacing/blunt_wing.json), where h grows at slope 4 off the leading edge. Two layer
-// tops by the root's leading edge sat in that band, 0.41 h and 0.42 h from a root-cap node and
-// 0.48 h from a leading-edge node: no move lengthens such edges (along grad h an edge from a node
-// of size h0 is l / (h0 + 2 l) < 1/2 for every l). The volume mesh stopped at 0.4067 against a
-// surface of 0.5350 (measured 2026-12-23; 0.5350 with the collapses).
+// (examples/spacing/blunt_wing.json), where h grows at slope 4 off the leading edge. Layer tops
+// by the root's leading edge sat in that band, 0.41 h and 0.42 h from a root-cap node and 0.48 h
+// from a leading-edge node: no move lengthens such edges (along grad h an edge from a node of size
+// h0 is l / (h0 + 2 l) < 1/2 for every l). The volume mesh stopped at 0.4067 against a surface of
+// 0.5350; with the collapses it reached the surface's figure (measured 2026-12-23).
 #include <catch2/catch.hpp>
 
 #include <cstring>
@@ -44,7 +44,7 @@ TEST_CASE("regression: the blunt wing's layer tops where h grows at slope 4 go b
   REQUIRE(nm.weak_tets.empty());
   CHECK(nm.collapse.collapsed == 0);  // off
   const double before = test::free_minimum(*nm.mesh, h);
-  REQUIRE(before < 0.45);  // relax has run: these edges are past its reach
+  REQUIRE(before < 0.5);  // relax has run: these edges are past its reach
 
   const auto run = [&] {
     Collapsed c{std::make_unique<volume::VolumeMesh>(*nm.mesh), nullptr, {}};

@@ -158,11 +158,14 @@ TEST_CASE(
   test::TempDir dir;
   const std::string mesh = dir / "plate.nefem.h5";
   const auto r = test::run_cli(
-      "mesh builtin:plate-cylinders --method nefem --farfield box:10 --size 0.4 --json --quiet "
-      "-o " +
+      "mesh builtin:plate-cylinders --method nefem --farfield box:10 --size 0.4 --baseline --json "
+      "--quiet -o " +
       mesh);
   REQUIRE(r.code == 0);
   const auto j = nlohmann::json::parse(r.out);
+  // The figures (the paper: 0.458 and 10.18 against FLITE's standard mesh).
+  CHECK(j["volume"]["min_normalized_edge"].get<double>() >= 0.5);
+  CHECK(j["increase_factor"].get<double>() >= 10.5);
   const auto& layer = j["layer"];
   CHECK(layer["traversing"].get<int>() > 0);
   CHECK(layer["unplaced"].get<int>() == 0);
