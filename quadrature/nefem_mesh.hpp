@@ -84,7 +84,9 @@ struct NefemMeshOptions {
   int threads = 0;
   /// The valid mesh's short edges at free nodes, lengthened by moving those nodes (relax.hpp).
   RelaxOptions relax;
-  /// Then the short edges left at free nodes, collapsed (collapse.hpp), and relax once more.
+  /// Then the short edges left at free nodes, collapsed (collapse.hpp), and the moves once more
+  /// where any were. Each step leaves the smallest normalised edge at a free node as it was or
+  /// longer.
   FreeCollapseOptions collapse;
   /// Told one line after each pass that leads to another ("pass 2 of at most 9: 3 invalid tets,
   /// the spacing refined at 3 points, 12.4 s"), for a progress display; may be empty.

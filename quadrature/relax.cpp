@@ -16,6 +16,8 @@
 namespace nefem::quad {
 namespace {
 
+constexpr double kShortest = 1.0 / 64;  // steps 4x shorter after each undo, down to this
+
 struct Star {
   std::vector<int> tets;
   std::vector<int> neighbours;
@@ -74,7 +76,7 @@ class Relaxer {
   }
 
   // Where v goes (see relax.hpp), if anywhere.
-  std::optional<Vec3> target_of(int v, double f0, const RelaxOptions& o) const {
+  std::optional<Vec3> target_of(int v, double f0, const RelaxOptions& o, double scale) const {
     const Vec3& x = mesh_.boundary.nodes[v];
     Vec3 g = Vec3::Zero();
     for (int w : stars_[v].neighbours) {
@@ -89,7 +91,7 @@ class Relaxer {
     // that keep the star oriented and its quality.
     const Vec3 d0 = g.normalized();
     const Vec3 e1 = d0.unitOrthogonal(), e2 = d0.cross(e1);
-    const double length = (o.target - f0) * h_(x);
+    const double length = scale * (o.target - f0) * h_(x);
     std::optional<Vec3> best;
     double best_f = f0;
     for (const Vec3& d :
@@ -131,11 +133,11 @@ RelaxReport relax_short_edges(const cad::Model& model, volume::VolumeMesh& mesh,
   if (!o.enabled || rep.before >= o.target) return rep;
   auto& x = mesh.boundary.nodes;
   const int invalid = rules->validity().invalid_tets;
-  std::vector<char> refused(x.size(), 0);  // moved and undone: not tried again
+  std::vector<double> scale(x.size(), 1.0);  // of the steps; a move undone is tried 4x shorter
   for (int round = 0; round < o.rounds; ++round) {
     std::vector<std::pair<double, int>> short_nodes;
     for (int v = 0; v < relax.size(); ++v)
-      if (relax.free(v) && !refused[v])
+      if (relax.free(v) && scale[v] >= kShortest)
         if (const double f = relax.figure(v, x[v]); f < o.target) short_nodes.emplace_back(f, v);
     std::sort(short_nodes.begin(), short_nodes.end());
     // No two moved nodes in one tet: each move is judged with its neighbours where they are.
@@ -144,7 +146,7 @@ RelaxReport relax_short_edges(const cad::Model& model, volume::VolumeMesh& mesh,
     for (const auto& [f0, v] : short_nodes) {
       const auto& tets = relax.star(v).tets;
       if (std::any_of(tets.begin(), tets.end(), [&](int t) { return taken[t] != 0; })) continue;
-      const std::optional<Vec3> p = relax.target_of(v, f0, o);
+      const std::optional<Vec3> p = relax.target_of(v, f0, o, scale[v]);
       if (!p) continue;
       for (int t : tets) taken[t] = 1;
       moves.push_back({v, *p});
@@ -175,7 +177,7 @@ RelaxReport relax_short_edges(const cad::Model& model, volume::VolumeMesh& mesh,
         for (std::size_t i = 0; i < moves.size(); ++i)
           if (bad[i]) {
             x[moves[i].node] = from[i];
-            refused[moves[i].node] = 1;
+            scale[moves[i].node] *= 0.25;
           }
       });
       if (rules->validity().invalid_tets > invalid)  // the undone stars are as they were

@@ -15,10 +15,11 @@
 //   - the star's worst mean ratio (improve.hpp) at least min(its old worst, min_quality).
 // The rules are then rebuilt on the moved mesh (ElementRulesCache: only the moved stars' tets are
 // computed again), and a node whose star holds a tet that is now invalid, or whose rule at
-// weight_order has a non-positive weight, goes back where it was. So a valid mesh stays valid,
-// with every tet's rule at weight_order positive: this runs only on a mesh that is valid and
-// whose rules at weight_order are positive (as nefem_mesh's last pass is). Deterministic: the
-// same mesh gives the same result, for any thread count.
+// weight_order has a non-positive weight, goes back where it was; its later rounds try steps 4
+// times shorter, 16 times after a second undo, 64 after a third, and then it stays. So a valid mesh
+// stays valid, with every tet's rule at weight_order positive: this runs only on a mesh that is
+// valid and whose rules at weight_order are positive (as nefem_mesh's last pass is). Deterministic:
+// the same mesh gives the same result, for any thread count.
 #pragma once
 
 #include <functional>
@@ -32,8 +33,8 @@ namespace nefem::quad {
 
 struct RelaxOptions {
   bool enabled = true;
-  /// Lengthen edges at free nodes shorter than this times h (0.55 until the collapses of
-  /// collapse.hpp followed: the blunt wing in box:5 then stopped at 0.55 h, 0.5995 now).
+  /// Lengthen edges at free nodes shorter than this times h (0.55 before the collapses of
+  /// collapse.hpp followed the moves: the blunt wing in box:5 then stopped at 0.55 h, 0.598 now).
   double target = 0.62;
   int rounds = 12;           ///< rounds of moves (each rebuilds the rules once or twice)
   double min_quality = 0.1;  ///< the star's worst mean ratio may fall to this, no lower

@@ -47,70 +47,77 @@ DistanceField::DistanceField(const Model& m, double s) {
   for (int v = 0; v < m.num_vertices(); ++v) points_.push_back(m.vertex(v).x);
   lo_ = hi_ = points_.front();
   for (const Vec3& p : points_) lo_ = lo_.cwiseMin(p), hi_ = hi_.cwiseMax(p);
-  // Bucket grid with about one sample per cell on average.
-  const Box3 box = m.bbox();
-  origin_ = box.lo;
-  const Vec3 ext = box.extent().cwiseMax(Vec3::Constant(1e-12 * m.tolerances().size));
-  cell_ = std::max({ext.x(), ext.y(), ext.z()}) /
-          std::max(1.0, std::cbrt(static_cast<double>(points_.size())));
-  for (int d = 0; d < 3; ++d) n_[d] = std::max(1, static_cast<int>(std::ceil(ext[d] / cell_)));
-  std::vector<int> count(static_cast<std::size_t>(n_[0]) * n_[1] * n_[2] + 1, 0);
-  auto idx = [&](const Vec3& p) {
-    int ijk[3];
-    for (int d = 0; d < 3; ++d)
-      ijk[d] = std::clamp(static_cast<int>((p[d] - origin_[d]) / cell_), 0, n_[d] - 1);
-    return bucket(ijk[0], ijk[1], ijk[2]);
-  };
-  for (const Vec3& p : points_) ++count[idx(p) + 1];
-  for (std::size_t i = 1; i < count.size(); ++i) count[i] += count[i - 1];
-  start_ = count;
-  items_.resize(points_.size());
-  std::vector<int> fill(start_.begin(), start_.end() - 1);
-  for (int i = 0; i < static_cast<int>(points_.size()); ++i) items_[fill[idx(points_[i])]++] = i;
+  // The k-d tree: each node's points split at the median along its box's longest axis.
+  order_.resize(points_.size());
+  for (std::size_t i = 0; i < order_.size(); ++i) order_[i] = static_cast<int>(i);
+  nodes_.reserve(2 * points_.size() / kLeaf + 2);
+  build(0, static_cast<int>(points_.size()));
+  sorted_.reserve(points_.size());
+  for (int i : order_) sorted_.push_back(points_[i]);
+}
+
+int DistanceField::build(int begin, int end) {
+  Node n;
+  n.begin = begin;
+  n.end = end;
+  n.lo = n.hi = points_[order_[begin]];
+  for (int i = begin; i < end; ++i) {
+    n.lo = n.lo.cwiseMin(points_[order_[i]]);
+    n.hi = n.hi.cwiseMax(points_[order_[i]]);
+  }
+  const int id = static_cast<int>(nodes_.size());
+  nodes_.push_back(n);
+  if (end - begin <= kLeaf) return id;
+  int axis = 0;
+  const Vec3 ext = n.hi - n.lo;
+  for (int d = 1; d < 3; ++d)
+    if (ext[d] > ext[axis]) axis = d;
+  const int mid = begin + (end - begin) / 2;
+  std::nth_element(order_.begin() + begin, order_.begin() + mid, order_.begin() + end,
+                   [&](int a, int b) {
+                     const double pa = points_[a][axis], pb = points_[b][axis];
+                     return pa < pb || (pa == pb && a < b);
+                   });
+  const int left = build(begin, mid);
+  const int right = build(mid, end);
+  nodes_[id].left = left;
+  nodes_[id].right = right;
+  return id;
 }
 
 double DistanceField::operator()(const Vec3& x) const {
-  // Search shells of buckets (Chebyshev rings) around x's cell, clamped to the grid, until the
-  // best distance found is closer than any unvisited bucket can be.
-  int c[3], r0 = 0;
-  for (int d = 0; d < 3; ++d) {
-    c[d] = static_cast<int>(std::floor((x[d] - origin_[d]) / cell_));
-    r0 = std::max({r0, -c[d], c[d] - (n_[d] - 1)});
-  }
-  const int rmax = r0 + n_[0] + n_[1] + n_[2];
-  // Squared distances are compared (sqrt is monotonic, so the root of the least is the least
-  // root, bit for bit).
+  // Depth first, the nearer child first; a node whose box is farther than the best sample so far
+  // is skipped (with a relative margin, so that rounding cannot hide a nearer sample). Squared
+  // distances are compared: sqrt is monotonic, so the root of the least is the least root, bit
+  // for bit, whatever the order of the visits.
+  const auto box2 = [&](const Node& n) {
+    double g2 = 0;
+    for (int d = 0; d < 3; ++d) {
+      const double g = std::max({0.0, n.lo[d] - x[d], x[d] - n.hi[d]});
+      g2 += g * g;
+    }
+    return g2;
+  };
   double best2 = std::numeric_limits<double>::infinity();
-  double g2[3], sum_g2 = 0;  // squared distances from x to the samples' box, per axis
-  for (int d = 0; d < 3; ++d) {
-    const double g = std::max({0.0, lo_[d] - x[d], x[d] - hi_[d]});
-    g2[d] = g * g;
-    sum_g2 += g2[d];
-  }
-  for (int r = r0; r <= rmax; ++r) {
-    const int lo[3] = {std::max(0, c[0] - r), std::max(0, c[1] - r), std::max(0, c[2] - r)};
-    const int hi[3] = {std::min(n_[0] - 1, c[0] + r), std::min(n_[1] - 1, c[1] + r),
-                       std::min(n_[2] - 1, c[2] + r)};
-    for (int k = lo[2]; k <= hi[2]; ++k)
-      for (int j = lo[1]; j <= hi[1]; ++j) {
-        const bool face_kj = std::abs(k - c[2]) == r || std::abs(j - c[1]) == r;
-        for (int i = lo[0]; i <= hi[0]; ++i) {
-          if (!face_kj && std::abs(i - c[0]) != r) {  // interior of the ring: jump to its far side
-            if (i < c[0] + r) i = std::max(i, c[0] + r - 1);
-            continue;
-          }
-          const int b = bucket(i, j, k);
-          for (int q = start_[b]; q < start_[b + 1]; ++q)
-            best2 = std::min(best2, (points_[items_[q]] - x).squaredNorm());
-        }
-      }
-    const double best = std::sqrt(best2);
-    if (best <= r * cell_) return best;  // unvisited buckets are at least r cells away
-    // The header's bound, with a relative margin so that rounding cannot hide a nearer sample.
-    double bound = std::numeric_limits<double>::infinity();
-    const double rc2 = (r * cell_) * (r * cell_);
-    for (int d = 0; d < 3; ++d) bound = std::min(bound, std::max(rc2, g2[d]) + sum_g2 - g2[d]);
-    if (best * (1 + 1e-12) <= std::sqrt(bound)) return best;
+  int stack[128];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const Node& n = nodes_[stack[--top]];
+    if (box2(n) > best2 * (1 + 1e-12)) continue;
+    if (n.left < 0) {
+      for (int i = n.begin; i < n.end; ++i) best2 = std::min(best2, (sorted_[i] - x).squaredNorm());
+      continue;
+    }
+    const double dl = box2(nodes_[n.left]), dr = box2(nodes_[n.right]);
+    // The nearer child is popped first.
+    if (dl <= dr) {
+      stack[top++] = n.right;
+      stack[top++] = n.left;
+    } else {
+      stack[top++] = n.left;
+      stack[top++] = n.right;
+    }
   }
   return std::sqrt(best2);
 }

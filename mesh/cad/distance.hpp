@@ -2,11 +2,10 @@
 //
 // The boundary is sampled at a spacing s (faces on a (u,v) lattice kept inside their trimming,
 // edges by arc length); distance(x) is the distance to the nearest sample, so it errs by at most
-// about s/2 near the surface. Queries use a uniform bucket grid, searched in Chebyshev rings of
-// buckets around x until no unvisited bucket can hold a nearer sample: such a bucket is at least
-// r cells away along some axis d0 and inside the samples' box along the others, so
-//   |x - p|^2 >= max(r c, g_d0)^2 + sum_{d != d0} g_d^2,   g_d = x's distance to that box along d
-// (far points, e.g. in a farfield, stop after a few rings). Immutable, thread-safe.
+// about s/2 near the surface. Queries search a k-d tree of the samples (median splits along each
+// node's longest axis, leaves of at most kLeaf samples, a box per node): nodes farther than the
+// best sample found are skipped, so the result is the exact minimum over every sample, bit for
+// bit. Immutable, thread-safe.
 #pragma once
 
 #include <vector>
@@ -24,14 +23,19 @@ class DistanceField {
   const std::vector<Vec3>& sample_points() const { return points_; }
 
  private:
+  static constexpr int kLeaf = 8;
+  struct Node {
+    Vec3 lo, hi;             // the box of its samples
+    int begin = 0, end = 0;  // its samples: sorted_[begin, end)
+    int left = -1, right = -1;
+  };
+  int build(int begin, int end);  // the node of order_[begin, end); returns its id
+
   std::vector<Vec3> points_;
-  Vec3 lo_, hi_;  // the samples' bounding box
-  Vec3 origin_;
-  double cell_ = 1;
-  int n_[3] = {1, 1, 1};
-  std::vector<int> start_;  // CSR: bucket -> points
-  std::vector<int> items_;
-  int bucket(int i, int j, int k) const { return (k * n_[1] + j) * n_[0] + i; }
+  Vec3 lo_, hi_;              // the samples' bounding box
+  std::vector<int> order_;    // sample ids in tree order
+  std::vector<Vec3> sorted_;  // the samples in tree order
+  std::vector<Node> nodes_;
 };
 
 }  // namespace nefem::cad

@@ -25,11 +25,12 @@ TEST_CASE("distance field to the unit sphere is within one sample spacing", "[ca
   }
 }
 
-TEST_CASE("distance field: the ring search gives the nearest sample exactly, far points included",
+TEST_CASE("distance field: the tree search gives the nearest sample exactly, far points included",
           "[cad][distance]") {
-  // The search stops as soon as no unvisited bucket can hold a nearer sample (distance.hpp);
-  // that bound must never stop it early: the result equals a brute-force minimum bit for bit,
-  // near the body, inside its holes and out to a farfield 50 times its size, diagonals included.
+  // The search skips the k-d tree's nodes whose boxes are farther than the best sample found
+  // (distance.hpp); that bound must never skip the nearest one: the result equals a brute-force
+  // minimum bit for bit, near the body, inside its holes and out to a farfield 50 times its size,
+  // diagonals included, and at the samples themselves.
   const cad::Model m = cad::load_model("builtin:plate-cylinders");
   const cad::DistanceField d(m, 0.1);
   std::mt19937 rng(11);
@@ -42,4 +43,6 @@ TEST_CASE("distance field: the ring search gives the nearest sample exactly, far
     INFO(x.transpose());
     CHECK(d(x) == brute);
   }
+  for (std::size_t i = 0; i < d.sample_points().size(); i += 97)
+    CHECK(d(d.sample_points()[i]) == 0);
 }

@@ -185,6 +185,30 @@ TEST_CASE(
 }
 
 TEST_CASE(
+    "nefem_volume: the blunt wing in a box with the paper's line sources reaches its figures") {
+  // The paper's §5.2 (0.46 and 7.67 against FLITE's standard mesh), end to end through the
+  // command line: the layer tops in the band where h grows at slope 4 off the leading edge go
+  // by collapse (quadrature/collapse.hpp), 0.4067 before it.
+  test::TempDir dir;
+  const std::string mesh = dir / "wing.nefem.h5";
+  const auto r = test::run_cli("mesh builtin:blunt-wing --method nefem --farfield box:5 --spacing " +
+                               std::string(NEFEM_SOURCE_DIR) +
+                               "/examples/spacing/blunt_wing.json --baseline --json --quiet -o " +
+                               mesh);
+  REQUIRE(r.code == 0);
+  const auto j = nlohmann::json::parse(r.out);
+  CHECK(j["volume"]["min_normalized_edge"].get<double>() >= 0.5);
+  CHECK(j["increase_factor"].get<double>() >= 8);
+  CHECK(j["validity"]["conforming"].get<bool>());
+  CHECK(j["validity"]["negative_jacobian_cells"].get<int>() == 0);
+  const auto v = test::run_cli("verify " + mesh + " --json");
+  REQUIRE(v.code == 0);
+  const auto k = nlohmann::json::parse(v.out);
+  CHECK(k["volume"]["rel_error"].get<double>() <= 1e-12);
+  CHECK(k["jacobians"]["negative"].get<int>() == 0);
+}
+
+TEST_CASE(
     "nefem_volume: regression: Gmsh's own TetGen does not capture libtet's calls in one process") {
   // Gmsh exports a different TetGen under the same names; without deep binding the adapter's
   // call corrupted the heap right after a Gmsh meshing.
