@@ -213,6 +213,9 @@ int run_mesh(const MeshOptions& o) {
     // Sampled at half the body spacing: h = H + g d is then within g H / 4 of its value.
     distance = std::make_unique<cad::DistanceField>(lm.body, 0.5 * H);
     g.distance = [d = distance.get()](const Vec3& x) { return (*d)(x); };
+    g.distance_within = [d = distance.get()](const Vec3& x, double cap) {
+      return d->within(x, cap);
+    };
     h->set_growth(g);
   } else {
     j["estimate"] = estimate_json(surface::check_limits(model, *h, o.limits, volume_run));

@@ -101,9 +101,11 @@ class Collapser {
   }
 
   // The best collapse that removes a free end r of the edge (a, b) into the other end or into
-  // any other neighbour s of r (collapse.hpp): among those that pass, the one whose new star has
-  // the better short edges (shorter_fewer), then the better worst mean ratio.
-  std::optional<Change> plan(int a, int b, const FreeCollapseOptions& o) const {
+  // any other neighbour s of r (collapse.hpp), (s, r) not in `refused`: among those that pass,
+  // the one whose new star has the better short edges (shorter_fewer), then the better worst
+  // mean ratio.
+  std::optional<Change> plan(int a, int b, const FreeCollapseOptions& o,
+                             const std::set<std::pair<int, int>>& refused) const {
     std::optional<Change> best;
     Score best_score;
     for (int r : {b, a}) {
@@ -113,6 +115,7 @@ class Collapser {
         for (int v : mesh_.tets[t])
           if (v != r) into.insert(v);
       for (int s : into) {
+        if (refused.count(surface::edge_key(s, r))) continue;
         std::optional<volume::EdgeCollapse> c =
             volume::plan_collapse(mesh_.tets, s, r, star(s), star(r));
         if (!c) continue;
@@ -204,7 +207,8 @@ FreeCollapseReport collapse_free_edges(const cad::Model& model, volume::VolumeMe
   };
   rep.before = rep.after = smallest();
   if (!o.enabled || rep.before >= o.min_edge) return rep;
-  std::set<std::pair<int, int>> refused;  // collapses undone: by their nodes, which keep their ids
+  // Collapses undone, by their nodes (s, r): not planned again (ids hold until close_up).
+  std::set<std::pair<int, int>> refused;
   std::vector<char> gone(mesh.boundary.nodes.size(), 0);
   for (int round = 0; round < o.rounds; ++round) {
     const Collapser col(mesh, h);
@@ -214,10 +218,8 @@ FreeCollapseReport collapse_free_edges(const cad::Model& model, volume::VolumeMe
       return std::none_of(tets.begin(), tets.end(), [&](int t) { return taken[t] != 0; });
     };
     for (const auto& [l, a, b] : col.short_edges(o.min_edge)) {
-      if (gone[a] || gone[b] || refused.count({a, b}) || !free_of(col.star(a)) ||
-          !free_of(col.star(b)))
-        continue;
-      std::optional<Change> ch = col.plan(a, b, o);
+      if (gone[a] || gone[b] || !free_of(col.star(a)) || !free_of(col.star(b))) continue;
+      std::optional<Change> ch = col.plan(a, b, o, refused);
       // s may be a third node: its star must be free too (else next round).
       if (!ch || !free_of(col.star(ch->s))) continue;
       for (int v : {ch->s, ch->r})

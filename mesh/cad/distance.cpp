@@ -86,6 +86,15 @@ int DistanceField::build(int begin, int end) {
 }
 
 double DistanceField::operator()(const Vec3& x) const {
+  return nearest2(x, std::numeric_limits<double>::infinity(), true);
+}
+
+double DistanceField::within(const Vec3& x, double cap) const {
+  if (!(cap > 0)) return std::max(cap, 0.0);
+  return nearest2(x, cap * cap, false, cap);
+}
+
+double DistanceField::nearest2(const Vec3& x, double start2, bool exact, double cap) const {
   // Depth first, the nearer child first; a node whose box is farther than the best sample so far
   // is skipped (with a relative margin, so that rounding cannot hide a nearer sample). Squared
   // distances are compared: sqrt is monotonic, so the root of the least is the least root, bit
@@ -98,7 +107,7 @@ double DistanceField::operator()(const Vec3& x) const {
     }
     return g2;
   };
-  double best2 = std::numeric_limits<double>::infinity();
+  double best2 = start2;  // nodes farther than this are not searched
   int stack[128];
   int top = 0;
   stack[top++] = 0;
@@ -119,7 +128,7 @@ double DistanceField::operator()(const Vec3& x) const {
       stack[top++] = n.right;
     }
   }
-  return std::sqrt(best2);
+  return exact || best2 < start2 ? std::sqrt(best2) : cap;
 }
 
 }  // namespace nefem::cad

@@ -19,6 +19,9 @@ class DistanceField {
  public:
   DistanceField(const Model& model, double sample_spacing);
   double operator()(const Vec3& x) const;
+  /// The same where it is below `cap`, else `cap`: the search skips every node farther than
+  /// cap, so far points cost little. Where the distance is below cap, bit for bit operator()'s.
+  double within(const Vec3& x, double cap) const;
   std::size_t samples() const { return points_.size(); }
   const std::vector<Vec3>& sample_points() const { return points_; }
 
@@ -30,6 +33,9 @@ class DistanceField {
     int left = -1, right = -1;
   };
   int build(int begin, int end);  // the node of order_[begin, end); returns its id
+  // The search from a best squared distance of start2: its root, or (not exact) cap where no
+  // sample is nearer than that.
+  double nearest2(const Vec3& x, double start2, bool exact, double cap = 0) const;
 
   std::vector<Vec3> points_;
   Vec3 lo_, hi_;              // the samples' bounding box

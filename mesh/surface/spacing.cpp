@@ -78,8 +78,17 @@ double Spacing::operator()(const Vec3& x) const {
     h = std::min(h, source_size((x - (s.a + t * ab)).norm(), s.h, s.radius, s.ratio));
   }
   // The growth term is at least min(H, h_far): the distance query is skipped below that.
-  if (has_growth_ && !(growth_.rate >= 0 && h <= std::min(growth_.size, growth_.far)))
-    h = std::min(h, std::min(growth_.size + growth_.rate * growth_.distance(x), growth_.far));
+  if (has_growth_ && !(growth_.rate >= 0 && h <= std::min(growth_.size, growth_.far))) {
+    // Beyond d* = (min(h, h_far) - H) / g the growth is at least min(h, h_far), whatever d is:
+    // with a relative margin far above rounding, size + rate d rounds to that or above for
+    // every d >= the cap, so min() gives the same bits as with the whole distance.
+    const double m = std::min(h, growth_.far);
+    const bool capped = growth_.distance_within && growth_.rate > 0 && m > growth_.size;
+    const double d =
+        capped ? growth_.distance_within(x, (m - growth_.size) / growth_.rate * (1 + 1e-9))
+               : growth_.distance(x);
+    h = std::min(h, std::min(growth_.size + growth_.rate * d, growth_.far));
+  }
   return h;
 }
 

@@ -33,6 +33,10 @@ struct Growth {
   double rate = 0.2;  ///< g: growth per unit distance (DESIGN.md default 0.2)
   double far = 1;     ///< h_far: the cap (farfield size / 10)
   std::function<double(const Vec3&)> distance;  ///< distance to the body
+  /// Optional: the distance to the body where it is below the cap given, else any value >= cap
+  /// (a search that stops early, cad::DistanceField::within). h(x) asks it only for the distance
+  /// below which the growth can lower h, so h is the same bits with it or without it.
+  std::function<double(const Vec3&, double)> distance_within;
 };
 
 class Spacing {

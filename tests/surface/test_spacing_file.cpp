@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "mesh/cad/distance.hpp"
 #include "mesh/surface/spacing.hpp"
 #include "tests/support/temp_dir.hpp"
 
@@ -159,4 +160,44 @@ TEST_CASE("spacing: line sources beyond their segment's ball are skipped without
     CHECK(h(x) == ref);  // the same bits
   }
   CHECK(lowered > 1000);
+}
+
+TEST_CASE("distance field: the capped query, and h(x) through it, are the same bits",
+          "[surface][spacing]") {
+  // within(x, cap) searches only nodes nearer than cap; h(x) asks it for the distance below which
+  // the farfield growth can lower h (surface::Growth::distance_within). Both must match the
+  // whole search: the distance below the cap, and h everywhere, bit for bit.
+  const cad::Model m = cad::load_model("builtin:plate-cylinders");
+  const cad::DistanceField d(m, 0.1);
+  surface::Growth g;
+  g.size = 0.2;
+  g.rate = 0.2;
+  g.far = 2.0;
+  g.distance = [&](const Vec3& x) { return d(x); };
+  surface::Spacing whole(3.0);
+  whole.add(surface::PointSource{m.bbox().centre(), 0.1, 0.5, 3});
+  surface::Spacing capped = whole;
+  whole.set_growth(g);
+  g.distance_within = [&](const Vec3& x, double cap) { return d.within(x, cap); };
+  capped.set_growth(g);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int below = 0, beyond = 0;
+  for (int i = 0; i < 4000; ++i) {
+    const double scale = i % 3 == 0 ? 1.5 : i % 3 == 1 ? 10 : 60;
+    const Vec3 x = m.bbox().centre() + scale * Vec3(u(rng), u(rng), u(rng));
+    const double cap = 0.5 + 4 * (u(rng) + 1);
+    const double full = d(x), part = d.within(x, cap);
+    INFO(x.transpose() << " cap " << cap);
+    if (full < cap) {
+      CHECK(part == full);
+      ++below;
+    } else {
+      CHECK(part == cap);
+      ++beyond;
+    }
+    CHECK(capped(x) == whole(x));
+  }
+  CHECK(below > 100);
+  CHECK(beyond > 100);
 }
