@@ -1,6 +1,5 @@
 #include "quadrature/nefem_mesh.hpp"
 
-#include "quadrature/collapse.hpp"
 #include "quadrature/refine.hpp"
 
 #include "core/error.hpp"

@@ -45,8 +45,6 @@ DistanceField::DistanceField(const Model& m, double s) {
       points_.push_back(edge.geometry->eval(r.lo + r.length() * k / n).x);
   }
   for (int v = 0; v < m.num_vertices(); ++v) points_.push_back(m.vertex(v).x);
-  lo_ = hi_ = points_.front();
-  for (const Vec3& p : points_) lo_ = lo_.cwiseMin(p), hi_ = hi_.cwiseMax(p);
   // The k-d tree: each node's points split at the median along its box's longest axis.
   order_.resize(points_.size());
   for (std::size_t i = 0; i < order_.size(); ++i) order_[i] = static_cast<int>(i);
@@ -108,7 +106,7 @@ double DistanceField::nearest2(const Vec3& x, double start2, bool exact, double 
     return g2;
   };
   double best2 = start2;  // nodes farther than this are not searched
-  int stack[128];
+  int stack[128];  // pending siblings: at most one per level, and the tree is log2(n / kLeaf) deep
   int top = 0;
   stack[top++] = 0;
   while (top > 0) {

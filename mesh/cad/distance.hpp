@@ -38,7 +38,6 @@ class DistanceField {
   double nearest2(const Vec3& x, double start2, bool exact, double cap = 0) const;
 
   std::vector<Vec3> points_;
-  Vec3 lo_, hi_;              // the samples' bounding box
   std::vector<int> order_;    // sample ids in tree order
   std::vector<Vec3> sorted_;  // the samples in tree order
   std::vector<Node> nodes_;
