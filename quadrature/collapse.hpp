@@ -13,7 +13,7 @@
 //     where their ascending lists differ, longer, or none left;
 //   - its worst mean ratio at least min(the old stars' worst, min_quality).
 // Of the collapses that pass, the one with the better short edges, then the better worst ratio.
-// Boundary nodes never move and every boundary face keeps a tet (b's star is a ball inside the
+// Boundary nodes never move and every boundary face keeps a tet (r's star is a ball inside the
 // domain), so the domain and its cells are unchanged. One round takes the short edges shortest
 // first (ties by ids), no two collapses touching one tet; the rules are then rebuilt once
 // (ElementRulesCache: only the changed tets are computed), and a collapse whose new star holds a

@@ -38,7 +38,7 @@ TEST_CASE("relax: short edges at free nodes get longer, the mesh stays valid and
   CHECK(nm.relax.moved == 0);  // off
   const double before = test::free_minimum(*nm.mesh, h);
   // The moves alone, at their former target: at the default 0.62 more nodes compete and the
-  // shortest edge's node is refused; nefem_mesh then collapses what is left (collapse.hpp) and
+  // moves alone stop at 0.42 here; nefem_mesh then collapses what is left (collapse.hpp) and
   // moves again.
   quad::RelaxOptions ro;
   ro.target = 0.55;
