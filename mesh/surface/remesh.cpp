@@ -21,6 +21,20 @@ using Tri = std::array<int, 3>;
 // A move may make a triangle see its cells worse only down to this (n_straight . n_exact, about
 // 35 degrees): smoothing must not make the layer's tetrahedra harder to place.
 constexpr double kMoveSight = 0.8;
+// The retries move an end of a short edge away from the other only below this: from 0.5 to
+// 0.6 h it moved the blunt wing's nodes in its box to where the layer left two triangles to
+// TetGen (the volume's min normalised edge 0.598 -> 0.227).
+constexpr double kApartBelow = 0.5;
+// The most nodes a cluster of short edges may have for collapse_cluster to take it whole.
+constexpr std::size_t kClusterMax = 4;
+
+// What the remesher's check asks of an operation's new triangles besides their cells,
+// Algorithm 1, their edges' lengths and the covered areas.
+struct Tests {
+  bool shape = true;  // no new triangle flatter than `floor`
+  bool sight = true;  // the visibility test
+  double floor = -1;  // < 0: min(min_quality, the flattest triangle the operation replaces)
+};
 
 double quality(const Vec3& a, const Vec3& b, const Vec3& c) {
   const double l = (b - a).squaredNorm() + (c - b).squaredNorm() + (a - c).squaredNorm();
@@ -119,6 +133,10 @@ class Remesher {
     return (xa - xb).norm() / h_(0.5 * (xa + xb));
   }
 
+  double tri_quality(const Tri& t) const {
+    return quality(atlas_.x(t[0]), atlas_.x(t[1]), atlas_.x(t[2]));
+  }
+
   std::set<int> link(int v) const {
     std::set<int> s;
     for (int t : node_tris_[v])
@@ -182,22 +200,22 @@ class Remesher {
 
   // Checks the new triangles of an operation; `targets` are the nodes whose normals Algorithm 1
   // compares against every cell corner.
-  bool check(Change& c, const std::vector<int>& targets, std::string* why, bool shape = true) {
+  bool check(Change& c, const std::vector<int>& targets, std::string* why, Tests tests = {}) {
     std::vector<double> before, after;
     for (int t : c.removed) add_uv_areas(m_, sub_[t].cells, before);
     for (int t : c.changed) add_uv_areas(m_, sub_[t].cells, before);
     // A new triangle may be as flat as the flattest one it replaces (the slivers of a narrow
     // face go one collapse at a time), never flatter than that and min_quality both.
-    double floor = o_.min_quality;
-    for (const std::vector<int>* old : {&c.removed, &c.changed})
-      for (int t : *old)
-        floor = std::min(
-            floor, quality(atlas_.x(tris_[t][0]), atlas_.x(tris_[t][1]), atlas_.x(tris_[t][2])));
+    double floor = tests.floor >= 0 ? tests.floor : o_.min_quality;
+    if (tests.floor < 0)
+      for (const std::vector<int>* old : {&c.removed, &c.changed})
+        for (int t : *old) floor = std::min(floor, tri_quality(tris_[t]));
     c.score = 1;
     for (const Tri& t : c.new_tris) {
       const Vec3 &x0 = atlas_.x(t[0]), &x1 = atlas_.x(t[1]), &x2 = atlas_.x(t[2]);
       const double q = quality(x0, x1, x2);
-      if (shape && !(q > 0 && q >= floor)) return *why = "a new triangle would be too flat", false;
+      if (tests.shape && !(q > 0 && q >= floor))
+        return *why = "a new triangle would be too flat", false;
       c.score = std::min(c.score, q);
       for (int k = 0; k < 3; ++k)
         if (length(t[k], t[(k + 1) % 3]) > o_.max_length)
@@ -205,8 +223,11 @@ class Remesher {
       auto s = submesh(t, why);
       if (!s) return false;
       const Vec3 ns = (x1 - x0).cross(x2 - x0).normalized();
-      bool seen = true;
-      for (const Vec3& n : s->corner_normals) seen = seen && ns.dot(n) >= o_.visibility;
+      bool seen = !tests.sight;
+      if (tests.sight) {
+        seen = true;
+        for (const Vec3& n : s->corner_normals) seen = seen && ns.dot(n) >= o_.visibility;
+      }
       if (!seen && sight_retry_ && o_.sight_margin > 0) {
         std::vector<Vec3> all = s->corner_normals;
         all.push_back(ns);
@@ -295,7 +316,7 @@ class Remesher {
         std::rotate(x.begin(), x.begin() + 1, x.end());
       c.new_tris.push_back(Tri{v, x[1], x[2]});
     }
-    if (!check(c, {v}, why, shape)) return std::nullopt;
+    if (!check(c, {v}, why, {.shape = shape})) return std::nullopt;
     apply(c);
     return v;
   }
@@ -335,7 +356,7 @@ class Remesher {
   }
 
   // Collapse b onto t.
-  std::optional<Change> collapse(int b, int t, std::string* why) {
+  std::optional<Change> collapse(int b, int t, std::string* why, Tests tests = {}) {
     Change c;
     std::vector<int> opposite;
     for (int tri : node_tris_[b]) {
@@ -357,8 +378,66 @@ class Remesher {
     std::sort(opposite.begin(), opposite.end());
     if (c.removed.size() != 2 || common != opposite)
       return *why = "the link condition fails", std::nullopt;
-    if (!check(c, {t}, why)) return std::nullopt;
+    if (!check(c, {t}, why, tests)) return std::nullopt;
     return c;
+  }
+
+  // A short edge (a, b) that no single collapse takes, in a cluster of nodes joined by edges
+  // below collapse_below (the tip of a blunt trailing edge, where three CAD vertices lie within
+  // 0.5 mm): every node of the cluster goes onto one of them, t. The collapses between are not
+  // held to the shape and visibility tests (one of them can leave a sliver that the next takes
+  // away); the triangles around t at the end are, with the floor of the triangles the cluster's
+  // stars had before. Of the targets that pass, the best-shaped result is kept.
+  bool collapse_cluster(int a, int b, std::string* why) {
+    std::vector<int> cluster{a, b};
+    for (std::size_t i = 0; i < cluster.size() && cluster.size() <= kClusterMax; ++i)
+      for (int w : link(cluster[i]))
+        if (std::find(cluster.begin(), cluster.end(), w) == cluster.end() &&
+            length(cluster[i], w) < o_.collapse_below)
+          cluster.push_back(w);
+    if (cluster.size() < 3 || cluster.size() > kClusterMax)
+      return *why = "its cluster of short edges has " + std::to_string(cluster.size()) +
+                    " nodes (3 to " + std::to_string(kClusterMax) + " go together)",
+             false;
+    double floor = o_.min_quality;
+    for (int v : cluster)
+      for (int t : node_tris_[v]) floor = std::min(floor, tri_quality(tris_[t]));
+    const State start = save();
+    std::optional<State> best;
+    double best_score = -1;
+    *why = "no node of its cluster takes the others";
+    for (int t : cluster) {
+      std::vector<int> rest;
+      for (int v : cluster)
+        if (v != t) rest.push_back(v);
+      std::stable_sort(rest.begin(), rest.end(), [&](int u, int w) {
+        return (atlas_.x(u) - atlas_.x(t)).squaredNorm() <
+               (atlas_.x(w) - atlas_.x(t)).squaredNorm();
+      });
+      bool ok = true;
+      for (int r : rest) {
+        std::string ignored;
+        auto c = collapse(r, t, &ignored, {.shape = false, .sight = false});
+        if (!(ok = c.has_value())) break;
+        apply(*c);
+      }
+      if (ok) {
+        Change c;
+        c.changed = node_tris_[t];
+        for (int x : c.changed) c.new_tris.push_back(tris_[x]);
+        std::string reason;
+        if (check(c, {t}, &reason, {.floor = floor}) && c.score > best_score) {
+          best_score = c.score;
+          best = save();
+        } else if (!reason.empty()) {
+          *why = "its cluster onto " + describe(atlas_.cls(t)) + ": " + reason;
+        }
+      }
+      restore(State(start));
+    }
+    if (!best) return false;
+    restore(std::move(*best));
+    return true;
   }
 
   // The better-shaped of two collapses, at least one of which exists (the first on a tie).
@@ -506,12 +585,19 @@ class Remesher {
     return f;
   }
 
-  // The worst n_straight . n_exact over the cell corners of triangle t.
-  double sight(const Tri& t, const SubMesh& s) const {
+  // The worst n_straight . n_exact over the cell corners of triangle t; with `margin`, the
+  // larger of that and sight_margin of the straight and corner normals (the second way of the
+  // visibility test).
+  double sight(const Tri& t, const SubMesh& s, bool margin = false) const {
     const Vec3 &x0 = atlas_.x(t[0]), &x1 = atlas_.x(t[1]), &x2 = atlas_.x(t[2]);
     const Vec3 ns = (x1 - x0).cross(x2 - x0).normalized();
     double worst = 1;
     for (const Vec3& n : s.corner_normals) worst = std::min(worst, ns.dot(n));
+    if (margin && worst < kMoveSight) {
+      std::vector<Vec3> all = s.corner_normals;
+      all.push_back(ns);
+      worst = std::max(worst, sight_margin(all, kMoveSight));
+    }
     return worst;
   }
 
@@ -519,7 +605,10 @@ class Remesher {
   // a new atlas node that takes v's place in every triangle of its star. Tried toward the mean
   // of its neighbours and toward the point where each neighbour would see it at distance h, at
   // full, half and quarter steps; the best fitting candidates go through every check.
-  bool relocate(int v, std::string* why) {
+  // With `apart_from` (the retries), also toward the point at distance h from that neighbour,
+  // away from it: the one move that lengthens a short edge between two nodes sliding on
+  // parallel CAD edges (the two sides of a blunt trailing edge).
+  bool relocate(int v, std::string* why, int apart_from = -1) {
     if (atlas_.pole(v) || atlas_.cls(v).on == NodeOn::Vertex || atlas_.cls(v).on == NodeOn::Volume)
       return *why = "a CAD vertex or a singular point does not move", false;
     const Vec3 xv = atlas_.x(v);
@@ -533,20 +622,29 @@ class Remesher {
     mean /= double(nb.size());
     spring /= double(nb.size());
     const Fit old = star_fit(v, xv);
+    const double flat = apart_from >= 0 ? 0.5 : 1.0;
+    std::vector<Vec3> goals{spring, mean};
+    if (apart_from >= 0) {
+      const Vec3& xw = atlas_.x(apart_from);
+      goals.push_back(xw + (xv - xw).normalized() * h_(0.5 * (xv + xw)));
+    }
     std::vector<std::pair<double, Place>> cand;
-    for (const Vec3& goal : {spring, mean})
+    for (const Vec3& goal : goals)
       for (double step : {1.0, 0.5, 0.25})
         if (auto p = place_near(v, xv + step * (goal - xv))) {
-          // Better fitting, no shorter edge, and no triangle flatter than min(old, 0.3).
+          // Better fitting, no shorter edge, and no triangle flatter than min(old, 0.3) (or
+          // than half that, moving apart: a sliver across a narrow face gets longer).
           const Fit f = star_fit(v, p->x);
           if (f.fit > 1.02 * old.fit && f.shortest >= old.shortest &&
-              f.quality >= std::min(old.quality, 0.3))
+              f.quality >= flat * std::min(old.quality, 0.3))
             cand.push_back({f.fit, *p});
         }
     std::stable_sort(cand.begin(), cand.end(),
                      [](const auto& a, const auto& b) { return a.first > b.first; });
     *why = "no place of its face or edge fits its star better";
-    for (std::size_t i = 0; i < cand.size() && i < 3; ++i) {
+    // The three best (every one, moving apart: the best can make a neighbour's edge too long).
+    const std::size_t tries = apart_from >= 0 ? cand.size() : 3;
+    for (std::size_t i = 0; i < cand.size() && i < tries; ++i) {
       const int w = node_at(cand[i].second.key);
       if (w < 0 || w == v || !node_tris_[w].empty()) continue;
       Change c;
@@ -556,12 +654,13 @@ class Remesher {
         c.changed.push_back(t);
         c.new_tris.push_back(y);
       }
-      if (!check(c, {w}, why)) continue;
+      if (!check(c, {w}, why, {.floor = flat * std::min(o_.min_quality, old.quality)})) continue;
       // A move must not make its triangles harder to grow a tetrahedron on (§4.3).
       double seen_before = 1, seen_after = 1;
       for (std::size_t k = 0; k < c.changed.size(); ++k) {
-        seen_before = std::min(seen_before, sight(tris_[c.changed[k]], sub_[c.changed[k]]));
-        seen_after = std::min(seen_after, sight(c.new_tris[k], c.new_subs[k]));
+        const bool margin = apart_from >= 0 && sight_retry_;
+        seen_before = std::min(seen_before, sight(tris_[c.changed[k]], sub_[c.changed[k]], margin));
+        seen_after = std::min(seen_after, sight(c.new_tris[k], c.new_subs[k], margin));
       }
       if (seen_after < std::min(seen_before, kMoveSight)) {
         *why = "its triangles would see their cells less well";
@@ -646,16 +745,28 @@ class Remesher {
           blocked_.erase(e);
           continue;
         }
-        std::string why_end, why_flip;
+        std::string why_end, why_flip, why_cluster, why_apart;
         if (retry &&
-            (collapse_end_elsewhere(a, b, &why_end) || collapse_after_flip(a, b, &why_flip))) {
+            (collapse_end_elsewhere(a, b, &why_end) || collapse_after_flip(a, b, &why_flip) ||
+             collapse_cluster(a, b, &why_cluster))) {
           ++rep.collapses;
           blocked_.erase(e);
           continue;
         }
-        blocked_[e] = (why_ab == why_ba ? why_ab : why_ab + "; the other way: " + why_ba) +
-                      "; onto its middle: " + why_mid +
-                      (why_end.empty() ? "" : "; " + why_end + "; " + why_flip);
+        if (retry && length(a, b) < kApartBelow &&
+            (relocate(a, &why_apart, b) || relocate(b, &why_apart, a))) {
+          ++rep.moves;
+          blocked_.erase(e);
+          continue;
+        }
+        blocked_[e] =
+            (why_ab == why_ba ? why_ab : why_ab + "; the other way: " + why_ba) +
+            "; onto its middle: " + why_mid +
+            (why_end.empty()
+                 ? ""
+                 : "; " + why_end + "; " + why_flip + "; " + why_cluster +
+                       (why_apart.empty() ? ""
+                                          : "; moving an end away from the other: " + why_apart));
         continue;
       }
       apply(better(c1, c2));

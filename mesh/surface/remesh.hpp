@@ -59,7 +59,12 @@ struct RemeshOptions {
   /// with the visibility test's second way (sight_margin), and one that no collapse takes then
   /// goes another way if it can: one of its ends onto another neighbour (every new edge longer
   /// than it), or its collapses after a flip of an edge around it (undone where they still
-  /// fail). (Below 0.5 h only, as until 2026-12-23, the blunt wing's surface stopped at 0.535 h
+  /// fail), or, in a cluster of 3 or 4 nodes joined by short edges, all of them onto one (the
+  /// collapses between free of the shape and visibility tests, the result held to them with the
+  /// floor of the cluster's stars before), or, below 0.5 h, one end moved away from the other
+  /// (toward h from it, slivers down to half the floor: the two sides of a narrow face). (The
+  /// ONERA wing's trailing-edge tip, three CAD vertices within 0.45 mm: 0.0076 h -> 0.516 h at
+  /// H = 60.) (Below 0.5 h only, as until 2026-12-23, the blunt wing's surface stopped at 0.535 h
   /// in its farfield box and at 0.553 h as a solid: 0.5995 and 0.6020 now.)
   bool retry = true;
   /// A further test every new cell must pass, given by the caller: the quadrature's Jacobian

@@ -119,16 +119,18 @@ TEST_CASE("regression: the ONERA tip's pole nodes collapse, the same surface eve
     INFO(b);
     CHECK(b.find("an end is a singular point") == std::string::npos);
   }
-  // Gmsh's shortest edges (0.0018 h, at the tip's poles) are gone, and so is CAD vertex 4 at
-  // the trailing edge's tip (a mesh edge runs through it, along CAD edges 8 and 14); the
-  // shortest left is the 0.45 mm one between the tip's CAD vertices 5 and 8 (0.0076 h).
-  CHECK(r.report.min_normalized_edge > 4 * 0.0018);
-  int through_vertex = 0;
-  for (const auto& g : r.nefem.gs_points) {
-    const cad::Interval range = r.model.edge(g.edge).geometry->bounds();
-    through_vertex += g.t == range.lo || g.t == range.hi;
-  }
-  CHECK(through_vertex > 0);
+  // Gmsh's shortest edges (0.0018 h, at the tip's poles) are gone, and so is the trailing
+  // edge's tip: CAD vertices 4, 5, 7 and 8 lie within 0.45 mm of each other. Vertex 4 goes by a
+  // mesh edge along CAD edges 8 and 14; 5, 7 and 8 go together onto one of them
+  // (collapse_cluster: each single collapse left a sliver or broke the link condition, 0.0076 h
+  // left), and the cross-strip edge left beside them is lengthened by moving an end along its
+  // CAD edge (0.156 h left before).
+  CHECK(r.report.min_normalized_edge >= 0.5);
+  int tip_vertices = 0;
+  for (const auto& c : r.nefem.classes)
+    tip_vertices += c.on == surface::NodeOn::Vertex &&
+                    (c.entity == 4 || c.entity == 5 || c.entity == 7 || c.entity == 8);
+  CHECK(tip_vertices == 1);
   // Determinism: the same input gives the same surface, cells and chains included.
   const test::Remeshed again =
       test::remeshed(cad::load_model(test::cad_path("onera_m6_blunt_te.igs")), 60);
