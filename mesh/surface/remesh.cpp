@@ -410,30 +410,35 @@ class Remesher {
       std::vector<int> rest;
       for (int v : cluster)
         if (v != t) rest.push_back(v);
-      std::stable_sort(rest.begin(), rest.end(), [&](int u, int w) {
-        return (atlas_.x(u) - atlas_.x(t)).squaredNorm() <
-               (atlas_.x(w) - atlas_.x(t)).squaredNorm();
-      });
-      bool ok = true;
-      for (int r : rest) {
-        std::string ignored;
-        auto c = collapse(r, t, &ignored, {.shape = false, .sight = false});
-        if (!(ok = c.has_value())) break;
-        apply(*c);
-      }
-      if (ok) {
-        Change c;
-        c.changed = node_tris_[t];
-        for (int x : c.changed) c.new_tris.push_back(tris_[x]);
-        std::string reason;
-        if (check(c, {t}, &reason, {.floor = floor}) && c.score > best_score) {
-          best_score = c.score;
-          best = save();
-        } else if (!reason.empty()) {
-          *why = "its cluster onto " + describe(atlas_.cls(t)) + ": " + reason;
+      std::sort(rest.begin(), rest.end());
+      do {  // every order of the others: the first collapse decides which cells the next sees
+        bool ok = true;
+        for (int r : rest) {
+          std::string reason;
+          auto c = collapse(r, t, &reason, {.shape = false, .sight = false});
+          if (!(ok = c.has_value())) {
+            *why = "its cluster onto " + describe(atlas_.cls(t)) + ", collapsing " +
+                   describe(atlas_.cls(r)) + ": " + reason;
+            break;
+          }
+          apply(*c);
         }
-      }
-      restore(State(start));
+        if (ok) {
+          Change c;
+          c.changed = node_tris_[t];
+          for (int x : c.changed) c.new_tris.push_back(tris_[x]);
+          std::string reason;
+          if (check(c, {t}, &reason, {.floor = floor})) {
+            if (c.score > best_score) {
+              best_score = c.score;
+              best = save();
+            }
+          } else {
+            *why = "its cluster onto " + describe(atlas_.cls(t)) + ": " + reason;
+          }
+        }
+        restore(State(start));
+      } while (std::next_permutation(rest.begin(), rest.end()));
     }
     if (!best) return false;
     restore(std::move(*best));
