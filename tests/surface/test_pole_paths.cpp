@@ -120,11 +120,11 @@ TEST_CASE("regression: the ONERA tip's pole nodes collapse, the same surface eve
     CHECK(b.find("an end is a singular point") == std::string::npos);
   }
   // Gmsh's shortest edges (0.0018 h, at the tip's poles) are gone, and so is the trailing
-  // edge's tip: CAD vertices 4, 5, 7 and 8 lie within 0.45 mm of each other. Vertex 4 goes by a
-  // mesh edge along CAD edges 8 and 14; 5, 7 and 8 go together onto one of them
-  // (collapse_cluster: each single collapse left a sliver or broke the link condition, 0.0076 h
-  // left), and the cross-strip edge left beside them is lengthened by moving an end along its
-  // CAD edge (0.156 h left before).
+  // edge's tip: CAD vertices 4, 5, 7 and 8 lie within 0.45 mm of each other. Vertex 4 goes
+  // first (a mesh edge through it, along CAD edges 8 and 14); 5, 7 and 8 go together onto one
+  // of them (collapse_cluster: each single collapse left a sliver or broke the link condition,
+  // 0.0076 h left), and the cross-strip edge left beside them is lengthened by moving an end
+  // along its CAD edge (0.156 h left before).
   CHECK(r.report.min_normalized_edge >= 0.5);
   int tip_vertices = 0;
   for (const auto& c : r.nefem.classes)
