@@ -662,8 +662,8 @@ class Remesher {
       if (!check(c, {w}, why, {.floor = flat * std::min(o_.min_quality, old.quality)})) continue;
       // A move must not make its triangles harder to grow a tetrahedron on (§4.3).
       double seen_before = 1, seen_after = 1;
+      const bool margin = apart_from >= 0 && sight_retry_;
       for (std::size_t k = 0; k < c.changed.size(); ++k) {
-        const bool margin = apart_from >= 0 && sight_retry_;
         seen_before = std::min(seen_before, sight(tris_[c.changed[k]], sub_[c.changed[k]], margin));
         seen_after = std::min(seen_after, sight(c.new_tris[k], c.new_subs[k], margin));
       }

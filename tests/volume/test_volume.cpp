@@ -23,6 +23,17 @@ using namespace nefem;
 
 namespace {
 
+// `nefem verify` on a written mesh: it passes, with the volume exact and no negative Jacobian;
+// returns its JSON for further checks.
+nlohmann::json verified(const std::string& mesh) {
+  const auto v = test::run_cli("verify " + mesh + " --json");
+  REQUIRE(v.code == 0);
+  const auto k = nlohmann::json::parse(v.out);
+  CHECK(k["volume"]["rel_error"].get<double>() <= 1e-12);
+  CHECK(k["jacobians"]["negative"].get<int>() == 0);
+  return k;
+}
+
 // The 12 triangles of the box [lo, hi]^3; `outward` says whether they point away from the box.
 void add_box(volume::Plc& plc, double lo, double hi, bool outward) {
   const int base = static_cast<int>(plc.nodes.size());
@@ -176,12 +187,7 @@ TEST_CASE(
   CHECK(j["validity"]["conforming"].get<bool>());
   CHECK(j["validity"]["negative_jacobian_cells"].get<int>() == 0);
   CHECK(j["nefem_surface"]["traversing"].get<int>() > 0);
-  const auto v = test::run_cli("verify " + mesh + " --json");
-  REQUIRE(v.code == 0);
-  const auto k = nlohmann::json::parse(v.out);
-  CHECK(k["volume"]["rel_error"].get<double>() <= 1e-12);
-  CHECK(k["area"]["rel_error"].get<double>() <= 1e-12);
-  CHECK(k["jacobians"]["negative"].get<int>() == 0);
+  CHECK(verified(mesh)["area"]["rel_error"].get<double>() <= 1e-12);
 }
 
 TEST_CASE(
@@ -191,21 +197,17 @@ TEST_CASE(
   // by collapse (quadrature/collapse.hpp), 0.4067 before it.
   test::TempDir dir;
   const std::string mesh = dir / "wing.nefem.h5";
-  const auto r = test::run_cli("mesh builtin:blunt-wing --method nefem --farfield box:5 --spacing " +
-                               std::string(NEFEM_SOURCE_DIR) +
-                               "/examples/spacing/blunt_wing.json --baseline --json --quiet -o " +
-                               mesh);
+  const auto r =
+      test::run_cli("mesh builtin:blunt-wing --method nefem --farfield box:5 --spacing " +
+                    std::string(NEFEM_SOURCE_DIR) +
+                    "/examples/spacing/blunt_wing.json --baseline --json --quiet -o " + mesh);
   REQUIRE(r.code == 0);
   const auto j = nlohmann::json::parse(r.out);
   CHECK(j["volume"]["min_normalized_edge"].get<double>() >= 0.5);
   CHECK(j["increase_factor"].get<double>() >= 8);
   CHECK(j["validity"]["conforming"].get<bool>());
   CHECK(j["validity"]["negative_jacobian_cells"].get<int>() == 0);
-  const auto v = test::run_cli("verify " + mesh + " --json");
-  REQUIRE(v.code == 0);
-  const auto k = nlohmann::json::parse(v.out);
-  CHECK(k["volume"]["rel_error"].get<double>() <= 1e-12);
-  CHECK(k["jacobians"]["negative"].get<int>() == 0);
+  verified(mesh);
 }
 
 TEST_CASE(
