@@ -37,6 +37,7 @@ struct MeshOptions {
   int order = 0;
   bool baseline = false, json = false, quiet = false;
   bool heal = false;
+  bool no_slide = false;  // --no-slide: GS-points stay where their edge's plane cuts the CAD edge
   std::string command_line;
   std::string msh_file;                                  // --msh FILE: also a Gmsh 4.1 export
   surface::MeshLimits limits;                            // --max-elements
@@ -110,6 +111,8 @@ nlohmann::json nefem_surface_json(const surface::RemeshReport& rep,
           {"flips", rep.flips},
           {"moves", rep.moves},
           {"splits", rep.splits},
+          {"slides", rep.slides},
+          {"min_cell_quality", rep.min_cell_quality},
           {"blocked", rep.blocked}};
 }
 
@@ -259,12 +262,14 @@ int run_mesh(const MeshOptions& o) {
       return quad::orientation(quad::make_cell(model, c), 8).negative_points == 0;
     };
     ropt.cancel = cancel;
+    ropt.slide = !o.no_slide;
     vm.boundary = surface::remesh(model, raw, *h, ropt, &rep);
     surface::check_element_count(model, vm.boundary.faces.size(), o.limits, false);
     timings["remesh"] = progress.lap();
     progress.say("remesh", std::to_string(rep.collapses) + " collapses, " +
                                std::to_string(rep.flips) + " flips, " + std::to_string(rep.moves) +
-                               " moves, " + std::to_string(rep.splits) + " splits; " +
+                               " moves, " + std::to_string(rep.splits) + " splits, " +
+                               std::to_string(rep.slides) + " GS-point slides; " +
                                std::to_string(rep.traversing) + " traversing triangles, " +
                                std::to_string(rep.gs_points) + " GS-points, min normalised edge " +
                                std::to_string(rep.min_normalized_edge));
@@ -318,6 +323,7 @@ int run_mesh(const MeshOptions& o) {
     progress.say("surface", "standard mesh by Gmsh, NEFEM remesher, layer, TetGen interior");
     quad::NefemMeshOptions nopt;
     nopt.cancel = cancel;
+    nopt.remesh.slide = !o.no_slide;
     // Around a body the layer grows into open space: every curved face gets its tet, so no
     // interior tet touches a curved edge alone. Inside a solid the layers of facing walls meet
     // in its thin parts, and only the traversing faces grow (screw.step at 3.63: 0 invalid tets
@@ -550,6 +556,8 @@ void register_mesh(CLI::App& app, Commands& cmds) {
   sub->add_option("--growth", o->growth, "farfield growth rate g of h = H + g d (default 0.2)");
   sub->add_option("--order", o->order, "also store element and face rules of order Q in the file");
   sub->add_flag("--baseline", o->baseline, "report the standard Gmsh mesh's figures too");
+  sub->add_flag("--no-slide", o->no_slide,
+                "keep each GS-point where its edge's plane cuts the CAD curve (no sliding)");
   sub->add_flag(
       "--heal", o->heal,
       "close the slits of a B-rep whose faces disagree on an edge: where one face's trace "

@@ -5,29 +5,7 @@
 set -uo pipefail
 cd "$(dirname "$0")/.."
 nefem=${1:-build/bin/nefem}
-out=$(mktemp -d)
-trap 'rm -rf "$out"' EXIT
-rows=(
-  "builtin:plate-cylinders 0.4"
-  "builtin:plate-cylinders 0.2"
-  "builtin:plate-cylinders 0.4 --farfield box:10"
-  "builtin:torus 0.3"
-  "tests/data/cad/screw.step 3"
-  "tests/data/cad/t20_part.step 5"
-  "tests/data/cad/plate_six_holes.stp 20"
-  "tests/data/cad/onera_m6_blunt_te.igs 60"
-  "tests/data/cad/onera_m6_blunt_te.igs 30"
-  "tests/data/cad/crank_arm.brep 4"
-  "tests/data/cad/pump_nut.brep 8"
-  "tests/data/cad/pump_nut.brep 4"
-  "tests/data/shapes/step.brep 0.3"
-  "tests/data/shapes/u_channel.brep 0.3"
-  "tests/data/shapes/plate_hole.brep 0.3"
-  "tests/data/shapes/corner_chamfer.brep 0.3"
-  "builtin:blunt-wing 100"
-  "builtin:blunt-wing examples/spacing/blunt_wing.json"
-  "builtin:blunt-wing examples/spacing/blunt_wing.json --farfield box:5"
-)
+source scripts/surface_rows.sh  # rows=(...), and a scratch folder $out
 echo "| model | H | Gmsh min | nefem min | nefem max | triangles FEM -> NEFEM | traversing | GS-points | area rel. error | worst face (order 16) | worst face / allowed | short edges left |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
 for r in "${rows[@]}"; do

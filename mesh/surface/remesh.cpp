@@ -27,6 +27,10 @@ constexpr double kMoveSight = 0.8;
 constexpr double kApartBelow = 0.5;
 // The most nodes a cluster of short edges may have for collapse_cluster to take it whole.
 constexpr std::size_t kClusterMax = 4;
+// GS-points whose worst cell is flatter than this slide along their CAD edge (slide_pass).
+constexpr double kSlideBelow = 0.3;
+// How far (times the edge's length) a GS-point may slide off its path's plane.
+constexpr double kSlideSide = 0.01;
 
 // What the remesher's check asks of an operation's new triangles besides their cells,
 // Algorithm 1, their edges' lengths and the covered areas.
@@ -124,6 +128,7 @@ class Remesher {
     // Moves and collapses can leave short edges that no collapse has tried yet: try them, so
     // that every edge left short has its reason.
     for (int round = 0; round < 4 && untried_short(); ++round) collapse_pass(rep, o_.retry);
+    if (o_.slide) slide_pass(rep);
     return output(rep);
   }
 
@@ -780,6 +785,129 @@ class Remesher {
     }
   }
 
+  // Shape quality of a cell: that of the straight triangle through its corners' images x;
+  // nothing for a cell with two corners at one point (a pole's), whose shape the pole fixes.
+  std::optional<double> cell_quality(const CellSpec& c,
+                                     std::array<Vec3, 3>* corners = nullptr) const {
+    const auto& g = *m_.face(c.face).geometry;
+    std::array<Vec3, 3> x;
+    for (int k = 0; k < 3; ++k) x[k] = g.eval(c.uv[k]).x;
+    if (corners) *corners = x;
+    const double tol = 1e-9 * m_.tolerances().size;
+    for (int k = 0; k < 3; ++k)
+      if ((x[(k + 1) % 3] - x[k]).norm() <= tol) return std::nullopt;
+    return quality(x[0], x[1], x[2]);
+  }
+
+  // The worst cell with a corner at p over `subs`, and the worst cell of all.
+  std::pair<double, double> cell_qualities(const std::array<const SubMesh*, 2>& subs,
+                                           const Vec3& p) const {
+    double near = 1, all = 1;
+    const double tol = 1e-9 * m_.tolerances().size;
+    for (const SubMesh* s : subs)
+      for (const CellSpec& c : s->cells) {
+        std::array<Vec3, 3> x;
+        const auto q = cell_quality(c, &x);
+        if (!q) continue;
+        all = std::min(all, *q);
+        for (const Vec3& y : x)
+          if ((y - p).norm() <= tol) near = std::min(near, *q);
+      }
+    return {near, all};
+  }
+
+  // GS-point sliding (after every other operation): each GS-point whose cells are flatter than
+  // kSlideBelow moves along its CAD edge, within half the distance to its neighbouring
+  // sub-nodes and kSlideSide of its path's plane, to where the worst cell at it is best (8
+  // trial places, then 2 around the best),
+  // if that gains 5 % and the worst cell of the edge's two triangles gets no worse. The moved
+  // path must give both triangles sub-meshes that pass check() (positive cells, the caller's cell
+  // test, the same (u,v) areas) and see their cells no less well (the visibility test).
+  void slide_pass(RemeshReport& rep) {
+    for (const auto& key : edges()) {
+      auto it = paths_.find(key);
+      if (it == paths_.end() || !it->second || it->second->crossings() == 0) continue;
+      std::vector<int> tris;
+      for (int t : node_tris_[key.first])
+        if (std::find(tris_[t].begin(), tris_[t].end(), key.second) != tris_[t].end())
+          tris.push_back(t);
+      if (tris.size() != 2) continue;
+      for (std::size_t i = 1; i + 1 < it->second->nodes.size(); ++i)
+        if (it->second->nodes[i].kind == SubNode::Kind::Gs && slide(key, {tris[0], tris[1]}, i))
+          ++rep.slides;
+    }
+  }
+
+  bool slide(const std::pair<int, int>& key, const std::array<int, 2>& tris, std::size_t i) {
+    const Path base = *paths_.at(key);
+    const SubNode& g = base.nodes[i];
+    const auto [near0, all0] = cell_qualities({&sub_[tris[0]], &sub_[tris[1]]}, g.x);
+    if (near0 >= kSlideBelow) return false;
+    double seen0 = 1;
+    for (int t : tris) seen0 = std::min(seen0, sight(tris_[t], sub_[t]));
+    const auto& edge = *m_.edge(g.edge).geometry;
+    const double speed = edge.eval(g.t).dt.norm();
+    const double reach =
+        0.5 * std::min((base.nodes[i - 1].x - g.x).norm(), (base.nodes[i + 1].x - g.x).norm());
+    if (!(speed > 0)) return false;
+    const double dt = reach / speed;
+    // The plane the path was traced on (through its ends and its GS-points): a GS-point slid off
+    // it bends the edge sideways, which the tets on the edge inside the volume must follow.
+    const Vec3 xa = base.nodes.front().x, xb = base.nodes.back().x;
+    const Vec3 m = (xb - xa).cross(g.x - xa).normalized();
+    const double side = kSlideSide * (xb - xa).norm();
+    // The worst cell at the GS-point moved to t, from the two sub-meshes built without the
+    // caller's cell test (cheap); nothing where they fail or see their cells less well.
+    auto score = [&](double t) -> std::optional<double> {
+      const Vec3 x = edge.eval(t).x;  // the plane test first: it is the cheap one
+      if (m.allFinite() && std::abs((x - xa).dot(m)) > side) return std::nullopt;
+      auto moved = atlas_.slide(base, i, t, nullptr);
+      if (!moved) return std::nullopt;
+      paths_[key] = std::move(moved);
+      std::array<std::optional<SubMesh>, 2> s{build(tris_[tris[0]], nullptr),
+                                              build(tris_[tris[1]], nullptr)};
+      paths_[key] = base;
+      if (!s[0] || !s[1]) return std::nullopt;
+      for (int k = 0; k < 2; ++k)
+        if (sight(tris_[tris[k]], *s[k]) < std::min(seen0, kMoveSight)) return std::nullopt;
+      const auto [near, all] = cell_qualities({&*s[0], &*s[1]}, x);
+      if (all < all0) return std::nullopt;
+      return near;
+    };
+    std::vector<std::pair<double, double>> cand;  // (-score, t)
+    double best_t = g.t, best_q = near0, step = 0;
+    for (double s : {-1.0, -0.5, -0.25, -0.125, 0.125, 0.25, 0.5, 1.0})
+      if (auto q = score(g.t + s * dt)) {
+        cand.push_back({-*q, g.t + s * dt});
+        if (*q > best_q) best_t = g.t + s * dt, best_q = *q, step = std::abs(s) * dt;
+      }
+    for (double s : {-0.5, 0.5})
+      if (step > 0)
+        if (auto q = score(best_t + s * step)) cand.push_back({-*q, best_t + s * step});
+    std::stable_sort(cand.begin(), cand.end());
+    // The best places that gain enough go through every check of an operation.
+    auto rotated = [](Tri t) {
+      std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());
+      return t;
+    };
+    for (const auto& [q, t] : cand) {
+      if (!(-q > 1.05 * near0)) break;
+      paths_[key] = atlas_.slide(base, i, t, nullptr);
+      for (int k : tris) subs_.erase(rotated(tris_[k]));
+      Change c;
+      c.changed = {tris[0], tris[1]};
+      c.new_tris = {tris_[tris[0]], tris_[tris[1]]};
+      std::string why;
+      if (check(c, {}, &why, {.shape = false, .sight = true})) {
+        apply(c);  // the new sub-meshes stay in the cache, under the moved path
+        return true;
+      }
+      paths_[key] = base;
+      for (int k : tris) subs_.erase(rotated(tris_[k]));
+    }
+    return false;
+  }
+
   void flip_pass(RemeshReport& rep) {
     for (const auto& [a, b] : edges()) {
       if (!has_edge(a, b)) continue;
@@ -843,6 +971,10 @@ class Remesher {
       std::set<int> faces;
       for (const auto& c : f.cells) faces.insert(c.face);
       rep.traversing += faces.size() > 1;
+      if (faces.size() > 1)
+        for (const auto& c : f.cells)
+          if (const auto q = cell_quality(c))
+            rep.min_cell_quality = std::min(rep.min_cell_quality, *q);
       out.faces.push_back(std::move(f));
     }
     rep.triangles = static_cast<int>(out.faces.size());

@@ -67,6 +67,16 @@ struct RemeshOptions {
   /// H = 60.) (Below 0.5 h only, as until 2026-12-23, the blunt wing's surface stopped at 0.535 h
   /// in its farfield box and at 0.553 h as a solid: 0.5995 and 0.6020 now.)
   bool retry = true;
+  /// GS-point sliding, after every other operation: a GS-point whose worst cell (the straight
+  /// triangle through the cell's corners, 4 sqrt3 A / sum l^2) is below 0.3 moves along its CAD
+  /// edge to where that worst cell is best, if it gains 5 % and the worst cell of the edge's two
+  /// triangles gets no worse. It stays within half the distance to the sub-nodes beside it, and
+  /// within 1 % of the edge's length of the plane its path was traced on: the curve the volume's
+  /// tets on the edge follow hardly bends sideways, so a GS-point slides far only where its CAD
+  /// edge runs nearly in that plane (a shallow crossing, where the cells are slivers). The moved
+  /// sub-edges stay straight in (u,v) and inside their faces' trimming; the two triangles' cells
+  /// pass every check of an operation and see their straight triangle no less well.
+  bool slide = true;
   /// A further test every new cell must pass, given by the caller: the quadrature's Jacobian
   /// check, say (mesh/surface cannot depend on quadrature/). Empty: the remesher's own test only.
   std::function<bool(const CellSpec&)> cell_check;
@@ -74,7 +84,11 @@ struct RemeshOptions {
 };
 
 struct RemeshReport {
-  int collapses = 0, flips = 0, moves = 0, splits = 0;
+  int collapses = 0, flips = 0, moves = 0, splits = 0, slides = 0;
+  /// The worst cell of a traversing triangle (4 sqrt3 A / sum l^2 of the straight triangle
+  /// through its corners; a pole's cells, with two corners at one point, left out); 1 when no
+  /// triangle traverses.
+  double min_cell_quality = 1;
   int triangles = 0, traversing = 0, gs_points = 0;
   double min_normalized_edge = 0, max_normalized_edge = 0;
   /// Edges left below 0.5 h, each with its nodes' CAD entities and why it could not go.

@@ -529,6 +529,45 @@ std::optional<Path> Atlas::trace_on(int a, int b, const Vec3& n, std::string* wh
   return fail(why, first_why), std::nullopt;
 }
 
+std::optional<Path> Atlas::slide(const Path& p, std::size_t i, double t, std::string* why) const {
+  if (i == 0 || i + 1 >= p.nodes.size() || p.nodes[i].kind != SubNode::Kind::Gs)
+    return fail(why, "only a GS-point slides"), std::nullopt;
+  const int e = p.nodes[i].edge;
+  const auto& curve = *m_.edge(e).geometry;
+  if (const cad::Interval r = curve.bounds();
+      std::min(t - r.lo, r.hi - t) <= 1e-9 * (1 + r.length()))
+    return fail(why, "it would reach the end of its CAD edge"), std::nullopt;
+  Path q = p;
+  SubNode& g = q.nodes[i];
+  g.t = t;
+  g.x = curve.eval(t).x;
+  for (std::size_t k : {i - 1, i + 1}) {
+    const SubNode& n = q.nodes[k];
+    if (n.kind == SubNode::Kind::Node && pole_[n.id])
+      return fail(why, "a GS-point next to a pole does not slide"), std::nullopt;
+    if ((n.x - g.x).norm() < 1e-9 * m_.tolerances().size)
+      return fail(why, "it would meet the next sub-node"), std::nullopt;
+  }
+  PathPiece& before = q.pieces[i - 1];
+  PathPiece& after = q.pieces[i];
+  if (before.kind != SideKind::StraightUV || after.kind != SideKind::StraightUV)
+    return fail(why, "only straight sub-edges are re-ended"), std::nullopt;
+  const int u0 = nearest_use(m_, e, before.face, p.nodes[i].t, before.uv1);
+  const int u1 = nearest_use(m_, e, after.face, p.nodes[i].t, after.uv0);
+  if (u0 < 0 || u1 < 0) return fail(why, "a CAD edge without a pcurve on its face"), std::nullopt;
+  before.uv1 = m_.edge(e).uses[u0].pcurve->eval(t);
+  after.uv0 = m_.edge(e).uses[u1].pcurve->eval(t);
+  for (const PathPiece* s : {&before, &after}) {
+    const auto& face = *m_.face(s->face).geometry;
+    for (int k = 1; k < 16; ++k)
+      if (!face.contains(s->uv0 + (k / 16.0) * (s->uv1 - s->uv0)))
+        return fail(why, "a sub-edge would cross a trimming curve of CAD face " +
+                             std::to_string(s->face)),
+               std::nullopt;
+  }
+  return q;
+}
+
 bool normals_compatible(const std::vector<Vec3>& target, const std::vector<Vec3>& others,
                         double limit) {
   for (const Vec3& a : target)

@@ -103,6 +103,13 @@ class Atlas {
   /// sub-node X before it to the point of P's segment nearest X: the iso-line through X, as
   /// boundary_mesh.hpp's pole cells have it.
   std::optional<Path> trace(int a, int b, std::string* why = nullptr) const;
+  /// GS-point sliding: the same path with its sub-node i (a GS-point on CAD edge E) moved to
+  /// C_E(t). The two sub-edges at it end at E's pcurves on their faces at t (the use nearest
+  /// their old ends), still straight in (u,v). Nothing (with the reason) where t leaves E's
+  /// open parameter interval, the point comes within 1e-9 model sizes of a neighbouring
+  /// sub-node, a neighbour is a pole, or a new sub-edge leaves its face's trimming loops
+  /// (sampled at 16 points: validity check 2's test on a sampled curve).
+  std::optional<Path> slide(const Path& p, std::size_t i, double t, std::string* why) const;
   /// The (u,v) of pole node n on face f for a sub-edge from `toward`: the point of the
   /// degenerate pcurve's segment (the one with an end nearest `near`) nearest `toward`.
   Vec2 pole_uv(int n, int f, const Vec2& near, const Vec2& toward) const;

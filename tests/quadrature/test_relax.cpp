@@ -32,6 +32,9 @@ TEST_CASE("relax: short edges at free nodes get longer, the mesh stays valid and
   o.layer.grow_curved = true;  // as nefem mesh in a farfield
   o.relax.enabled = false;
   o.collapse.enabled = false;  // the mesh as the moves find it
+  // The surface as it was when this case was measured: with GS-point sliding (on since
+  // 2026-12-23) the layer's free nodes start at 0.437, too few short edges for this case.
+  o.remesh.slide = false;
   const quad::NefemMesh nm = quad::nefem_mesh(d.model, *d.h, o);
   REQUIRE(nm.rules->validity().invalid_tets == 0);
   REQUIRE(nm.weak_tets.empty());
