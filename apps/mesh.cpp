@@ -38,6 +38,7 @@ struct MeshOptions {
   bool baseline = false, json = false, quiet = false;
   bool heal = false;
   bool no_slide = false;  // --no-slide: GS-points stay where their edge's plane cuts the CAD edge
+  bool trim_cubics = false;  // --trim-cubics: validity check 2 (RemeshOptions::trim_cubics)
   std::string command_line;
   std::string msh_file;                                  // --msh FILE: also a Gmsh 4.1 export
   surface::MeshLimits limits;                            // --max-elements
@@ -112,6 +113,7 @@ nlohmann::json nefem_surface_json(const surface::RemeshReport& rep,
           {"moves", rep.moves},
           {"splits", rep.splits},
           {"slides", rep.slides},
+          {"cubic_sub_edges", rep.cubic_sub_edges},
           {"min_cell_quality", rep.min_cell_quality},
           {"blocked", rep.blocked}};
 }
@@ -263,6 +265,7 @@ int run_mesh(const MeshOptions& o) {
     };
     ropt.cancel = cancel;
     ropt.slide = !o.no_slide;
+    ropt.trim_cubics = o.trim_cubics;
     vm.boundary = surface::remesh(model, raw, *h, ropt, &rep);
     surface::check_element_count(model, vm.boundary.faces.size(), o.limits, false);
     timings["remesh"] = progress.lap();
@@ -324,6 +327,7 @@ int run_mesh(const MeshOptions& o) {
     quad::NefemMeshOptions nopt;
     nopt.cancel = cancel;
     nopt.remesh.slide = !o.no_slide;
+    nopt.remesh.trim_cubics = o.trim_cubics;
     // Around a body the layer grows into open space: every curved face gets its tet, so no
     // interior tet touches a curved edge alone. Inside a solid the layers of facing walls meet
     // in its thin parts, and only the traversing faces grow (screw.step at 3.63: 0 invalid tets
@@ -558,6 +562,8 @@ void register_mesh(CLI::App& app, Commands& cmds) {
   sub->add_flag("--baseline", o->baseline, "report the standard Gmsh mesh's figures too");
   sub->add_flag("--no-slide", o->no_slide,
                 "keep each GS-point where its edge's plane cuts the CAD curve (no sliding)");
+  sub->add_flag("--trim-cubics", o->trim_cubics,
+                "a sub-edge that would cut a trimming curve follows a cubic in (u,v) instead");
   sub->add_flag(
       "--heal", o->heal,
       "close the slits of a B-rep whose faces disagree on an edge: where one face's trace "

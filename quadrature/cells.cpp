@@ -6,6 +6,7 @@
 #include <string>
 #include <utility>
 
+#include "core/bezier.hpp"
 #include "core/error.hpp"
 
 namespace nefem::quad {
@@ -27,29 +28,11 @@ std::string sci(double x) {  // 3 significant digits: tolerances are far below %
 constexpr double kDlXi[3] = {-1, 1, 0};
 constexpr double kDlEta[3] = {-1, 0, 1};
 
-Vec2 bezier(const std::array<Vec2, 4>& b, double s) {
-  const double r = 1 - s;
-  return r * r * r * b[0] + 3 * r * r * s * b[1] + 3 * r * s * s * b[2] + s * s * s * b[3];
-}
-
-Vec2 bezier_deriv(const std::array<Vec2, 4>& b, double s) {
-  const double r = 1 - s;
-  return 3 * (r * r * (b[1] - b[0]) + 2 * r * s * (b[2] - b[1]) + s * s * (b[3] - b[2]));
-}
-
 Vec2 curve_point(const CellSide& side, double s) {
   return side.curve_point(s);
 }
 Vec2 curve_deriv(const CellSide& side, double s) {
   return side.curve_deriv(s);
-}
-
-// The cubic's sub-arc over [0, s] by de Casteljau (exact).
-std::array<Vec2, 4> bezier_head(const std::array<Vec2, 4>& b, double s) {
-  const Vec2 b01 = (1 - s) * b[0] + s * b[1], b12 = (1 - s) * b[1] + s * b[2],
-             b23 = (1 - s) * b[2] + s * b[3];
-  const Vec2 b012 = (1 - s) * b01 + s * b12, b123 = (1 - s) * b12 + s * b23;
-  return {b[0], b01, b012, (1 - s) * b012 + s * b123};
 }
 
 void check_order(int order) {

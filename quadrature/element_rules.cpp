@@ -11,6 +11,7 @@
 #include <type_traits>
 #include <unordered_map>
 
+#include "core/bezier.hpp"
 #include "core/error.hpp"
 #include "core/parallel.hpp"
 #include "mesh/volume/nefem_volume.hpp"
@@ -98,6 +99,7 @@ void EdgeCurve::add_piece(const cad::Model& model, surface::SideKind kind, int f
   p.kind = kind;
   switch (kind) {
     case surface::SideKind::StraightUV:
+    case surface::SideKind::CubicUV:
       if (face < 0 || face >= model.num_faces())
         throw_bad_input("edge curve: face " + std::to_string(face) + " is not a face of model " +
                         model.name());
@@ -113,10 +115,6 @@ void EdgeCurve::add_piece(const cad::Model& model, surface::SideKind kind, int f
         throw_bad_input("edge curve: CAD edge " + std::to_string(edge) +
                         " is degenerate; a mesh edge cannot run along it");
       break;
-    case surface::SideKind::CubicUV:
-      throw_bad_input(
-          "edge curve: a CubicUV mesh edge carries no control points; give the curve as StraightUV "
-          "or CadEdge");
   }
   const double ds = p.s1 - p.s0;
   const auto add = [&](double sigma) {
@@ -126,6 +124,22 @@ void EdgeCurve::add_piece(const cad::Model& model, surface::SideKind kind, int f
   if (p.curve) {
     if (p.t1 != p.t0)
       for (double t : p.curve->breaks()) add((t - p.t0) / (p.t1 - p.t0));
+  } else if (kind == surface::SideKind::CubicUV) {
+    // Where the cubic crosses a knot line: sampled, then bisected to round-off.
+    const std::array<std::vector<double>, 2> lines = {p.face->u_breaks(), p.face->v_breaks()};
+    constexpr int kSamples = 64;
+    for (int axis = 0; axis < 2; ++axis)
+      for (double c : lines[axis])
+        for (int j = 0; j < kSamples; ++j) {
+          double lo = double(j) / kSamples, hi = double(j + 1) / kSamples;
+          const double flo = bezier(p.cubic, lo)[axis] - c, fhi = bezier(p.cubic, hi)[axis] - c;
+          if (!(flo * fhi < 0)) continue;
+          for (int it = 0; it < 60; ++it) {
+            const double mid = 0.5 * (lo + hi);
+            ((bezier(p.cubic, mid)[axis] - c) * flo > 0 ? lo : hi) = mid;
+          }
+          add(0.5 * (lo + hi));
+        }
   } else {
     const std::array<std::vector<double>, 2> lines = {p.face->u_breaks(), p.face->v_breaks()};
     for (int axis = 0; axis < 2; ++axis) {
@@ -145,6 +159,7 @@ EdgeCurve::EdgeCurve(const cad::Model& model, const surface::EdgeCurveSpec& spec
   p.uv1 = spec.uv1;
   p.t0 = spec.t0;
   p.t1 = spec.t1;
+  p.cubic = spec.cubic;
   add_piece(model, spec.kind, spec.face, spec.edge, p);
 }
 
@@ -164,6 +179,7 @@ EdgeCurve::EdgeCurve(const cad::Model& model, const surface::EdgeChain& chain) {
     p.uv1 = e.uv1;
     p.t0 = e.t0;
     p.t1 = e.t1;
+    p.cubic = e.cubic;
     add_piece(model, e.kind, e.face, e.edge, p);
   }
 }
@@ -178,14 +194,17 @@ cad::CurvePoint EdgeCurve::eval(double s) const {
     const cad::CurvePoint c = p.curve->eval(p.t0 + sigma * dt);
     return {c.x, (dt / ds) * c.dt};
   }
-  const Vec2 d = p.uv1 - p.uv0;
-  const cad::SurfacePoint q = p.face->eval((1 - sigma) * p.uv0 + sigma * p.uv1);
+  const bool cubic = p.kind == surface::SideKind::CubicUV;
+  const Vec2 d = cubic ? bezier_deriv(p.cubic, sigma) : Vec2(p.uv1 - p.uv0);
+  const cad::SurfacePoint q =
+      p.face->eval(cubic ? bezier(p.cubic, sigma) : Vec2((1 - sigma) * p.uv0 + sigma * p.uv1));
   return {q.x, (d.x() * q.du + d.y() * q.dv) / ds};
 }
 
 bool EdgeCurve::straight() const {
   if (pieces_.size() != 1) return false;
   const Piece& p = pieces_.front();
+  if (p.kind == surface::SideKind::CubicUV) return false;
   bool hint = false;
   if (p.curve) {
     hint = p.curve->is_straight();

@@ -81,8 +81,8 @@ namespace nefem::quad {
 /// sub-edge i at sigma = (s - s_i) / (s_{i+1} - s_i), so C'(s) = C_i'(sigma) / (s_{i+1} - s_i).
 class EdgeCurve final : public SpaceCurve {
  public:
-  /// Throws Error(BadInput) on a bad face or edge index, a degenerate CAD edge, or a CubicUV spec
-  /// (edge specs carry no control points yet).
+  /// Throws Error(BadInput) on a bad face or edge index, or a degenerate CAD edge. A CubicUV
+  /// piece is S_f(B(sigma)), B its cubic in the face's (u,v).
   EdgeCurve(const cad::Model& model, const surface::EdgeCurveSpec& spec);
   /// A traversing edge. Throws Error(BadInput) as above, or when the s_i are not increasing in
   /// (0,1) or do not match the pieces.
@@ -101,6 +101,7 @@ class EdgeCurve final : public SpaceCurve {
     surface::SideKind kind = surface::SideKind::StraightUV;
     Vec2 uv0{0, 0}, uv1{0, 0};
     double t0 = 0, t1 = 0;
+    std::array<Vec2, 4> cubic{Vec2::Zero(), Vec2::Zero(), Vec2::Zero(), Vec2::Zero()};
     const cad::FaceGeometry* face = nullptr;
     const cad::CurveGeometry* curve = nullptr;
   };

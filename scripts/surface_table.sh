@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The NEFEM surface remesher against Gmsh's standard surface mesh, one row per model:
 #   scripts/surface_table.sh [build/bin/nefem] > table.md
-# Each row is `nefem mesh MODEL --size H --stage surface --json` (H ending in .json: --spacing H).
+# Each row is `nefem mesh MODEL --size H --stage surface --json` (H ending in .json: --spacing H);
+# NEFEM_EXTRA="--trim-cubics", say, adds options to every row.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 nefem=${1:-build/bin/nefem}
@@ -14,7 +15,7 @@ for r in "${rows[@]}"; do
   sizearg=(--size "$size")
   [[ $size == *.json ]] && sizearg=(--spacing "$size")
   # shellcheck disable=SC2086
-  if "$nefem" mesh "$model" "${sizearg[@]}" $rest --stage surface --json --quiet -o "$out/m.nefem.h5" >"$out/j.json" 2>"$out/err.txt"; then
+  if "$nefem" mesh "$model" "${sizearg[@]}" $rest ${NEFEM_EXTRA:-} --stage surface --json --quiet -o "$out/m.nefem.h5" >"$out/j.json" 2>"$out/err.txt"; then
     python3 - "$out/j.json" "$model $rest" "$size" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1])); n = d["nefem_surface"]; f = d["fem_surface"]

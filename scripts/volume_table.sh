@@ -3,7 +3,7 @@
 # same CAD and spacing, one row per model:
 #   scripts/volume_table.sh [build/bin/nefem] > table.md
 # Each row is `nefem mesh MODEL --size H [--farfield ...] --method nefem --baseline --json` (H ending in .json: --spacing H), then
-# `nefem verify` on the file. Min normalised edges are against the spacing as given (not the one
+# `nefem verify` on the file (NEFEM_EXTRA="--trim-cubics", say, adds options to every row). Min normalised edges are against the spacing as given (not the one
 # refined around invalid tets).
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -29,7 +29,7 @@ for r in "${rows[@]}"; do
   sizearg=(--size "$size")
   [[ $size == *.json ]] && sizearg=(--spacing "$size")
   # shellcheck disable=SC2086
-  if "$nefem" mesh "$model" "${sizearg[@]}" $rest --method nefem --baseline --json --quiet -o "$out/m.nefem.h5" \
+  if "$nefem" mesh "$model" "${sizearg[@]}" $rest ${NEFEM_EXTRA:-} --method nefem --baseline --json --quiet -o "$out/m.nefem.h5" \
     >"$out/j.json" 2>"$out/err.txt" && "$nefem" verify "$out/m.nefem.h5" --json --quiet >"$out/v.json" 2>>"$out/err.txt"; then
     python3 - "$model" "$size $rest" "$out/j.json" "$out/v.json" <<'PY'
 import json, sys

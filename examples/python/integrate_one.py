@@ -23,8 +23,8 @@ def main(argv):
     path = argv[1]
     want = int(argv[2]) if len(argv) == 3 else None
     with h5py.File(path, "r") as f:
-        if f.attrs.get("format") not in (b"nefem", "nefem") or int(f.attrs["version"]) != 1:
-            print(f"{path}: not a version 1 .nefem.h5 file", file=sys.stderr)
+        if f.attrs.get("format") not in (b"nefem", "nefem") or int(f.attrs["version"]) not in (1, 2, 3):
+            print(f"{path}: not a .nefem.h5 file of format version 1 to 3", file=sys.stderr)
             return 3
         orders = [int(q) for q in f["rules/orders"][:]]
         if not orders or (want is not None and want not in orders):

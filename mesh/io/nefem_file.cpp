@@ -313,7 +313,7 @@ void write_content(const NefemFile& f, hid_t file, Writer& w) {
 
     std::vector<int> enodes, eface, ecad;
     std::vector<std::int8_t> ekind;
-    std::vector<double> euv, et;
+    std::vector<double> euv, et, ecubic;
     for (const auto& [key, e] : b.edges) {
       enodes.insert(enodes.end(), {key.first, key.second});
       ekind.push_back(static_cast<std::int8_t>(e.kind));
@@ -321,6 +321,7 @@ void write_content(const NefemFile& f, hid_t file, Writer& w) {
       euv.insert(euv.end(), {e.uv0[0], e.uv0[1], e.uv1[0], e.uv1[1]});
       ecad.push_back(e.edge);
       et.insert(et.end(), {e.t0, e.t1});
+      for (const Vec2& p : e.cubic) ecubic.insert(ecubic.end(), {p[0], p[1]});
     }
     Hid e = w.group(g, "edges");
     w.dataset(e, "nodes", enodes, {E, 2});
@@ -329,6 +330,7 @@ void write_content(const NefemFile& f, hid_t file, Writer& w) {
     w.dataset(e, "uv", euv, {E, 2, 2});
     w.dataset(e, "cad_edge", ecad, {E});
     w.dataset(e, "t", et, {E, 2});
+    w.dataset(e, "cubic", ecubic, {E, 4, 2});  // version 3
 
     // GS-points and the traversing edges' chains of sub-edges (version 2).
     const size_t G = b.gs_points.size(), K = b.chains.size();
@@ -345,7 +347,7 @@ void write_content(const NefemFile& f, hid_t file, Writer& w) {
     w.dataset(gs, "x", gx, {G, 3});
     std::vector<int> knodes, koff{0}, kgs, pface, pcad;
     std::vector<std::int8_t> pkind;
-    std::vector<double> ks, puv, pt;
+    std::vector<double> ks, puv, pt, pcubic;
     for (const auto& [key, ch] : b.chains) {
       knodes.insert(knodes.end(), {key.first, key.second});
       kgs.insert(kgs.end(), ch.gs.begin(), ch.gs.end());
@@ -356,6 +358,7 @@ void write_content(const NefemFile& f, hid_t file, Writer& w) {
         puv.insert(puv.end(), {q.uv0[0], q.uv0[1], q.uv1[0], q.uv1[1]});
         pcad.push_back(q.edge);
         pt.insert(pt.end(), {q.t0, q.t1});
+        for (const Vec2& p : q.cubic) pcubic.insert(pcubic.end(), {p[0], p[1]});
       }
       koff.push_back(static_cast<int>(kgs.size()));
     }
@@ -370,6 +373,7 @@ void write_content(const NefemFile& f, hid_t file, Writer& w) {
     w.dataset(k, "piece_uv", puv, {P, 2, 2});
     w.dataset(k, "piece_cad_edge", pcad, {P});
     w.dataset(k, "piece_t", pt, {P, 2});
+    w.dataset(k, "piece_cubic", pcubic, {P, 4, 2});  // version 3
   }
   {
     Hid g = w.group(file, "cad");
@@ -659,6 +663,9 @@ NefemFile read_content(const Reader& r, hid_t file, const std::string& path) {
     const auto uv = r.array<double>("/boundary/edges/uv", {e, 2, 2});
     const auto cad = r.array<int>("/boundary/edges/cad_edge", {e});
     const auto t = r.array<double>("/boundary/edges/t", {e, 2});
+    // Cubic sub-edges (version 3); before it, every control point is zero.
+    const auto cubic = version >= 3 ? r.array<double>("/boundary/edges/cubic", {e, 4, 2})
+                                    : std::vector<double>(8 * E, 0.0);
     for (size_t i = 0; i < E; ++i) {
       const std::pair<int, int> key{enodes[2 * i], enodes[2 * i + 1]};
       if (i > 0 && !(std::pair<int, int>{enodes[2 * i - 2], enodes[2 * i - 1]} < key))
@@ -671,6 +678,8 @@ NefemFile read_content(const Reader& r, hid_t file, const std::string& path) {
       spec.edge = cad[i];
       spec.t0 = t[2 * i];
       spec.t1 = t[2 * i + 1];
+      for (int m = 0; m < 4; ++m)
+        spec.cubic[m] = Vec2(cubic[8 * i + 2 * m], cubic[8 * i + 2 * m + 1]);
     }
   }
   if (version >= 2) {
@@ -688,6 +697,9 @@ NefemFile read_content(const Reader& r, hid_t file, const std::string& path) {
     const auto puv = r.array<double>("/boundary/chains/piece_uv", {(long long)P, 2, 2});
     const auto pcad = r.array<int>("/boundary/chains/piece_cad_edge", {(long long)P});
     const auto pt = r.array<double>("/boundary/chains/piece_t", {(long long)P, 2});
+    const auto pcubic = version >= 3
+                            ? r.array<double>("/boundary/chains/piece_cubic", {(long long)P, 4, 2})
+                            : std::vector<double>(8 * P, 0.0);
     if (P != KG + K)
       r.fail("/boundary/chains: " + S(P) + " pieces for " + S(K) + " chains and " + S(KG) +
              " GS-points (expected one more piece than GS-points per chain)");
@@ -710,6 +722,8 @@ NefemFile read_content(const Reader& r, hid_t file, const std::string& path) {
         q.edge = pcad[piece];
         q.t0 = pt[2 * piece];
         q.t1 = pt[2 * piece + 1];
+        for (int m = 0; m < 4; ++m)
+          q.cubic[m] = Vec2(pcubic[8 * piece + 2 * m], pcubic[8 * piece + 2 * m + 1]);
         ch.pieces.push_back(q);
       }
     }
@@ -882,7 +896,7 @@ void validate(const NefemFile& f, const std::string& where, ErrorKind kind) {
     if (key.first >= key.second) c.fail(dn + " is not ordered smaller node first");
     c.code(at("/boundary/edges/kind", ei), static_cast<int>(e.kind), 3, "SideKind");
     const std::string df = at("/boundary/edges/face", ei), dc = at("/boundary/edges/cad_edge", ei);
-    if (e.kind == surface::SideKind::StraightUV)
+    if (e.kind != surface::SideKind::CadEdge)
       c.id(df, e.face, k.faces, "CAD face");
     else
       c.id_or_none(df, e.face, k.faces, "CAD face");
@@ -894,6 +908,7 @@ void validate(const NefemFile& f, const std::string& where, ErrorKind kind) {
     c.finite(at("/boundary/edges/uv", ei, 1), e.uv1);
     c.finite(at("/boundary/edges/t", ei, 0), e.t0);
     c.finite(at("/boundary/edges/t", ei, 1), e.t1);
+    for (int m = 0; m < 4; ++m) c.finite(at("/boundary/edges/cubic", ei, m), e.cubic[m]);
     ++ei;
   }
 
@@ -930,6 +945,7 @@ void validate(const NefemFile& f, const std::string& where, ErrorKind kind) {
       c.finite(dp + " uv1", q.uv1);
       c.finite(dp + " t0", q.t0);
       c.finite(dp + " t1", q.t1);
+      for (int m = 0; m < 4; ++m) c.finite(dp + " cubic[" + S(m) + "]", q.cubic[m]);
     }
     ++ki;
   }

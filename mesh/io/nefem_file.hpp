@@ -17,13 +17,16 @@
 #include "mesh/io/atomic_file.hpp"
 #include "mesh/volume/volume_mesh.hpp"
 
-namespace nefem::cad { class Model; }
+namespace nefem::cad {
+class Model;
+}
 
 namespace nefem::io {
 
 /// The file format version this nefem writes and reads (root attribute "version").
-inline constexpr int kFormatVersion = 2;
-/// The oldest version read() still reads (version 1 has no GS-points and no edge chains).
+inline constexpr int kFormatVersion = 3;
+/// The oldest version read() still reads (version 1 has no GS-points and no edge chains; version
+/// 2 no cubic control points of edges and sub-edges).
 inline constexpr int kOldestFormatVersion = 1;
 
 /// Entity counts of the embedded B-rep; node classes and cells are checked against them.
@@ -34,10 +37,11 @@ struct BrepCounts {
 BrepCounts counts_of(const cad::Model& m);
 
 struct Provenance {
-  std::string tool_version;   ///< e.g. "0.1.0"
-  std::string input_name;     ///< the MODEL argument: a file path or "builtin:NAME"
-  std::string input_hash;     ///< fnv1a64_hex of the input file's bytes (of input_name for a built-in); or empty
-  std::string options;        ///< the command line's options, as one string
+  std::string tool_version;  ///< e.g. "0.1.0"
+  std::string input_name;    ///< the MODEL argument: a file path or "builtin:NAME"
+  std::string input_hash;    ///< fnv1a64_hex of the input file's bytes (of input_name for a
+                             ///< built-in); or empty
+  std::string options;       ///< the command line's options, as one string
   bool operator==(const Provenance&) const = default;
 };
 
@@ -58,15 +62,16 @@ struct PrecomputedRules {
 };
 
 struct NefemFile {
-  volume::VolumeMesh mesh;            ///< classes.size() == nodes.size()
-  std::vector<std::int8_t> tet_kinds; ///< one volume::TetKind code per tet (0 straight, 1 face-cone, 2 split)
-  std::string brep_text;              ///< cad::brep_text(model)
-  BrepCounts brep_counts;             ///< counts_of(model)
-  bool heal_gaps = false;             ///< the model was loaded with cad::LoadOptions::heal_gaps
+  volume::VolumeMesh mesh;  ///< classes.size() == nodes.size()
+  std::vector<std::int8_t>
+      tet_kinds;           ///< one volume::TetKind code per tet (0 straight, 1 face-cone, 2 split)
+  std::string brep_text;   ///< cad::brep_text(model)
+  BrepCounts brep_counts;  ///< counts_of(model)
+  bool heal_gaps = false;  ///< the model was loaded with cad::LoadOptions::heal_gaps
   double ref_volume = 0, ref_area = 0;
   bool closed_form = false;
-  double size_h = 0;                  ///< background spacing H > 0
-  std::string spacing_json;           ///< JSON text (spacing file and options), or empty
+  double size_h = 0;         ///< background spacing H > 0
+  std::string spacing_json;  ///< JSON text (spacing file and options), or empty
   Provenance provenance;
   std::vector<PrecomputedRules> rules;
 };

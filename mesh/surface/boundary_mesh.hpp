@@ -4,10 +4,14 @@
 // Every boundary mesh edge (a, b) has one canonical curve C(s), s in [0,1], C(0) = x_a,
 // C(1) = x_b, shared by every element that touches the edge:
 //   - StraightUV: C(s) = S_f((1-s) uv_a + s uv_b), straight in the (u,v) of face f;
-//   - CadEdge:    C(s) = C_e(t_a + s (t_b - t_a)), a piece of CAD edge e.
+//   - CadEdge:    C(s) = C_e(t_a + s (t_b - t_a)), a piece of CAD edge e;
+//   - CubicUV:    C(s) = S_f(B(s)), B the cubic Bezier with control points cubic[0..3] in the
+//     (u,v) of face f (a sub-edge whose straight segment would leave f's trimming, below).
 // A traversing edge (one that crosses CAD edges) is an EdgeChain instead: sub-nodes
 // (a, g_1, ..., g_k, b), where each g_i is a GS-point on a CAD edge, and one sub-edge per CAD face
-// crossed, straight in that face's (u,v) (or a piece of a CAD edge). Its parameter s in [0,1] is
+// crossed, straight in that face's (u,v) (or a piece of a CAD edge; or a cubic in (u,v) where the
+// straight segment would cross a trimming curve of the face: validity check 2, the paper's
+// Figure 5). Its parameter s in [0,1] is
 // split at s_i = (chord length from a to g_i) / (total chord length), stored with the edge, so
 // every element that shares the edge sees the same curve.
 // A boundary face is a triangle of three nodes; its integration cells tile exactly the part of
@@ -71,6 +75,8 @@ struct EdgeCurveSpec {
   Vec2 uv0{0, 0}, uv1{0, 0};
   int edge = -1;  ///< CadEdge: the CAD edge
   double t0 = 0, t1 = 0;
+  /// CubicUV: Bezier control points in the face's (u,v), cubic[0] = uv0, cubic[3] = uv1.
+  std::array<Vec2, 4> cubic{Vec2::Zero(), Vec2::Zero(), Vec2::Zero(), Vec2::Zero()};
   bool operator==(const EdgeCurveSpec&) const = default;
 };
 
@@ -89,6 +95,10 @@ struct SubEdgeSpec {
   Vec2 uv0{0, 0}, uv1{0, 0};  ///< its ends in the face's (u,v)
   int edge = -1, use = -1;    ///< CadEdge: the CAD edge and its use on `face`
   double t0 = 0, t1 = 0;      ///< CadEdge: parameter range
+  /// CubicUV: Bezier control points in the face's (u,v), cubic[0] = uv0, cubic[3] = uv1 (validity
+  /// check 2: a sub-edge whose straight (u,v) segment would leave its face's trimming follows
+  /// the cubic through its plane section instead).
+  std::array<Vec2, 4> cubic{Vec2::Zero(), Vec2::Zero(), Vec2::Zero(), Vec2::Zero()};
   bool operator==(const SubEdgeSpec&) const = default;
 };
 

@@ -10,6 +10,7 @@
 #include <set>
 #include <tuple>
 
+#include "core/bezier.hpp"
 #include "core/error.hpp"
 #include "mesh/surface/traverse.hpp"
 
@@ -69,6 +70,7 @@ EdgeCurveSpec curve_of(const SubEdgeSpec& q) {
   s.edge = q.edge;
   s.t0 = q.t0;
   s.t1 = q.t1;
+  s.cubic = q.cubic;
   return s;
 }
 
@@ -76,6 +78,7 @@ class Remesher {
  public:
   Remesher(const cad::Model& m, const RawSurface& raw, const Spacing& h, const RemeshOptions& o)
       : m_(m), atlas_(m, raw), h_(h), o_(o), base_(build_boundary(m, raw)) {
+    atlas_.set_trim_cubics(o.trim_cubics);
     node_tris_.resize(atlas_.num_nodes());
     for (const auto& f : base_.faces) {
       const int i = static_cast<int>(tris_.size());
@@ -290,9 +293,7 @@ class Remesher {
     double longest = 0;
     for (int i = 0; i < (int)p->pieces.size(); ++i) {
       const double l = (p->nodes[i + 1].x - p->nodes[i].x).norm();
-      if ((p->pieces[i].kind == SideKind::StraightUV || p->pieces[i].kind == SideKind::CadEdge) &&
-          l > longest)
-        longest = l, best = i;
+      if (l > longest) longest = l, best = i;
     }
     if (best < 0) return *why = "the edge has no sub-edge to split", std::nullopt;
     const PathPiece& q = p->pieces[best];
@@ -302,7 +303,9 @@ class Remesher {
     if (shared.size() != 2) return *why = "not a manifold edge", std::nullopt;
     // A refused split leaves its node in the atlas: a later try at the same point reuses it.
     const bool on_edge = q.kind == SideKind::CadEdge;
-    const Vec2 mid = on_edge ? Vec2(0.5 * (q.t0 + q.t1), 0) : Vec2(0.5 * (q.uv0 + q.uv1));
+    const Vec2 mid = on_edge                       ? Vec2(0.5 * (q.t0 + q.t1), 0)
+                     : q.kind == SideKind::CubicUV ? bezier(q.cubic, 0.5)
+                                                   : Vec2(0.5 * (q.uv0 + q.uv1));
     const int v = node_at({on_edge, on_edge ? q.edge : q.face, mid.x(), mid.y()});
     if (v < 0) return *why = "its midpoint is in no atlas triangle", std::nullopt;
     if (!node_tris_[v].empty())
@@ -946,6 +949,7 @@ class Remesher {
         continue;
       }
       const Path& path = *p->second;
+      for (const PathPiece& q : path.pieces) rep.cubic_sub_edges += q.kind == SideKind::CubicUV;
       if (path.crossings() == 0) {
         out.edges[key] = curve_of(path.pieces[0]);
         continue;

@@ -77,6 +77,15 @@ struct RemeshOptions {
   /// sub-edges stay straight in (u,v) and inside their faces' trimming; the two triangles' cells
   /// pass every check of an operation and see their straight triangle no less well.
   bool slide = true;
+  /// Validity check 2 (the paper's Figure 5): a sub-edge whose straight (u,v) segment would leave
+  /// its face's trimming (16 samples) follows the cubic through its plane section (the crossings
+  /// of the atlas's edges) at a third and two thirds of its length, where that cubic stays inside
+  /// (32 samples); refused otherwise. Off by default: without it such a segment is refused
+  /// only where the covered (u,v) area changes (check()). On, plate-cylinders at 0.4 reaches
+  /// 0.6027 on the surface (0.5234 off), but in its farfield box at 0.4 the volume's first pass
+  /// keeps 3 invalid tets elsewhere, the gentle respacing trial fails, and the volume ends at
+  /// 0.4285 instead of 0.5499 (docs/RESULTS.md, 2026-12-23).
+  bool trim_cubics = false;
   /// A further test every new cell must pass, given by the caller: the quadrature's Jacobian
   /// check, say (mesh/surface cannot depend on quadrature/). Empty: the remesher's own test only.
   std::function<bool(const CellSpec&)> cell_check;
@@ -90,6 +99,8 @@ struct RemeshReport {
   /// triangle traverses.
   double min_cell_quality = 1;
   int triangles = 0, traversing = 0, gs_points = 0;
+  /// Edges and sub-edges that follow a cubic in (u,v) (validity check 2).
+  int cubic_sub_edges = 0;
   double min_normalized_edge = 0, max_normalized_edge = 0;
   /// Edges left below 0.5 h, each with its nodes' CAD entities and why it could not go.
   std::vector<std::string> blocked;

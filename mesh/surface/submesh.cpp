@@ -6,6 +6,7 @@
 #include <limits>
 #include <set>
 
+#include "core/bezier.hpp"
 #include "mesh/surface/traverse.hpp"
 
 namespace nefem::surface {
@@ -41,6 +42,7 @@ Vec2 side_point(const cad::Model& m, const CellSideSpec& s, const Vec2& a, const
                 double r) {
   if (s.kind == SideKind::CadEdge)
     return m.edge(s.edge).uses[s.use].pcurve->eval(s.t0 + r * (s.t1 - s.t0));
+  if (s.kind == SideKind::CubicUV) return bezier(s.cubic, r);
   return a + r * (b - a);
 }
 
@@ -154,6 +156,10 @@ class SubMeshBuilder {
       b.face = p.face;
       b.uv0 = p.uv0;
       b.uv1 = p.uv1;
+      if (p.kind == SideKind::CubicUV) {
+        b.side.kind = SideKind::CubicUV;
+        b.side.cubic = p.cubic;
+      }
     }
     pieces_.push_back(b);
     return true;
@@ -384,9 +390,22 @@ class SubMeshBuilder {
     return fail(why_, "too many CAD edges inside one triangle"), std::nullopt;
   }
 
-  // Splits CAD-edge side k of a region at its parameter midpoint (a new corner on the pcurve).
+  static bool curved(const CellSideSpec& s) {
+    return s.kind == SideKind::CadEdge || s.kind == SideKind::CubicUV;
+  }
+
+  // Splits curved side k of a region at its parameter midpoint (a new corner on the pcurve, or
+  // on the cubic: its two halves by de Casteljau).
   void split_side(Region& r, int k) const {
     CellSideSpec a = r.sides[k], b = r.sides[k];
+    if (a.kind == SideKind::CubicUV) {
+      a.cubic = bezier_head(r.sides[k].cubic, 0.5);
+      b.cubic = bezier_tail(r.sides[k].cubic, 0.5);
+      r.sides[k] = a;
+      r.sides.insert(r.sides.begin() + k + 1, b);
+      r.uv.insert(r.uv.begin() + k + 1, a.cubic[3]);
+      return;
+    }
     const double tm = 0.5 * (a.t0 + a.t1);
     a.t1 = tm;
     b.t0 = tm;
@@ -403,7 +422,7 @@ class SubMeshBuilder {
     while (r.uv.size() < 3) {
       int k = -1;
       for (int i = 0; i < (int)r.sides.size(); ++i)
-        if (r.sides[i].kind == SideKind::CadEdge) k = i;
+        if (curved(r.sides[i])) k = i;
       if (k < 0) return fail(why_, "a region has fewer than three corners");
       split_side(r, k);
     }
@@ -417,10 +436,10 @@ class SubMeshBuilder {
                                   cut.corner_normals.end());
         return true;
       }
-      bool curved = false;
+      bool bent = false;
       for (int k = static_cast<int>(r.sides.size()) - 1; k >= 0; --k)
-        if (r.sides[k].kind == SideKind::CadEdge) split_side(r, k), curved = true;
-      if (!inverted || !curved || level == 3) return false;
+        if (curved(r.sides[k])) split_side(r, k), bent = true;
+      if (!inverted || !bent || level == 3) return false;
     }
   }
 
@@ -570,8 +589,15 @@ void add_uv_areas(const cad::Model& m, const std::vector<CellSpec>& cells,
     for (int k = 0; k < 3; ++k) {
       const CellSideSpec& s = c.sides[k];
       const Vec2 p0 = c.uv[k], p1 = c.uv[(k + 1) % 3];
-      if (s.kind != SideKind::CadEdge) {
+      if (s.kind == SideKind::StraightUV) {
         a += 0.5 * (p0.x() * p1.y() - p0.y() * p1.x());
+        continue;
+      }
+      if (s.kind == SideKind::CubicUV) {  // x y' - y x' is of degree 5: the rule is exact
+        for (int i = 0; i < 5; ++i) {
+          const Vec2 p = bezier(s.cubic, x[i]), d = bezier_deriv(s.cubic, x[i]);
+          a += 0.5 * w[i] * (p.x() * d.y() - p.y() * d.x());
+        }
         continue;
       }
       // Piece by piece between the pcurve's knots: on a B-spline pcurve one rule over the

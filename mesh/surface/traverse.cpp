@@ -8,6 +8,7 @@
 #include <limits>
 #include <map>
 
+#include "core/bezier.hpp"
 #include "core/error.hpp"
 #include "mesh/surface/uv_candidates.hpp"
 
@@ -61,7 +62,10 @@ Path Path::reversed() const {
   Path r;
   r.nodes.assign(nodes.rbegin(), nodes.rend());
   r.pieces.assign(pieces.rbegin(), pieces.rend());
-  for (auto& p : r.pieces) std::swap(p.uv0, p.uv1), std::swap(p.t0, p.t1);
+  for (auto& p : r.pieces) {
+    std::swap(p.uv0, p.uv1), std::swap(p.t0, p.t1);
+    if (p.kind == SideKind::CubicUV) p.cubic = bezier_reversed(p.cubic);
+  }
   return r;
 }
 
@@ -405,6 +409,7 @@ std::optional<Path> Atlas::trace_on(int a, int b, const Vec3& n, std::string* wh
     Path path;
     path.nodes.push_back(SubNode{SubNode::Kind::Node, a, -1, 0, xa});
     Vec2 uv_cur = tris_[cur].uv[corner(tris_[cur], a)];
+    std::vector<Vec2> section;  // the plane's crossings of atlas edges inside the current face
     for (int step = 0; step < 4000; ++step) {
       // A triangle at a pole is crossed like any other: the plane's exact signs never let the
       // section pass through the pole itself, and (u,v) is taken only at the GS-points.
@@ -418,6 +423,8 @@ std::optional<Path> Atlas::trace_on(int a, int b, const Vec3& n, std::string* wh
         const double lam = fp == fq ? 0.5 : std::clamp(fp / (fp - fq), 0.0, 1.0);
         if (far_off(x(p) + lam * (x(q) - x(p))))
           return fail(why, "its plane leaves the neighbourhood of the edge"), std::nullopt;
+        if (t.cad_edge[exit_side] < 0 && !t.pole)
+          section.push_back(t.uv[exit_side] + lam * (t.uv[(exit_side + 1) % 3] - t.uv[exit_side]));
       }
       if (const int e = t.cad_edge[exit_side]; e >= 0) {
         // A GS-point: the root of f(C(t)) in the atlas edge's bracket.
@@ -463,6 +470,11 @@ std::optional<Path> Atlas::trace_on(int a, int b, const Vec3& n, std::string* wh
         piece.face = t.face;
         piece.uv0 = uv_cur;
         piece.uv1 = m_.edge(e).uses[u_here].pcurve->eval(tr);
+        if (!fit_sub_edge(
+                piece, section,
+                path.nodes.back().kind == SubNode::Kind::Node && pole_[path.nodes.back().id], why))
+          return std::nullopt;
+        section.clear();
         path.pieces.push_back(piece);
         path.nodes.push_back(SubNode{SubNode::Kind::Gs, -1, e, tr, xg});
         uv_cur = m_.edge(e).uses[u_there].pcurve->eval(tr);
@@ -474,6 +486,7 @@ std::optional<Path> Atlas::trace_on(int a, int b, const Vec3& n, std::string* wh
         piece.face = tn.face;
         piece.uv0 = uv_cur;
         piece.uv1 = pole_[b] ? pole_uv(b, tn.face, tn.uv[kb], uv_cur) : tn.uv[kb];
+        if (!fit_sub_edge(piece, section, pole_[b], why)) return std::nullopt;
         path.pieces.push_back(piece);
         path.nodes.push_back(SubNode{SubNode::Kind::Node, b, -1, 0, xb});
         return path;
@@ -529,6 +542,45 @@ std::optional<Path> Atlas::trace_on(int a, int b, const Vec3& n, std::string* wh
   return fail(why, first_why), std::nullopt;
 }
 
+bool Atlas::fit_sub_edge(PathPiece& piece, const std::vector<Vec2>& section, bool at_pole,
+                         std::string* why) const {
+  if (!trim_cubics_) return true;
+  const auto& face = *m_.face(piece.face).geometry;
+  auto inside = [&](auto&& at, int n) {
+    for (int k = 1; k < n; ++k)
+      if (!face.contains(at(k / double(n)))) return false;
+    return true;
+  };
+  if (section.empty() ||
+      inside([&](double r) { return piece.uv0 + r * (piece.uv1 - piece.uv0); }, kTrimSamples))
+    return true;
+  const std::string where = "a sub-edge on CAD face " + std::to_string(piece.face);
+  if (at_pole) return fail(why, where + " would cross a trimming curve at a singular point");
+  // The plane section in (u,v): from uv0 through the crossings to uv1; the cubic passes through
+  // its points at a third and two thirds of its length.
+  std::vector<Vec2> poly{piece.uv0};
+  poly.insert(poly.end(), section.begin(), section.end());
+  poly.push_back(piece.uv1);
+  std::vector<double> len{0};
+  for (std::size_t i = 1; i < poly.size(); ++i)
+    len.push_back(len.back() + (poly[i] - poly[i - 1]).norm());
+  auto at_length = [&](double l) {
+    std::size_t i = 1;
+    while (i + 1 < poly.size() && len[i] < l) ++i;
+    const double d = len[i] - len[i - 1];
+    return d > 0 ? poly[i - 1] + ((l - len[i - 1]) / d) * (poly[i] - poly[i - 1]) : poly[i];
+  };
+  const Bezier2 c = bezier_through(piece.uv0, at_length(len.back() / 3),
+                                   at_length(2 * len.back() / 3), piece.uv1);
+  if (!inside([&](double r) { return bezier(c, r); }, 2 * kTrimSamples))
+    return fail(why, where +
+                         " would cross a trimming curve, and so would the cubic through its "
+                         "plane section");
+  piece.kind = SideKind::CubicUV;
+  piece.cubic = c;
+  return true;
+}
+
 std::optional<Path> Atlas::slide(const Path& p, std::size_t i, double t, std::string* why) const {
   if (i == 0 || i + 1 >= p.nodes.size() || p.nodes[i].kind != SubNode::Kind::Gs)
     return fail(why, "only a GS-point slides"), std::nullopt;
@@ -559,8 +611,8 @@ std::optional<Path> Atlas::slide(const Path& p, std::size_t i, double t, std::st
   after.uv0 = m_.edge(e).uses[u1].pcurve->eval(t);
   for (const PathPiece* s : {&before, &after}) {
     const auto& face = *m_.face(s->face).geometry;
-    for (int k = 1; k < 16; ++k)
-      if (!face.contains(s->uv0 + (k / 16.0) * (s->uv1 - s->uv0)))
+    for (int k = 1; k < kTrimSamples; ++k)
+      if (!face.contains(s->uv0 + (k / double(kTrimSamples)) * (s->uv1 - s->uv0)))
         return fail(why, "a sub-edge would cross a trimming curve of CAD face " +
                              std::to_string(s->face)),
                std::nullopt;

@@ -45,6 +45,9 @@
 
 namespace nefem::surface {
 
+/// Samples of a sub-edge tested against its face's trimming (validity check 2).
+constexpr int kTrimSamples = 16;
+
 /// A sub-node of a path or a region: a mesh node, a GS-point, or a CAD vertex the path runs
 /// through (along the two CAD edges that meet there).
 struct SubNode {
@@ -75,6 +78,8 @@ struct Path {
 class Atlas {
  public:
   Atlas(const cad::Model& model, const RawSurface& raw);
+  /// Validity check 2 on every traced path (fit_sub_edge): off by default (RemeshOptions).
+  void set_trim_cubics(bool on) { trim_cubics_ = on; }
 
   const cad::Model& model() const { return m_; }
   int num_nodes() const { return static_cast<int>(nodes_.size()); }
@@ -126,6 +131,13 @@ class Atlas {
 
  private:
   std::optional<Path> along_edge(int a, int b) const;
+  /// Validity check 2: where the straight (u,v) segment of `piece` leaves its face's trimming
+  /// (sampled at kTrimSamples points), the piece becomes the cubic through its plane section
+  /// `section` (the crossings of atlas edges between its ends) at a third and two thirds of
+  /// its length, if that cubic stays inside (twice as many samples); false (with the reason)
+  /// where it does not, or where an end is a pole (`at_pole`).
+  bool fit_sub_edge(PathPiece& piece, const std::vector<Vec2>& section, bool at_pole,
+                    std::string* why) const;
   /// Where no plane serves: the path along two CAD edges that meet at a vertex V between a and
   /// b, nearly straight (length <= 1.05 chord). V is a sub-node of kind Vertex (its edge and t
   /// those of the first edge's end), which the GS-point list records like a crossing.
@@ -145,6 +157,7 @@ class Atlas {
   std::vector<std::vector<int>> fan_;
   std::vector<std::vector<Vec3>> normals_;
   std::vector<bool> pole_;
+  bool trim_cubics_ = false;
 };
 
 /// The sub-mesh of one triangle.

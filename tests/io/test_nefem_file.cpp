@@ -356,9 +356,9 @@ TEST_CASE("damaged files are rejected with BadInput naming the file", "[io]") {
     }
   }
   SECTION("wrong version attribute") {
-    // The version is an int32 2 shortly after the attribute's name (no metadata checksums).
-    REQUIRE(some_patch_reports(bytes, le32({2}), le32({7}), tmp / "v7.nefem.h5",
-                               "format version 7 is not supported (this nefem reads 1 to 2)",
+    // The version is an int32 3 shortly after the attribute's name (no metadata checksums).
+    REQUIRE(some_patch_reports(bytes, le32({3}), le32({7}), tmp / "v7.nefem.h5",
+                               "format version 7 is not supported (this nefem reads 1 to 3)",
                                std::string("version\0", 8), 96));
     require_bad_input(tmp / "v7.nefem.h5", "format version 7 is not supported");
   }

@@ -16,6 +16,7 @@
 #include <variant>
 #include <vector>
 
+#include "core/bezier.hpp"
 #include "core/error.hpp"
 #include "mesh/cad/model.hpp"
 #include "quadrature/element_rules.hpp"
@@ -41,7 +42,9 @@ struct MeshBuilder {
     return int(mesh.boundary.nodes.size()) - 1;
   }
   int node(const Vec3& x) { return add(x, {}); }
-  int on_face(int f, const Vec2& uv) { return add(model.face(f).geometry->eval(uv).x, {surface::NodeOn::Face, f, 0, uv}); }
+  int on_face(int f, const Vec2& uv) {
+    return add(model.face(f).geometry->eval(uv).x, {surface::NodeOn::Face, f, 0, uv});
+  }
   int on_edge(int e, double t, const Vec2& uv) {
     return add(model.edge(e).geometry->eval(t).x, {surface::NodeOn::Edge, e, t, uv});
   }
@@ -99,12 +102,15 @@ double solid_angle(const std::vector<Vec2>& poly) {
   for (std::size_t i = 0; i < poly.size(); ++i) {
     const Vec2 a = poly[i], b = poly[(i + 1) % poly.size()];
     const double du = b.x() - a.x(), dv = b.y() - a.y();
-    omega += std::abs(dv) < 1e-300 ? -du * std::sin(a.y()) : du * (std::cos(b.y()) - std::cos(a.y())) / dv;
+    omega += std::abs(dv) < 1e-300 ? -du * std::sin(a.y())
+                                   : du * (std::cos(b.y()) - std::cos(a.y())) / dv;
   }
   return omega;
 }
 
-double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
+double rel(double a, double b) {
+  return std::abs(a - b) / std::abs(b);
+}
 
 double sum(const std::vector<double>& w) {
   double s = 0;
@@ -116,7 +122,8 @@ double sum(const std::vector<double>& w) {
 /// its two faces through it ruled from x2 and x3: cones from x3 leave only the face ruled from
 /// x2, G(s,r) = x2 + r (C(s) - x2), so V = 1/6 int_0^1 [C'(s) x (C(s) - x2)].(x2 - x3) ds.
 /// Positive for a positively oriented (x0, x1, x2, x3).
-double one_curved_edge_volume(const std::function<cad::CurvePoint(double)>& c, const Vec3& x2, const Vec3& x3) {
+double one_curved_edge_volume(const std::function<cad::CurvePoint(double)>& c, const Vec3& x2,
+                              const Vec3& x3) {
   const Rule1D g = gauss_legendre(60);
   double v = 0;
   for (std::size_t i = 0; i < g.size(); ++i) {
@@ -129,7 +136,8 @@ double one_curved_edge_volume(const std::function<cad::CurvePoint(double)>& c, c
 using test::kind_of_error;
 
 bool bitwise_equal(const VolumeRule& a, const VolumeRule& b) {
-  return a.size() == b.size() && std::memcmp(a.points.data(), b.points.data(), a.size() * sizeof(Vec3)) == 0 &&
+  return a.size() == b.size() &&
+         std::memcmp(a.points.data(), b.points.data(), a.size() * sizeof(Vec3)) == 0 &&
          std::memcmp(a.weights.data(), b.weights.data(), a.size() * sizeof(double)) == 0;
 }
 
@@ -215,14 +223,16 @@ MeshBuilder torus_bowed_edge(const cad::Model& torus, double d, double a, double
 
 cad::CurvePoint torus_equator(double d, double s) {
   const double u = kPi - d + 2 * d * s;
-  return {0.6 * Vec3(std::cos(u), std::sin(u), 0), 0.6 * 2 * d * Vec3(-std::sin(u), std::cos(u), 0)};
+  return {0.6 * Vec3(std::cos(u), std::sin(u), 0),
+          0.6 * 2 * d * Vec3(-std::sin(u), std::cos(u), 0)};
 }
 
 }  // namespace
 
 // ---- (a) edge curves and blended faces ------------------------------------------------------
 
-TEST_CASE("edge curves evaluate StraightUV and CadEdge specs with exact derivatives", "[quadrature][element]") {
+TEST_CASE("edge curves evaluate StraightUV, CubicUV and CadEdge specs with exact derivatives",
+          "[quadrature][element]") {
   const cad::Model cyl = cad::load_model("builtin:cylinder");
   // Top rim: CAD edge 0, C(t) = (0.5 cos t, 0.5 sin t, 1), either direction.
   for (auto [t0, t1] : {std::pair{0.4, 1.7}, std::pair{1.7, 0.4}}) {
@@ -252,7 +262,24 @@ TEST_CASE("edge curves evaluate StraightUV and CadEdge specs with exact derivati
     const Vec3 fd = (helix.eval(s + h).x - helix.eval(s - h).x) / (2 * h);
     CHECK((helix.eval(s).dt - fd).norm() < 1e-8);
     const Vec2 uv = (1 - s) * spec.uv0 + s * spec.uv1;
-    CHECK((helix.eval(s).x - Vec3(0.5 * std::cos(uv.x()), 0.5 * std::sin(uv.x()), uv.y() - 1)).norm() < 1e-15);
+    CHECK((helix.eval(s).x - Vec3(0.5 * std::cos(uv.x()), 0.5 * std::sin(uv.x()), uv.y() - 1))
+              .norm() < 1e-15);
+  }
+  // A CubicUV edge (validity check 2): S(B(s)), B the Bezier cubic of its control points.
+  surface::EdgeCurveSpec cubic = spec;
+  cubic.kind = surface::SideKind::CubicUV;
+  cubic.cubic = {spec.uv0, Vec2(0.8, 0.1), Vec2(0.9, 1.7), spec.uv1};
+  const EdgeCurve bent(cyl, cubic);
+  CHECK_FALSE(bent.straight());
+  for (double s : {0.0, 0.1, 0.5, 0.8, 1.0}) {
+    const Vec2 uv = bezier(cubic.cubic, s);
+    CHECK(
+        (bent.eval(s).x - Vec3(0.5 * std::cos(uv.x()), 0.5 * std::sin(uv.x()), uv.y() - 1)).norm() <
+        1e-15);
+    if (s > 0 && s < 1) {
+      const Vec3 fd = (bent.eval(s + h).x - bent.eval(s - h).x) / (2 * h);
+      CHECK((bent.eval(s).dt - fd).norm() < 1e-8);
+    }
   }
   // Straight detection: a ruling of the cylinder, a segment on a cap, the seam line.
   spec.uv1 = Vec2(0.3, 1.5);
@@ -280,8 +307,9 @@ TEST_CASE("edge curves evaluate StraightUV and CadEdge specs with exact derivati
   CHECK(kind_of_error([&] { EdgeCurve(sphere, bad); }) == ErrorKind::BadInput);
 }
 
-TEST_CASE("blended face: corners and curved edges exact, ruled for one edge, Jacobian = differences",
-          "[quadrature][element]") {
+TEST_CASE(
+    "blended face: corners and curved edges exact, ruled for one edge, Jacobian = differences",
+    "[quadrature][element]") {
   const cad::Model sphere = cad::load_model("builtin:sphere");
   // Three nodes on the unit sphere; edges straight in (u,v), stored from the smaller id.
   const std::array<Vec2, 3> uv = {Vec2(0.5, 0.2), Vec2(1.2, 0.3), Vec2(0.8, 0.9)};
@@ -317,8 +345,10 @@ TEST_CASE("blended face: corners and curved edges exact, ruled for one edge, Jac
       for (int k = 0; k < 3; ++k) {
         const int a = f[k], b = f[(k + 1) % 3];
         const double sc = a < b ? s : 1 - s;  // the curve runs from the smaller id
-        max_side_err = std::max(max_side_err, (on_side[k] - curve.at(surface::edge_key(a, b))->eval(sc).x).norm());
-        max_radius_err = std::max(max_radius_err, std::abs(on_side[k].norm() - 1));  // on the sphere
+        max_side_err = std::max(
+            max_side_err, (on_side[k] - curve.at(surface::edge_key(a, b))->eval(sc).x).norm());
+        max_radius_err =
+            std::max(max_radius_err, std::abs(on_side[k].norm() - 1));  // on the sphere
       }
     }
     CHECK(max_side_err < 1e-15);
@@ -326,7 +356,8 @@ TEST_CASE("blended face: corners and curved edges exact, ruled for one edge, Jac
     // The interior leaves the sphere (it is a blend, not the surface).
     CHECK(std::abs(tri.map(0.3, 0.3).x.norm() - 1) > 1e-4);
     const double h = 1e-6;
-    for (const auto& p : {Vec2(0.2, 0.3), Vec2(0.6, 0.1), Vec2(0.05, 0.9), Vec2(0.33, 0.33), Vec2(0.9, 0.05)}) {
+    for (const auto& p :
+         {Vec2(0.2, 0.3), Vec2(0.6, 0.1), Vec2(0.05, 0.9), Vec2(0.33, 0.33), Vec2(0.9, 0.05)}) {
       const ConeBasePoint b = tri.map(p.x(), p.y());
       const Vec3 fd_xi = (tri.map(p.x() + h, p.y()).x - tri.map(p.x() - h, p.y()).x) / (2 * h);
       const Vec3 fd_eta = (tri.map(p.x(), p.y() + h).x - tri.map(p.x(), p.y() - h).x) / (2 * h);
@@ -343,13 +374,15 @@ TEST_CASE("blended face: corners and curved edges exact, ruled for one edge, Jac
   }
   // A curve that does not end at the corners is refused.
   CHECK(kind_of_error([&] {
-          BlendedTriangle({x[0], x[2], x[1]}, {BlendSide{curve.at({0, 1}), false}, BlendSide{}, BlendSide{}});
+          BlendedTriangle({x[0], x[2], x[1]},
+                          {BlendSide{curve.at({0, 1}), false}, BlendSide{}, BlendSide{}});
         }) == ErrorKind::BadInput);
 }
 
 // ---- (b) FaceCone tets against solid angles --------------------------------------------------
 
-TEST_CASE("FaceCone tets on the sphere: volume and area converge to the solid angle", "[quadrature][element]") {
+TEST_CASE("FaceCone tets on the sphere: volume and area converge to the solid angle",
+          "[quadrature][element]") {
   const cad::Model sphere = cad::load_model("builtin:sphere");
   // A single (u,v) triangle, and a (u,v) rectangle split in two (Omega = du (sin v1 - sin v0)).
   const std::vector<std::vector<Vec2>> polys = {
@@ -366,7 +399,8 @@ TEST_CASE("FaceCone tets on the sphere: volume and area converge to the solid an
     }
     const ElementRules rules(sphere, b.mesh);
     const double omega = solid_angle(poly);
-    if (poly.size() == 4) REQUIRE(omega == Approx((3.1 - 2.0) * (std::sin(1.1) - std::sin(0.2))).epsilon(1e-14));
+    if (poly.size() == 4)
+      REQUIRE(omega == Approx((3.1 - 2.0) * (std::sin(1.1) - std::sin(0.2))).epsilon(1e-14));
     CHECK(rules.counts().face_cone == int(n.size()) - 2);
     CHECK(rules.counts().straight + rules.counts().split == 0);
     CHECK(rules.validity().valid());
@@ -390,7 +424,8 @@ TEST_CASE("FaceCone tets on the sphere: volume and area converge to the solid an
     // Boundary-face normals are the exact outward ones: x itself on the unit sphere.
     for (int f = 0; f < rules.num_boundary_faces(); ++f) {
       const FaceRule fr = rules.boundary_face_rule(f, 10);
-      for (std::size_t i = 0; i < fr.size(); ++i) CHECK((fr.normals[i] - fr.points[i]).norm() < 1e-14);
+      for (std::size_t i = 0; i < fr.size(); ++i)
+        CHECK((fr.normals[i] - fr.points[i]).norm() < 1e-14);
     }
   }
 }
@@ -429,7 +464,8 @@ TEST_CASE("FaceCone tet on the cylinder's cap: a pcurve side along the rim, exac
   const double area = 0.25 * (t1 - t0) / 2, vol = area * (1 - apex_z) / 3;
   CHECK(rel(total_area(rules, 16), area) < 1e-13);
   CHECK(rel(total_volume(rules, 16), vol) < 1e-13);
-  for (const auto& n : rules.boundary_face_rule(0, 6).normals) CHECK((n - Vec3(0, 0, 1)).norm() < 1e-15);
+  for (const auto& n : rules.boundary_face_rule(0, 6).normals)
+    CHECK((n - Vec3(0, 0, 1)).norm() < 1e-15);
 
   // make_cell refuses a use that is not on the cell's face, and a missing use.
   surface::CellSpec wrong = cell;
@@ -460,8 +496,8 @@ TEST_CASE("Split tet with two boundary faces sharing a curved edge (the cylinder
   REQUIRE(rules.valid(0));
   CHECK(rules.validity().valid());
   CHECK(rules.validity().min_ratio > 0.05);
-  CHECK(rules.cones(0).size() == 4);  // two boundary cells, two faces through c-d
-  CHECK(rules.curved_edge(1, 0));     // the rim
+  CHECK(rules.cones(0).size() == 4);          // two boundary cells, two faces through c-d
+  CHECK(rules.curved_edge(1, 0));             // the rim
   CHECK(rules.curved_edge(2, 0) == !detect);  // c-a on the cap
   int blended = 0;
   for (const auto& c : rules.cones(0)) blended += std::holds_alternative<BlendedTriangle>(c.base);
@@ -483,7 +519,8 @@ TEST_CASE("Split tet with two boundary faces sharing a curved edge (the cylinder
   // Area: the cap sector piece plus the lateral triangle (0.5 x its (u,v) area).
   const Vec2 uc = corner.cap_c, p0 = 0.5 * Vec2(std::cos(corner.ta), std::sin(corner.ta)),
              p1 = 0.5 * Vec2(std::cos(corner.tb), std::sin(corner.tb));
-  const double chord_tri = 0.5 * std::abs((p0 - uc).x() * (p1 - uc).y() - (p0 - uc).y() * (p1 - uc).x());
+  const double chord_tri =
+      0.5 * std::abs((p0 - uc).x() * (p1 - uc).y() - (p0 - uc).y() * (p1 - uc).x());
   const double segment = 0.125 * ((corner.tb - corner.ta) - std::sin(corner.tb - corner.ta));
   const double lateral = 0.5 * 0.5 * (corner.tb - corner.ta) * (2 - corner.vd);
   CHECK(rel(total_area(rules, 20), chord_tri + segment + lateral) < 1e-13);
@@ -548,8 +585,9 @@ TEST_CASE("Split point search: a curved edge bowing past the centroid (torus inn
   const auto& t = b.mesh.tets[0];
   // Vertices 0, 1 carry the curve (0 at u = pi - d); orient the formula's (x0, x1, x2, x3).
   const bool positive = b.det({0, 1, 2, 3}) > 0;
-  const double exact = one_curved_edge_volume([&](double s) { return torus_equator(d, s); },
-                                              positive ? b.x(2) : b.x(3), positive ? b.x(3) : b.x(2));
+  const double exact =
+      one_curved_edge_volume([&](double s) { return torus_equator(d, s); },
+                             positive ? b.x(2) : b.x(3), positive ? b.x(3) : b.x(2));
   REQUIRE(exact < b.det(t) / 6);  // the bow is carved out of the straight tet
   std::ostringstream table;
   double err = 1;
@@ -605,7 +643,8 @@ TEST_CASE("inverted configurations are reported and never given a rule", "[quadr
   SECTION("FaceCone whose apex sees the sphere from outside (no split point either)") {
     const cad::Model sphere = cad::load_model("builtin:sphere");
     MeshBuilder b(sphere);
-    const int a = b.on_face(0, Vec2(0.4, -0.3)), bb = b.on_face(0, Vec2(1.0, -0.3)), c = b.on_face(0, Vec2(0.7, 0.3));
+    const int a = b.on_face(0, Vec2(0.4, -0.3)), bb = b.on_face(0, Vec2(1.0, -0.3)),
+              c = b.on_face(0, Vec2(0.7, 0.3));
     // Outside the ball, just beyond corner a, but on the inner side of the flat triangle: the
     // tangent plane at a has p on its outer side.
     const Vec3 p = 1.02 * sphere.face(0).geometry->eval(Vec2(0.3, -0.35)).x;
@@ -644,11 +683,12 @@ TEST_CASE("inverted configurations are reported and never given a rule", "[quadr
   SECTION("negatively oriented straight tet; boundary cell clockwise in (u,v)") {
     const cad::Model sphere = cad::load_model("builtin:sphere");
     MeshBuilder b(sphere);
-    const int n0 = b.node(Vec3(0, 0, 0)), n1 = b.node(Vec3(0.3, 0, 0)), n2 = b.node(Vec3(0, 0.3, 0)),
-              n3 = b.node(Vec3(0, 0, 0.3));
+    const int n0 = b.node(Vec3(0, 0, 0)), n1 = b.node(Vec3(0.3, 0, 0)),
+              n2 = b.node(Vec3(0, 0.3, 0)), n3 = b.node(Vec3(0, 0, 0.3));
     b.mesh.tets.push_back({n0, n2, n1, n3});  // det < 0
     // A separate boundary face, clockwise in (u,v): inverted on the outward sphere.
-    const int a = b.on_face(0, Vec2(0.4, -0.3)), bb = b.on_face(0, Vec2(1.0, -0.3)), c = b.on_face(0, Vec2(0.7, 0.3));
+    const int a = b.on_face(0, Vec2(0.4, -0.3)), bb = b.on_face(0, Vec2(1.0, -0.3)),
+              c = b.on_face(0, Vec2(0.7, 0.3));
     b.uv_face(a, c, bb, 0);
     const ElementRules rules(sphere, b.mesh);
     CHECK(rules.kind(0) == TetKind::Straight);
@@ -661,7 +701,8 @@ TEST_CASE("inverted configurations are reported and never given a rule", "[quadr
   SECTION("tet on the wrong side of its boundary face") {
     const cad::Model sphere = cad::load_model("builtin:sphere");
     MeshBuilder b(sphere);
-    const int a = b.on_face(0, Vec2(0.4, -0.3)), bb = b.on_face(0, Vec2(1.0, -0.3)), c = b.on_face(0, Vec2(0.7, 0.3));
+    const int a = b.on_face(0, Vec2(0.4, -0.3)), bb = b.on_face(0, Vec2(1.0, -0.3)),
+              c = b.on_face(0, Vec2(0.7, 0.3));
     b.uv_face(a, bb, c, 0);
     const int p = b.node(1.5 * (b.x(a) + b.x(bb) + b.x(c)) / 3);  // outside the ball
     b.tet(a, bb, c, p);
@@ -688,7 +729,7 @@ TEST_CASE("inverted configurations are reported and never given a rule", "[quadr
     MeshBuilder b = corner.build(cyl);
     REQUIRE(ElementRules(cyl, b.mesh).valid(0));
     auto& e = b.mesh.boundary.edges.at({0, 1});  // the rim
-    std::swap(e.t0, e.t1);  // runs from the larger id
+    std::swap(e.t0, e.t1);                       // runs from the larger id
     CHECK(kind_of_error([&] { ElementRules(cyl, b.mesh); }) == ErrorKind::BadInput);
     std::swap(e.t0, e.t1);
     b.mesh.tets[0][3] = 17;
@@ -705,8 +746,8 @@ TEST_CASE("element rules are deterministic: rebuilt, cached and concurrent rules
   const cad::Model cyl = cad::load_model("builtin:cylinder");
   MeshBuilder s(sphere);  // two FaceCone tets
   const int o = s.node(Vec3::Zero());
-  const int n0 = s.on_face(0, Vec2(2.0, 0.2)), n1 = s.on_face(0, Vec2(3.1, 0.2)), n2 = s.on_face(0, Vec2(3.1, 1.1)),
-            n3 = s.on_face(0, Vec2(2.0, 1.1));
+  const int n0 = s.on_face(0, Vec2(2.0, 0.2)), n1 = s.on_face(0, Vec2(3.1, 0.2)),
+            n2 = s.on_face(0, Vec2(3.1, 1.1)), n3 = s.on_face(0, Vec2(2.0, 1.1));
   s.uv_face(n0, n1, n2, 0);
   s.uv_face(n0, n2, n3, 0);
   s.tet(o, n0, n1, n2);
@@ -732,7 +773,8 @@ TEST_CASE("element rules are deterministic: rebuilt, cached and concurrent rules
         CHECK(bitwise_equal(a, concurrent[i]));
         CHECK(r1.split_point(i).has_value() == (r1.kind(i) == TetKind::Split));
         if (r1.split_point(i))
-          CHECK(std::memcmp(r1.split_point(i)->data(), r2.split_point(i)->data(), sizeof(Vec3)) == 0);
+          CHECK(std::memcmp(r1.split_point(i)->data(), r2.split_point(i)->data(), sizeof(Vec3)) ==
+                0);
       }
       for (int f = 0; f < r1.num_boundary_faces(); ++f) {
         const FaceRule a = r1.boundary_face_rule(f, q), b = r2.boundary_face_rule(f, q);
@@ -760,5 +802,7 @@ TEST_CASE("vertex cones take the cylinder's rim tets and agree with the Split vo
   REQUIRE(vertex.valid(0));
   CHECK(vertex.kind(0) == TetKind::FaceCone);
   CHECK(split.kind(0) == TetKind::Split);
-  for (int q : {8, 12}) CHECK(rel(sum(vertex.element_rule(0, q).weights), sum(split.element_rule(0, q).weights)) < 1e-12);
+  for (int q : {8, 12})
+    CHECK(rel(sum(vertex.element_rule(0, q).weights), sum(split.element_rule(0, q).weights)) <
+          1e-12);
 }

@@ -188,7 +188,9 @@ TEST_CASE("remesh: the NEFEM surface survives the .nefem.h5 file, GS-points and 
   io::write(f, tmp / "s.nefem.h5");
   const io::NefemFile g = io::read(tmp / "s.nefem.h5");
   CHECK(g.mesh.boundary.gs_points.size() == r.nefem.gs_points.size());
-  CHECK(g.mesh.boundary.chains.size() == r.nefem.chains.size());
+  // Every curve as written, cubic control points included (format version 3).
+  CHECK(g.mesh.boundary.edges == r.nefem.edges);
+  CHECK(g.mesh.boundary.chains == r.nefem.chains);
   const auto before = verification::verify_surface(r.model, r.nefem);
   const auto after = verification::verify_surface(r.model, g.mesh.boundary);
   INFO(after.problem);
