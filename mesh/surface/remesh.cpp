@@ -844,7 +844,9 @@ class Remesher {
   bool slide(const std::pair<int, int>& key, const std::array<int, 2>& tris, std::size_t i) {
     const Path base = *paths_.at(key);
     const SubNode& g = base.nodes[i];
-    const auto [near0, all0] = cell_qualities({&sub_[tris[0]], &sub_[tris[1]]}, g.x);
+    // (Not a structured binding: the lambda below captures it, which clang 14 refuses.)
+    const std::pair<double, double> q0 = cell_qualities({&sub_[tris[0]], &sub_[tris[1]]}, g.x);
+    const double near0 = q0.first, all0 = q0.second;
     if (near0 >= kSlideBelow) return false;
     double seen0 = 1;
     for (int t : tris) seen0 = std::min(seen0, sight(tris_[t], sub_[t]));
