@@ -820,12 +820,12 @@ class Remesher {
   }
 
   // GS-point sliding (after every other operation): each GS-point whose cells are flatter than
-  // kSlideBelow moves along its CAD edge, within half the distance to its neighbouring
-  // sub-nodes and kSlideSide of its path's plane, to where the worst cell at it is best (8
-  // trial places, then 2 around the best),
-  // if that gains 5 % and the worst cell of the edge's two triangles gets no worse. The moved
-  // path must give both triangles sub-meshes that pass check() (positive cells, the caller's cell
-  // test, the same (u,v) areas) and see their cells no less well (the visibility test).
+  // kSlideBelow moves along its CAD edge, within half the distance to its neighbouring sub-nodes
+  // and kSlideSide of its path's plane, to where the worst cell at it is best (8 trial places,
+  // then 2 around the best), if that gains 5 % and the worst cell of the edge's two triangles
+  // gets no worse. The moved path must give both triangles sub-meshes that pass check()
+  // (positive cells, the caller's cell test, the same (u,v) areas) and see their cells no less
+  // well (the visibility test).
   void slide_pass(RemeshReport& rep) {
     for (const auto& key : edges()) {
       auto it = paths_.find(key);
