@@ -12,6 +12,7 @@
 #include "mesh/surface/remesh.hpp"
 #include "tests/support/flow_domain.hpp"
 #include "tests/support/remeshed.hpp"
+#include "tests/support/surface_file.hpp"
 #include "tests/support/temp_dir.hpp"
 #include "tests/support/tiling.hpp"
 
@@ -70,15 +71,7 @@ TEST_CASE("validity check 2: sub-edges that would cut a trimming curve follow a 
   CHECK(r.report.min_normalized_edge >= 0.5);  // measured 0.5336 (0.5123 without the cubics)
   // The cubics survive the file (format version 3): write, read, the same curves.
   const test::TempDir tmp;
-  io::NefemFile f;
-  f.mesh.boundary = b;
-  f.brep_text = cad::brep_text(r.model);
-  f.brep_counts = io::counts_of(r.model);
-  f.ref_area = r.model.reference().area;
-  f.ref_volume = r.model.reference().volume;
-  f.size_h = 0.4;
-  io::write(f, tmp / "c.nefem.h5");
-  const io::NefemFile g = io::read(tmp / "c.nefem.h5");
+  const io::NefemFile g = test::surface_round_trip(r.model, b, tmp / "c.nefem.h5", 0.4);
   CHECK(g.mesh.boundary.edges == b.edges);
   CHECK(g.mesh.boundary.chains == b.chains);
   CHECK(g.mesh.boundary.faces == b.faces);

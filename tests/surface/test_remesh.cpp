@@ -9,6 +9,7 @@
 #include "mesh/surface/traverse.hpp"
 #include "tests/support/cad_files.hpp"
 #include "tests/support/remeshed.hpp"
+#include "tests/support/surface_file.hpp"
 #include "tests/support/temp_dir.hpp"
 #include "tests/support/tiling.hpp"
 #include "verification/verify.hpp"
@@ -178,15 +179,7 @@ TEST_CASE("remesh: the NEFEM surface survives the .nefem.h5 file, GS-points and 
           "[surface][remesh][io]") {
   const Remeshed& r = plate();
   const test::TempDir tmp;
-  io::NefemFile f;
-  f.mesh.boundary = r.nefem;
-  f.brep_text = cad::brep_text(r.model);
-  f.brep_counts = io::counts_of(r.model);
-  f.ref_area = r.model.reference().area;
-  f.ref_volume = r.model.reference().volume;
-  f.size_h = 0.4;
-  io::write(f, tmp / "s.nefem.h5");
-  const io::NefemFile g = io::read(tmp / "s.nefem.h5");
+  const io::NefemFile g = test::surface_round_trip(r.model, r.nefem, tmp / "s.nefem.h5", 0.4);
   CHECK(g.mesh.boundary.gs_points.size() == r.nefem.gs_points.size());
   // Every curve as written, cubic control points included (format version 3).
   CHECK(g.mesh.boundary.edges == r.nefem.edges);
