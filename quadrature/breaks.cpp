@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <utility>
@@ -25,38 +26,15 @@ double cross2(const Vec2& a, const Vec2& b) {
 // sign changes, then bisection to round-off).
 std::vector<double> crossings(const CurvedPolygon& p, std::size_t i, const Vec2& n, double c,
                               double eps) {
-  const auto f = [&](double s) { return n.dot(edge_point(p, i, s)) - c; };
-  const auto sgn = [&](double d) { return d > eps ? 1 : (d < -eps ? -1 : 0); };
-  std::vector<double> out;
   const double f0 = n.dot(p.v[i]) - c, f1 = n.dot(p.v[(i + 1) % p.size()]) - c;
   if (!p.e[i].curved()) {
+    const auto sgn = [&](double d) { return d > eps ? 1 : (d < -eps ? -1 : 0); };
+    std::vector<double> out;
     if (sgn(f0) * sgn(f1) < 0) out.push_back(f0 / (f0 - f1));
     return out;
   }
-  // A crossing lies between two samples of opposite non-zero sign; samples on the line (zero
-  // sign) are skipped, so a curve that meets the line exactly at a sample is still cut there
-  // (a linear pcurve over [32, 48] sampled at the integer knot lines of its face).
-  double s_prev = 0, f_prev = f0;
-  for (int j = 1; j <= kSamples; ++j) {
-    const double s = double(j) / kSamples, fs = j == kSamples ? f1 : f(s);
-    if (sgn(fs) == 0) continue;
-    if (sgn(f_prev) * sgn(fs) < 0) {
-      double lo = s_prev, hi = s, flo = f_prev;
-      for (int it = 0; it < 200 && hi - lo > 4 * std::numeric_limits<double>::epsilon(); ++it) {
-        const double mid = 0.5 * (lo + hi), fm = f(mid);
-        if ((fm < 0) == (flo < 0)) {
-          lo = mid;
-          flo = fm;
-        } else {
-          hi = mid;
-        }
-      }
-      out.push_back(0.5 * (lo + hi));
-    }
-    s_prev = s;
-    f_prev = fs;
-  }
-  return out;
+  return sampled_roots([&](double s) { return n.dot(edge_point(p, i, s)) - c; }, f0, f1, kSamples,
+                       eps);
 }
 
 // Inserts a vertex at parameter s of edge i (0 < s < 1): the edge becomes its two pieces.
@@ -205,6 +183,36 @@ bool triangulate(CurvedPolygon p, const cad::FaceGeometry* face, const CellRules
 }
 
 }  // namespace
+
+std::vector<double> sampled_roots(const std::function<double(double)>& f, double f0, double f1,
+                                  int samples, double eps) {
+  const auto sgn = [&](double d) { return d > eps ? 1 : (d < -eps ? -1 : 0); };
+  std::vector<double> out;
+  // A root lies between two samples of opposite non-zero sign; samples within eps of 0 are
+  // skipped, so a curve that meets the line exactly at a sample is still cut there (a linear
+  // pcurve over [32, 48] sampled at the integer knot lines of its face).
+  double s_prev = 0, f_prev = f0;
+  for (int j = 1; j <= samples; ++j) {
+    const double s = double(j) / samples, fs = j == samples ? f1 : f(s);
+    if (sgn(fs) == 0) continue;
+    if (sgn(f_prev) * sgn(fs) < 0) {
+      double lo = s_prev, hi = s, flo = f_prev;
+      for (int it = 0; it < 200 && hi - lo > 4 * std::numeric_limits<double>::epsilon(); ++it) {
+        const double mid = 0.5 * (lo + hi), fm = f(mid);
+        if ((fm < 0) == (flo < 0)) {
+          lo = mid;
+          flo = fm;
+        } else {
+          hi = mid;
+        }
+      }
+      out.push_back(0.5 * (lo + hi));
+    }
+    s_prev = s;
+    f_prev = fs;
+  }
+  return out;
+}
 
 CutResult cut(const CurvedPolygon& p, const Vec2& n, double c, double eps,
               std::vector<CurvedPolygon>& out) {

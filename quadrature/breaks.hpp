@@ -36,6 +36,7 @@
 #pragma once
 
 #include <array>
+#include <functional>
 #include <map>
 #include <vector>
 
@@ -50,6 +51,12 @@ struct CurvedPolygon {
   std::vector<CellSide> e;
   std::size_t size() const { return v.size(); }
 };
+
+/// The roots in (0,1) of f (f(0) = f0, f(1) = f1): between `samples` equal steps, each pair of
+/// samples of opposite sign beyond eps (samples within eps of 0 skipped) is bisected to
+/// round-off. Knot-line crossings of curved sides (cut) and of cubic edge curves (EdgeCurve).
+std::vector<double> sampled_roots(const std::function<double(double)>& f, double f0, double f1,
+                                  int samples, double eps);
 
 enum class CutResult { Missed, Cut, NotSimple };
 

@@ -127,19 +127,11 @@ void EdgeCurve::add_piece(const cad::Model& model, surface::SideKind kind, int f
   } else if (kind == surface::SideKind::CubicUV) {
     // Where the cubic crosses a knot line: sampled, then bisected to round-off.
     const std::array<std::vector<double>, 2> lines = {p.face->u_breaks(), p.face->v_breaks()};
-    constexpr int kSamples = 64;
     for (int axis = 0; axis < 2; ++axis)
-      for (double c : lines[axis])
-        for (int j = 0; j < kSamples; ++j) {
-          double lo = double(j) / kSamples, hi = double(j + 1) / kSamples;
-          const double flo = bezier(p.cubic, lo)[axis] - c, fhi = bezier(p.cubic, hi)[axis] - c;
-          if (!(flo * fhi < 0)) continue;
-          for (int it = 0; it < 60; ++it) {
-            const double mid = 0.5 * (lo + hi);
-            ((bezier(p.cubic, mid)[axis] - c) * flo > 0 ? lo : hi) = mid;
-          }
-          add(0.5 * (lo + hi));
-        }
+      for (double c : lines[axis]) {
+        const auto f = [&](double s) { return bezier(p.cubic, s)[axis] - c; };
+        for (double s : sampled_roots(f, f(0), f(1), 64, 0)) add(s);
+      }
   } else {
     const std::array<std::vector<double>, 2> lines = {p.face->u_breaks(), p.face->v_breaks()};
     for (int axis = 0; axis < 2; ++axis) {

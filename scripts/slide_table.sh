@@ -11,9 +11,7 @@ source scripts/surface_rows.sh  # rows=(...), and a scratch folder $out
 echo "| model | H | GS-points | slides | worst cell: fixed -> slid | worst Jacobian ratio: fixed -> slid | min edge: fixed -> slid | remesh s: fixed -> slid |"
 echo "|---|---|---|---|---|---|---|---|"
 for r in "${rows[@]}"; do
-  read -r model size rest <<<"$r"
-  sizearg=(--size "$size")
-  [[ $size == *.json ]] && sizearg=(--spacing "$size")
+  parse_row "$r"
   ok=1
   for mode in fixed slid; do
     flag=()

@@ -24,3 +24,12 @@ rows=(
   "builtin:blunt-wing examples/spacing/blunt_wing.json"
   "builtin:blunt-wing examples/spacing/blunt_wing.json --farfield box:5"
 )
+
+# Splits a row into $model, $size, $rest and the spacing option ${sizearg[@]}: --size H, or
+# --spacing FILE when H ends in .json.
+parse_row() {
+  read -r model size rest <<<"$1"
+  sizearg=(--size "$size")
+  [[ $size == *.json ]] && sizearg=(--spacing "$size")
+  return 0
+}

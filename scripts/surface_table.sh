@@ -10,10 +10,7 @@ source scripts/surface_rows.sh  # rows=(...), and a scratch folder $out
 echo "| model | H | Gmsh min | nefem min | nefem max | triangles FEM -> NEFEM | traversing | GS-points | area rel. error | worst face (order 16) | worst face / allowed | short edges left |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
 for r in "${rows[@]}"; do
-  read -r model size rest <<<"$r"
-  # H is --size H, or a spacing file (--spacing FILE) when it ends in .json.
-  sizearg=(--size "$size")
-  [[ $size == *.json ]] && sizearg=(--spacing "$size")
+  parse_row "$r"
   # shellcheck disable=SC2086
   if "$nefem" mesh "$model" "${sizearg[@]}" $rest ${NEFEM_EXTRA:-} --stage surface --json --quiet -o "$out/m.nefem.h5" >"$out/j.json" 2>"$out/err.txt"; then
     python3 - "$out/j.json" "$model $rest" "$size" <<'PY'

@@ -168,8 +168,14 @@ class Remesher {
 
   // The sub-mesh of triangle t, with the caller's cell test applied (both cached per triangle:
   // the test is costly and the same triangle is tried by many operations).
-  std::optional<SubMesh> submesh(Tri t, std::string* why) {
+  // A triangle's key in the sub-mesh cache: its nodes from the smallest, the order kept.
+  static Tri cache_key(Tri t) {
     std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());
+    return t;
+  }
+
+  std::optional<SubMesh> submesh(Tri t, std::string* why) {
+    t = cache_key(t);
     auto it = subs_.find(t);
     if (it == subs_.end()) {
       std::string reason;
@@ -297,9 +303,7 @@ class Remesher {
     }
     if (best < 0) return *why = "the edge has no sub-edge to split", std::nullopt;
     const PathPiece& q = p->pieces[best];
-    std::vector<int> shared;
-    for (int t : node_tris_[a])
-      if (std::find(tris_[t].begin(), tris_[t].end(), b) != tris_[t].end()) shared.push_back(t);
+    const std::vector<int> shared = shared_triangles(a, b);
     if (shared.size() != 2) return *why = "not a manifold edge", std::nullopt;
     // A refused split leaves its node in the atlas: a later try at the same point reuses it.
     const bool on_edge = q.kind == SideKind::CadEdge;
@@ -515,9 +519,7 @@ class Remesher {
   }
 
   std::optional<Change> flip(int a, int b, std::string* why, bool gain = true) {
-    std::vector<int> shared;
-    for (int t : node_tris_[a])
-      if (std::find(tris_[t].begin(), tris_[t].end(), b) != tris_[t].end()) shared.push_back(t);
+    const std::vector<int> shared = shared_triangles(a, b);
     if (shared.size() != 2) return *why = "not a manifold edge", std::nullopt;
     // T1 = (a, b, c), T2 = (b, a, d), both counter-clockwise; they become (a, d, c), (b, c, d).
     auto rotate_to = [&](Tri t, int first) {
@@ -736,6 +738,14 @@ class Remesher {
     return out;
   }
 
+  // The triangles that hold edge (a, b).
+  std::vector<int> shared_triangles(int a, int b) const {
+    std::vector<int> shared;
+    for (int t : node_tris_[a])
+      if (std::find(tris_[t].begin(), tris_[t].end(), b) != tris_[t].end()) shared.push_back(t);
+    return shared;
+  }
+
   bool has_edge(int a, int b) const {
     for (int t : node_tris_[a])
       if (std::find(tris_[t].begin(), tris_[t].end(), b) != tris_[t].end()) return true;
@@ -830,10 +840,7 @@ class Remesher {
     for (const auto& key : edges()) {
       auto it = paths_.find(key);
       if (it == paths_.end() || !it->second || it->second->crossings() == 0) continue;
-      std::vector<int> tris;
-      for (int t : node_tris_[key.first])
-        if (std::find(tris_[t].begin(), tris_[t].end(), key.second) != tris_[t].end())
-          tris.push_back(t);
+      const std::vector<int> tris = shared_triangles(key.first, key.second);
       if (tris.size() != 2) continue;
       for (std::size_t i = 1; i + 1 < it->second->nodes.size(); ++i)
         if (it->second->nodes[i].kind == SubNode::Kind::Gs && slide(key, {tris[0], tris[1]}, i))
@@ -891,14 +898,10 @@ class Remesher {
         if (auto q = score(best_t + s * step)) cand.push_back({-*q, best_t + s * step});
     std::stable_sort(cand.begin(), cand.end());
     // The best places that gain enough go through every check of an operation.
-    auto rotated = [](Tri t) {
-      std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());
-      return t;
-    };
     for (const auto& [q, t] : cand) {
       if (!(-q > 1.05 * near0)) break;
       paths_[key] = atlas_.slide(base, i, t, nullptr);
-      for (int k : tris) subs_.erase(rotated(tris_[k]));
+      for (int k : tris) subs_.erase(cache_key(tris_[k]));
       Change c;
       c.changed = {tris[0], tris[1]};
       c.new_tris = {tris_[tris[0]], tris_[tris[1]]};
@@ -908,7 +911,7 @@ class Remesher {
         return true;
       }
       paths_[key] = base;
-      for (int k : tris) subs_.erase(rotated(tris_[k]));
+      for (int k : tris) subs_.erase(cache_key(tris_[k]));
     }
     return false;
   }

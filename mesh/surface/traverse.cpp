@@ -542,18 +542,30 @@ std::optional<Path> Atlas::trace_on(int a, int b, const Vec3& n, std::string* wh
   return fail(why, first_why), std::nullopt;
 }
 
+namespace {
+
+// Whether the curve at(r), r in (0,1), lies inside the face's trimming at its n - 1 inner samples
+// r = k / n (validity check 2's test on a sampled curve).
+template <class At>
+bool inside_trimming(const cad::FaceGeometry& face, At&& at, int n) {
+  for (int k = 1; k < n; ++k)
+    if (!face.contains(at(k / double(n)))) return false;
+  return true;
+}
+
+// The same for the straight (u,v) segment of a sub-edge.
+bool straight_inside(const cad::FaceGeometry& face, const PathPiece& q) {
+  return inside_trimming(
+      face, [&](double r) { return q.uv0 + r * (q.uv1 - q.uv0); }, kTrimSamples);
+}
+
+}  // namespace
+
 bool Atlas::fit_sub_edge(PathPiece& piece, const std::vector<Vec2>& section, bool at_pole,
                          std::string* why) const {
   if (!trim_cubics_) return true;
   const auto& face = *m_.face(piece.face).geometry;
-  auto inside = [&](auto&& at, int n) {
-    for (int k = 1; k < n; ++k)
-      if (!face.contains(at(k / double(n)))) return false;
-    return true;
-  };
-  if (section.empty() ||
-      inside([&](double r) { return piece.uv0 + r * (piece.uv1 - piece.uv0); }, kTrimSamples))
-    return true;
+  if (section.empty() || straight_inside(face, piece)) return true;
   const std::string where = "a sub-edge on CAD face " + std::to_string(piece.face);
   if (at_pole) return fail(why, where + " would cross a trimming curve at a singular point");
   // The plane section in (u,v): from uv0 through the crossings to uv1; the cubic passes through
@@ -572,7 +584,8 @@ bool Atlas::fit_sub_edge(PathPiece& piece, const std::vector<Vec2>& section, boo
   };
   const Bezier2 c = bezier_through(piece.uv0, at_length(len.back() / 3),
                                    at_length(2 * len.back() / 3), piece.uv1);
-  if (!inside([&](double r) { return bezier(c, r); }, 2 * kTrimSamples))
+  if (!inside_trimming(
+          face, [&](double r) { return bezier(c, r); }, 2 * kTrimSamples))
     return fail(why, where +
                          " would cross a trimming curve, and so would the cubic through its "
                          "plane section");
@@ -609,14 +622,11 @@ std::optional<Path> Atlas::slide(const Path& p, std::size_t i, double t, std::st
   if (u0 < 0 || u1 < 0) return fail(why, "a CAD edge without a pcurve on its face"), std::nullopt;
   before.uv1 = m_.edge(e).uses[u0].pcurve->eval(t);
   after.uv0 = m_.edge(e).uses[u1].pcurve->eval(t);
-  for (const PathPiece* s : {&before, &after}) {
-    const auto& face = *m_.face(s->face).geometry;
-    for (int k = 1; k < kTrimSamples; ++k)
-      if (!face.contains(s->uv0 + (k / double(kTrimSamples)) * (s->uv1 - s->uv0)))
-        return fail(why, "a sub-edge would cross a trimming curve of CAD face " +
-                             std::to_string(s->face)),
-               std::nullopt;
-  }
+  for (const PathPiece* s : {&before, &after})
+    if (!straight_inside(*m_.face(s->face).geometry, *s))
+      return fail(why,
+                  "a sub-edge would cross a trimming curve of CAD face " + std::to_string(s->face)),
+             std::nullopt;
   return q;
 }
 
