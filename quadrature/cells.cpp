@@ -596,7 +596,11 @@ JacobianReport validity(const ConeCell& cone, const CellRules& rules) {
 }
 
 ConeBaseSamples::ConeBaseSamples(const ConeCell& cone, const CellRules& rules, bool lift_poles) {
-  for (const auto& p : validity_points(cone, rules)) {
+  const auto points = validity_points(cone, rules);
+  n.reserve(points.size());
+  x.reserve(points.size());
+  nx.reserve(points.size());
+  for (const auto& p : points) {
     const ConeBasePoint b = cone.base_point(p[0], p[1]);
     n.push_back(b.dxi.cross(b.deta));
     x.push_back(b.x);

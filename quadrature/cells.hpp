@@ -319,6 +319,7 @@ struct ConeBaseSamples {
   /// mean, in its own direction (no sign changes). For the layer's choice of tops; the element
   /// rules' own apex search keeps the plain samples.
   ConeBaseSamples(const ConeCell& cone, const CellRules& rules, bool lift_poles = false);
+  ConeBaseSamples() = default;  ///< no samples
   double j_affine(std::size_t i, const Vec3& a) const { return nx[i] - n[i].dot(a); }
 };
 JacobianReport validity(const ConeBaseSamples& samples, const Vec3& apex);

@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <cstdio>
 #include <limits>
+#include <mutex>
+#include <numeric>
 #include <set>
 #include <string>
 #include <type_traits>
@@ -59,6 +61,22 @@ int check_cones(const std::vector<ConeCell>& cones, const CellRules& rules,
   return bad;
 }
 
+// The same for the cones from `apex` over a boundary face's cells, from their samples where
+// there are any (null: none; bit for bit check_cones' result).
+int check_apex(const std::vector<SurfaceCell>& cells, const std::vector<ConeBaseSamples>* samples,
+               const Vec3& apex, const CellRules& rules, JacobianReport& report) {
+  report = {};
+  int bad = 0;
+  for (std::size_t k = 0; k < cells.size(); ++k) {
+    const JacobianReport r = !samples || (*samples)[k].n.empty()
+                                 ? validity(ConeCell{cells[k], apex}, rules)
+                                 : validity((*samples)[k], apex);
+    merge(report, r);
+    bad += r.valid() ? 0 : 1;
+  }
+  return bad;
+}
+
 // Ratio (min j / mean |j|, as validity() reports it) of one cone, for apex m.
 double ratio(const ConeBaseSamples& b, const Vec3& m) {
   double lo = std::numeric_limits<double>::infinity(), sum_abs = 0;
@@ -70,22 +88,70 @@ double ratio(const ConeBaseSamples& b, const Vec3& m) {
   return sum_abs > 0 ? lo / (sum_abs / double(b.n.size())) : -1;
 }
 
-// Smallest ratio over the cones, for apex m. Once a cone's ratio is <= floor, that ratio is
-// returned (the smallest is <= floor too). Cone `first` is tried first and set to that cone: the
-// next candidate nearby likely fails there too. std::min skips NaN wherever it stands, so the
-// order changes at most the sign of a zero result, which the callers' `>` does not see.
-double score(const std::vector<ConeBaseSamples>& bases, const Vec3& m,
-             double floor = -std::numeric_limits<double>::infinity(),
-             std::size_t* first = nullptr) {
-  double worst = std::numeric_limits<double>::infinity();
-  const std::size_t n = bases.size(), start = first && *first < n ? *first : 0;
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::size_t i = (start + k) % n;
-    worst = std::min(worst, ratio(bases[i], m));
-    if (worst <= floor) {
-      if (first) *first = i;
-      return worst;
+// Bounds on a cone's mean |j| for any apex m, from sums taken once (c: a reference point):
+//   mean |j(m)| <= mean |j(c)| + mean |n| |m - c|   (|j_k(m)| <= |j_k(c)| + |n_k| |m - c|),
+//   mean |j(m)| >= mean j(m) = (sum nx - (sum n) . m) / N,
+// each widened by 1e-9 of its size against round-off. A sample j_k <= floor * upper (floor < 0),
+// or j_k <= floor * lower (floor >= 0), proves the cone's ratio <= floor before its other
+// samples are seen.
+struct MeanBounds {
+  Vec3 c = Vec3::Zero(), sum_n = Vec3::Zero();
+  double mean_jc = 0, sum_nx = 0, sum_abs_nx = 0, sum_abs_n = 0, count = 0;
+  MeanBounds(const ConeBaseSamples& b, const Vec3& ref) : c(ref) {
+    count = double(b.n.size());
+    for (std::size_t i = 0; i < b.n.size(); ++i) {
+      mean_jc += std::abs(b.j_affine(i, c));
+      sum_n += b.n[i];
+      sum_nx += b.nx[i];
+      sum_abs_nx += std::abs(b.nx[i]);
+      sum_abs_n += b.n[i].norm();
     }
+    if (count > 0) mean_jc /= count;
+  }
+  double upper(const Vec3& m) const {
+    const double u = mean_jc + sum_abs_n / std::max(count, 1.0) * (m - c).norm();
+    return u + 1e-9 * (u + (sum_abs_nx + sum_abs_n * m.norm()) / std::max(count, 1.0));
+  }
+  double lower(const Vec3& m) const {
+    if (count == 0) return 0;
+    const double slack = 1e-9 * (sum_abs_nx + sum_abs_n * m.norm()) / count;
+    return std::max(0.0, (sum_nx - sum_n.dot(m)) / count - slack);
+  }
+};
+
+// ratio(b, m) when it is > floor (finite); otherwise some value <= floor, found as soon as one
+// sample proves it (MeanBounds): the callers compare the result with floor alone.
+double ratio_above(const ConeBaseSamples& b, const MeanBounds& bound, const Vec3& m, double floor) {
+  const double cut = floor < 0 ? floor * bound.upper(m) : floor * bound.lower(m);
+  double lo = std::numeric_limits<double>::infinity(), sum_abs = 0;
+  for (std::size_t i = 0; i < b.n.size(); ++i) {
+    const double j = b.j_affine(i, m);
+    if (j <= cut) return floor;
+    lo = std::min(lo, j);
+    sum_abs += std::abs(j);
+  }
+  return sum_abs > 0 ? lo / (sum_abs / double(b.n.size())) : -1;
+}
+
+// Smallest ratio over the cones, for apex m. Without a floor (-inf) every cone's ratio is
+// taken. With one, the cones are tried in `order` (`bounds`: one per cone) and a value <= floor
+// is returned as soon as one cone's ratio is proven <= floor; when none is, the smallest ratio,
+// with each cone's in `ratios`. Whether the result is > floor does not depend on the order, and
+// neither does the smallest ratio (std::min skips NaN wherever it stands, so the order changes at
+// most the sign of a zero result, which the callers' `>` does not see).
+double score(const std::vector<const ConeBaseSamples*>& bases, const Vec3& m) {
+  double worst = std::numeric_limits<double>::infinity();
+  for (const auto* b : bases) worst = std::min(worst, ratio(*b, m));
+  return worst;
+}
+double score(const std::vector<const ConeBaseSamples*>& bases,
+             const std::vector<MeanBounds>& bounds, const std::vector<std::size_t>& order,
+             const Vec3& m, double floor, std::vector<double>& ratios) {
+  double worst = std::numeric_limits<double>::infinity();
+  for (std::size_t i : order) {
+    ratios[i] = ratio_above(*bases[i], bounds[i], m, floor);
+    worst = std::min(worst, ratios[i]);
+    if (worst <= floor) return worst;
   }
   return worst;
 }
@@ -327,6 +393,7 @@ struct ElementRulesCache::Data {
   std::unordered_map<ElementRules::Key, Entry, Hash> tets;
   // The boundary faces' cells and their figures: they depend on the faces and options alone.
   std::vector<std::vector<SurfaceCell>> face_cells;
+  std::shared_ptr<ElementRules::FaceSamples> face_samples;
   ElementValidity surface;  // surface_cells, negative_surface_cells, min_surface_ratio, breaks
 
   bool fits(const cad::Model& m, const ElementRulesOptions& o,
@@ -357,7 +424,7 @@ void ElementRulesCache::hold(Rules&& rules) {
   constexpr bool move = !std::is_lvalue_reference_v<Rules>;
   data_ = std::make_unique<Data>();
   const surface::BoundaryMesh& b = rules.mesh_->boundary;
-  *data_ = {rules.model_, rules.options_, b.faces, b.edges, b.chains, {}, {}, {}};
+  *data_ = {rules.model_, rules.options_, b.faces, b.edges, b.chains, {}, {}, {}, {}};
   for (int tet = 0; tet < rules.num_tets(); ++tet) {
     auto& t = rules.tets_[tet];
     if (t.kind == TetKind::Straight) continue;
@@ -370,8 +437,10 @@ void ElementRulesCache::hold(Rules&& rules) {
   if constexpr (move) {
     rules.tets_.clear();
     data_->face_cells = std::move(rules.face_cells_);
+    data_->face_samples = std::move(rules.face_samples_);
   } else {
     data_->face_cells = rules.face_cells_;
+    data_->face_samples = rules.face_samples_;
   }
   data_->surface = rules.validity_;
   data_->surface.tets.clear();
@@ -472,11 +541,14 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
   validity_.breaks = splitter.stats();
   if (reuse) {
     face_cells_ = std::move(reuse->face_cells);
+    face_samples_ = std::move(reuse->face_samples);
+    rebuilt_ = true;
     validity_.surface_cells = reuse->surface.surface_cells;
     validity_.negative_surface_cells = reuse->surface.negative_surface_cells;
     validity_.min_surface_ratio = reuse->surface.min_surface_ratio;
     validity_.breaks = reuse->surface.breaks;
   }
+  if (!face_samples_) face_samples_ = std::make_shared<FaceSamples>(face_cells_.size());
 
   // Tets: classified in order (and taken from `previous` where they match), then the ones with
   // cones to build and check on options.threads workers, each writing only its own Tet and report.
@@ -534,9 +606,9 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
     if (p.face_cone) {
       t.kind = TetKind::FaceCone;
       const Vec3 apex = nodes[mesh.tets[p.tet][p.opposite]];
-      for (const auto& cell : face_cells_[t.faces[p.opposite]])
-        t.cones.push_back(ConeCell{cell, apex});
-      t.bad = check_cones(t.cones, check, report);
+      const int f = t.faces[p.opposite];
+      for (const auto& cell : face_cells_[f]) t.cones.push_back(ConeCell{cell, apex});
+      t.bad = check_apex(face_cells_[f], sampled(f), apex, check, report);
       t.valid = t.bad == 0;
     } else if (t.misoriented || !options_.vertex_cones || !build_vertex_cone(p.tet, t, report)) {
       build_split(p.tet, t, report, !t.misoriented);
@@ -617,12 +689,6 @@ void ElementRules::face_cones(int tet, const Tet& t, int i, const Vec3& apex,
   for (auto& piece : pieces) cones.push_back(ConeCell{std::move(piece), apex});
 }
 
-std::vector<ConeCell> ElementRules::split_cones(int tet, const Tet& t, const Vec3& m) const {
-  std::vector<ConeCell> cones;
-  for (int i = 0; i < 4; ++i) face_cones(tet, t, i, m, cones);
-  return cones;
-}
-
 bool ElementRules::build_vertex_cone(int tet, Tet& t, JacobianReport& report) {
   const auto& v = mesh_->tets[tet];
   const CellRules& check = rules(options_.validity_order);
@@ -639,9 +705,13 @@ bool ElementRules::build_vertex_cone(int tet, Tet& t, JacobianReport& report) {
     }
     if (!ruled) continue;
     std::vector<ConeCell> cones;
-    face_cones(tet, t, i, mesh_->boundary.nodes[v[i]], cones);
+    const Vec3& apex = mesh_->boundary.nodes[v[i]];
+    face_cones(tet, t, i, apex, cones);
     JacobianReport r;
-    if (check_cones(cones, check, r) != 0) continue;
+    const int f = t.faces[i];
+    const int bad = f >= 0 ? check_apex(face_cells_[f], sampled(f), apex, check, r)
+                           : check_cones(cones, check, r);
+    if (bad != 0) continue;
     t.kind = TetKind::FaceCone;
     t.cones = std::move(cones);
     t.bad = 0;
@@ -657,19 +727,48 @@ void ElementRules::build_split(int tet, Tet& t, JacobianReport& report, bool sea
   const auto x = vertices(tet);
   const CellRules& check = rules(options_.validity_order);
   const Vec3 centroid = 0.25 * (x[0] + x[1] + x[2] + x[3]);
-  std::vector<ConeCell> cones = split_cones(tet, t, centroid);
-  std::vector<ConeBaseSamples> bases;
-  for (const auto& c : cones) bases.emplace_back(c, check);
+  std::vector<ConeCell> cones;
+  std::vector<ConeBaseSamples> own;       // cones not sampled with the boundary faces
+  std::vector<std::pair<int, int>> from;  // per cone: (boundary face, cell) or (-1, own index)
+  for (int i = 0; i < 4; ++i) {
+    const std::size_t first = cones.size();
+    face_cones(tet, t, i, centroid, cones);
+    const std::vector<ConeBaseSamples>* done = t.faces[i] >= 0 ? sampled(t.faces[i]) : nullptr;
+    for (std::size_t k = first; k < cones.size(); ++k)
+      if (done && !(*done)[k - first].n.empty()) {
+        from.emplace_back(t.faces[i], int(k - first));
+      } else {
+        from.emplace_back(-1, int(own.size()));
+        own.emplace_back(cones[k], check);
+      }
+  }
+  std::vector<const ConeBaseSamples*> bases;
+  for (const auto& [f, k] : from) bases.push_back(f >= 0 ? &(*sampled(f))[k] : &own[k]);
 
   Vec3 best = centroid;
   double best_score = score(bases, centroid);
   if (search && !(best_score >= options_.accept_ratio)) {
-    std::size_t first = 0;  // the cone the last rejected candidate failed at
+    std::vector<MeanBounds> bounds;
+    std::vector<double> ratios, at_best(bases.size());
+    for (const auto* b : bases) {
+      bounds.emplace_back(*b, centroid);
+      ratios.push_back(ratio(*b, centroid));
+    }
+    // The cones worst at the best apex so far first: a worse candidate likely fails there.
+    std::vector<std::size_t> order(bases.size());
+    const auto sort_order = [&] {
+      std::iota(order.begin(), order.end(), std::size_t(0));
+      std::stable_sort(order.begin(), order.end(),
+                       [&](std::size_t a, std::size_t b) { return ratios[a] < ratios[b]; });
+    };
+    sort_order();
     const auto consider = [&](const Vec3& p) {
-      const double s = score(bases, p, best_score, &first);
+      const double s = score(bases, bounds, order, p, best_score, at_best);
       if (s > best_score) {
         best_score = s;
         best = p;
+        ratios = at_best;
+        sort_order();
       }
     };
     for (int d : {8, 12})
@@ -722,13 +821,32 @@ void ElementRules::build_split(int tet, Tet& t, JacobianReport& report, bool sea
   t.bad = 0;
   for (std::size_t i = 0; i < cones.size(); ++i) {
     cones[i].apex = best;
-    const JacobianReport r = quad::validity(bases[i], best);
+    const JacobianReport r = quad::validity(*bases[i], best);
     merge(report, r);
     t.bad += r.valid() ? 0 : 1;
   }
   t.valid = t.bad == 0;
   t.cones = std::move(cones);
   t.m = best;
+}
+
+struct ElementRules::FaceSamples {
+  explicit FaceSamples(std::size_t faces)
+      : samples(faces), once(std::make_unique<std::once_flag[]>(faces)) {}
+  std::vector<std::vector<ConeBaseSamples>> samples;
+  std::unique_ptr<std::once_flag[]> once;  // per face: the workers sample it once
+};
+
+const std::vector<ConeBaseSamples>* ElementRules::sampled(int face) const {
+  if (!rebuilt_) return nullptr;
+  const CellRules& check = rules(options_.validity_order);
+  std::call_once(face_samples_->once[face], [&] {
+    auto& out = face_samples_->samples[face];
+    for (const auto& cell : face_cells_[face])  // a plane's cells cost little to sample again
+      out.push_back(cell.face().is_planar() ? ConeBaseSamples{}
+                                            : ConeBaseSamples(ConeCell{cell, Vec3::Zero()}, check));
+  });
+  return &face_samples_->samples[face];
 }
 
 const CellRules& ElementRules::rules(int order) const {

@@ -232,7 +232,6 @@ class ElementRules {
   struct Key;  // what a tet's results depend on (see Reuse above)
   Key key(int tet, const Tet& t) const;
   std::array<Vec3, 4> vertices(int tet) const;
-  std::vector<ConeCell> split_cones(int tet, const Tet& t, const Vec3& m) const;
   /// Appends the cones from `apex` over the tet's local face i (its cells, blend or flat).
   void face_cones(int tet, const Tet& t, int i, const Vec3& apex,
                   std::vector<ConeCell>& cones) const;
@@ -248,6 +247,16 @@ class ElementRules {
   std::map<std::pair<int, int>, std::shared_ptr<const EdgeCurve>> curved_;
   std::vector<char> curved_node_;  // nodes with a curved edge: a test before curved_'s lookup
   std::vector<std::vector<SurfaceCell>> face_cells_;
+  /// Per boundary face, its cells' bases sampled at validity_order's points, taken on first use
+  /// in a rebuild on the same boundary (relax, mend, layer regrowth: the faces do not change, the
+  /// apexes over them do) and shared with the rules and caches of that boundary; null in a first
+  /// build, whose faces are each checked once. Cones over a face are checked from its samples bit
+  /// for bit as validity(ConeCell) does, without evaluating the surface again.
+  struct FaceSamples;
+  std::shared_ptr<FaceSamples> face_samples_;
+  bool rebuilt_ = false;  // a rebuild (face_samples_ in use)
+  /// The face's samples (one per cell, none for a plane's cells), or null in a first build.
+  const std::vector<ConeBaseSamples>* sampled(int face) const;
   std::vector<Tet> tets_;
   ElementValidity validity_;
   TetKindCounts counts_;

@@ -78,6 +78,29 @@ TEST_CASE("element rules reuse a previous build's unchanged tets, bitwise",
     check_identical(fresh, *m.rules);
   }
 
+  SECTION("moved free nodes: their tets are checked again over the faces' samples, bitwise") {
+    // A rebuild on the same boundary samples each boundary face once and checks every apex over
+    // it from those samples (the face-cones, vertex cones and split searches of the moved tets).
+    volume::VolumeMesh moved = *m.mesh;
+    const auto& cls = moved.boundary.classes;
+    int free_nodes = 0;
+    for (std::size_t v = 0; v < cls.size(); ++v)
+      if (cls[v].on == surface::NodeOn::Volume) {
+        moved.boundary.nodes[v] += Vec3(1e-7, -2e-7, 1e-7);
+        ++free_nodes;
+      }
+    REQUIRE(free_nodes > 0);
+    const ElementRules fresh(model, moved);
+    const ElementRules rebuilt(model, moved, {}, ElementRulesCache(ElementRules(model, *m.mesh)));
+    CHECK(rebuilt.reused() > 0);
+    CHECK(rebuilt.reused() < curved);  // the moved ones were computed again
+    check_identical(fresh, rebuilt);
+    // And once more from the rebuilt rules, whose samples are then all taken.
+    const ElementRules again(model, moved, {}, ElementRulesCache(rebuilt));
+    CHECK(again.reused() == curved);
+    check_identical(fresh, again);
+  }
+
   SECTION("one worker or several: the same bits, built afresh and from a cache") {
     ElementRulesOptions one, two, three;
     one.threads = 1;
