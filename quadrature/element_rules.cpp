@@ -467,7 +467,17 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
 
 ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& mesh,
                            const ElementRulesOptions& options, ElementRulesCache&& previous)
-    : model_(&model), mesh_(&mesh), options_(options), cache_(std::make_unique<Cache>()) {
+    : ElementRules(model, mesh, options, std::move(previous), Presampled{}) {}
+
+ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& mesh,
+                           const ElementRulesOptions& options, ElementRulesCache&& previous,
+                           Presampled presampled)
+    : model_(&model),
+      mesh_(&mesh),
+      options_(options),
+      presampled_(std::move(presampled)),
+      cache_(std::make_unique<Cache>()) {
+  if (presampled_.order != options.validity_order) presampled_.of = nullptr;
   ElementRulesCache::Data* const reuse =
       previous.data_ && previous.data_->fits(model, options, mesh.boundary) ? previous.data_.get()
                                                                             : nullptr;
@@ -632,6 +642,7 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
                                    : counts_.split)++;
   }
   previous.data_.reset();
+  presampled_ = {};  // it refers to the caller's samples
 }
 
 ElementRules::Key ElementRules::key(int tet, const Tet& t) const {
@@ -838,13 +849,18 @@ struct ElementRules::FaceSamples {
 };
 
 const std::vector<ConeBaseSamples>* ElementRules::sampled(int face) const {
-  if (!rebuilt_) return nullptr;
+  const std::vector<ConeBaseSamples>* given = presampled_.of ? presampled_.of(face) : nullptr;
+  if (given && given->size() != face_cells_[face].size()) given = nullptr;
+  if (!rebuilt_) return given;
   const CellRules& check = rules(options_.validity_order);
   std::call_once(face_samples_->once[face], [&] {
     auto& out = face_samples_->samples[face];
-    for (const auto& cell : face_cells_[face])  // a plane's cells cost little to sample again
-      out.push_back(cell.face().is_planar() ? ConeBaseSamples{}
-                                            : ConeBaseSamples(ConeCell{cell, Vec3::Zero()}, check));
+    const auto& cells = face_cells_[face];
+    for (std::size_t k = 0; k < cells.size(); ++k)  // a plane's cells cost little to sample again
+      out.push_back(
+          cells[k].face().is_planar()
+              ? ConeBaseSamples{}
+              : (given ? (*given)[k] : ConeBaseSamples(ConeCell{cells[k], Vec3::Zero()}, check)));
   });
   return &face_samples_->samples[face];
 }

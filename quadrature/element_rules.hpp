@@ -60,6 +60,7 @@
 #pragma once
 
 #include <array>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -169,6 +170,18 @@ class ElementRules {
   /// is consumed (left empty).
   ElementRules(const cad::Model& model, const volume::VolumeMesh& mesh,
                const ElementRulesOptions& options, ElementRulesCache&& previous);
+  /// Samples of a boundary face's cells taken elsewhere (the layer's apex tests), or null: each
+  /// must be ConeBaseSamples(ConeCell{cell, any apex}, CellRules(order)) of the face's cells as
+  /// CellSplitter(CellRules(order)) cuts them, in that order. Called from several workers
+  /// during the construction only; used when `order` is options.validity_order and the count
+  /// of samples is the face's count of cells. The results are bitwise those without it.
+  struct Presampled {
+    int order = 0;
+    std::function<const std::vector<ConeBaseSamples>*(int face)> of;
+  };
+  ElementRules(const cad::Model& model, const volume::VolumeMesh& mesh,
+               const ElementRulesOptions& options, ElementRulesCache&& previous,
+               Presampled presampled);
   ~ElementRules();
   ElementRules(ElementRules&&) noexcept;
   ElementRules& operator=(ElementRules&&) noexcept;
@@ -254,7 +267,8 @@ class ElementRules {
   /// for bit as validity(ConeCell) does, without evaluating the surface again.
   struct FaceSamples;
   std::shared_ptr<FaceSamples> face_samples_;
-  bool rebuilt_ = false;  // a rebuild (face_samples_ in use)
+  bool rebuilt_ = false;   // a rebuild (face_samples_ in use)
+  Presampled presampled_;  // during the construction only
   /// The face's samples (one per cell, none for a plane's cells), or null in a first build.
   const std::vector<ConeBaseSamples>* sampled(int face) const;
   std::vector<Tet> tets_;

@@ -300,8 +300,14 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
         out.interior_seconds += out.volume.interior_seconds;
         out.layer_seconds += seconds_since(t) - out.volume.interior_seconds;
         t = std::chrono::steady_clock::now();
-        out.rules =
-            std::make_unique<ElementRules>(model, *out.mesh, rules_options, std::move(previous));
+        // The faces' samples of the layer's apex tests are the rules' own (same cells, order).
+        ElementRules::Presampled presampled;
+        if (out.mesh->boundary.faces == surface.faces)
+          presampled = {check.order(), [&](int f) -> const CellSamples* {
+                          return samples[f] ? &*samples[f] : nullptr;
+                        }};
+        out.rules = std::make_unique<ElementRules>(model, *out.mesh, rules_options,
+                                                   std::move(previous), std::move(presampled));
         options.cancel.check("the element rules");
         out.rules_seconds += seconds_since(t);
         if (out.rules->validity().invalid_tets == 0 || round >= options.local_rounds) break;

@@ -4,6 +4,7 @@
 // their interior edges (refine.hpp) changes the tets there and keeps the rest.
 #include <catch2/catch.hpp>
 
+#include <atomic>
 #include <cstring>
 #include <string>
 
@@ -99,6 +100,30 @@ TEST_CASE("element rules reuse a previous build's unchanged tets, bitwise",
     const ElementRules again(model, moved, {}, ElementRulesCache(rebuilt));
     CHECK(again.reused() == curved);
     check_identical(fresh, again);
+  }
+
+  SECTION("the faces' samples taken elsewhere (the layer's): the same bits, asked for") {
+    const ElementRules fresh(model, *m.mesh);
+    const CellRules check(fresh.options().validity_order);
+    std::vector<std::vector<ConeBaseSamples>> samples(fresh.num_boundary_faces());
+    for (int f = 0; f < fresh.num_boundary_faces(); ++f)
+      for (const auto& cell : fresh.face_cells(f))
+        samples[f].emplace_back(ConeCell{cell, Vec3(1, 2, 3)}, check);  // any apex
+    std::atomic<int> asked{0};
+    const auto of = [&](int f) {
+      ++asked;
+      return &samples[f];
+    };
+    const ElementRules given(model, *m.mesh, {}, ElementRulesCache{},
+                             {fresh.options().validity_order, of});
+    CHECK(asked > 0);
+    check_identical(fresh, given);
+    // Samples of another order are not asked for.
+    asked = 0;
+    const ElementRules other(model, *m.mesh, {}, ElementRulesCache{},
+                             {fresh.options().validity_order + 1, of});
+    CHECK(asked == 0);
+    check_identical(fresh, other);
   }
 
   SECTION("one worker or several: the same bits, built afresh and from a cache") {
