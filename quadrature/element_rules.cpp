@@ -48,40 +48,32 @@ void merge(JacobianReport& into, const JacobianReport& r) {
   into.samples += r.samples;
 }
 
-// Validity of a tet's cones: the merged report; returns how many cones are invalid.
-int check_cones(const std::vector<ConeCell>& cones, const CellRules& rules,
-                JacobianReport& report) {
+// Validity of a tet's cones: the merged report; returns how many cones are invalid. `samples`:
+// the bases of the cones, sampled (ConeBaseSamples, one per cone, empty where not taken), or null;
+// bit for bit the same report either way.
+int check_cones(const std::vector<ConeCell>& cones, const CellRules& rules, JacobianReport& report,
+                const std::vector<ConeBaseSamples>* samples = nullptr) {
   report = {};
   int bad = 0;
-  for (const auto& c : cones) {
-    const JacobianReport r = validity(c, rules);
-    merge(report, r);
-    bad += r.valid() ? 0 : 1;
-  }
-  return bad;
-}
-
-// The same for the cones from `apex` over a boundary face's cells, from their samples where
-// there are any (null: none; bit for bit check_cones' result).
-int check_apex(const std::vector<SurfaceCell>& cells, const std::vector<ConeBaseSamples>* samples,
-               const Vec3& apex, const CellRules& rules, JacobianReport& report) {
-  report = {};
-  int bad = 0;
-  for (std::size_t k = 0; k < cells.size(); ++k) {
+  for (std::size_t k = 0; k < cones.size(); ++k) {
     const JacobianReport r = !samples || (*samples)[k].n.empty()
-                                 ? validity(ConeCell{cells[k], apex}, rules)
-                                 : validity((*samples)[k], apex);
+                                 ? validity(cones[k], rules)
+                                 : validity((*samples)[k], cones[k].apex);
     merge(report, r);
     bad += r.valid() ? 0 : 1;
   }
   return bad;
 }
 
-// Ratio (min j / mean |j|, as validity() reports it) of one cone, for apex m.
-double ratio(const ConeBaseSamples& b, const Vec3& m) {
+// Ratio (min j / mean |j|, as validity() reports it) of one cone, for apex m; `rejected` as soon
+// as a sample's j falls below `cut` (none does by default).
+double ratio(const ConeBaseSamples& b, const Vec3& m,
+             double cut = -std::numeric_limits<double>::infinity(),
+             double rejected = -std::numeric_limits<double>::infinity()) {
   double lo = std::numeric_limits<double>::infinity(), sum_abs = 0;
   for (std::size_t i = 0; i < b.n.size(); ++i) {
     const double j = b.j_affine(i, m);
+    if (j < cut) return rejected;
     lo = std::min(lo, j);
     sum_abs += std::abs(j);
   }
@@ -91,9 +83,9 @@ double ratio(const ConeBaseSamples& b, const Vec3& m) {
 // Bounds on a cone's mean |j| for any apex m, from sums taken once (c: a reference point):
 //   mean |j(m)| <= mean |j(c)| + mean |n| |m - c|   (|j_k(m)| <= |j_k(c)| + |n_k| |m - c|),
 //   mean |j(m)| >= mean j(m) = (sum nx - (sum n) . m) / N,
-// each widened by 1e-9 of its size against round-off. A sample j_k <= floor * upper (floor < 0),
-// or j_k <= floor * lower (floor >= 0), proves the cone's ratio <= floor before its other
-// samples are seen.
+// each widened by 1e-9 of its size against round-off. A sample j_k < floor * upper (floor < 0),
+// or j_k < floor * lower (floor >= 0), proves the cone's ratio <= floor before its other samples
+// are seen.
 struct MeanBounds {
   Vec3 c = Vec3::Zero(), sum_n = Vec3::Zero();
   double mean_jc = 0, sum_nx = 0, sum_abs_nx = 0, sum_abs_n = 0, count = 0;
@@ -117,21 +109,11 @@ struct MeanBounds {
     const double slack = 1e-9 * (sum_abs_nx + sum_abs_n * m.norm()) / count;
     return std::max(0.0, (sum_nx - sum_n.dot(m)) / count - slack);
   }
-};
-
-// ratio(b, m) when it is > floor (finite); otherwise some value <= floor, found as soon as one
-// sample proves it (MeanBounds): the callers compare the result with floor alone.
-double ratio_above(const ConeBaseSamples& b, const MeanBounds& bound, const Vec3& m, double floor) {
-  const double cut = floor < 0 ? floor * bound.upper(m) : floor * bound.lower(m);
-  double lo = std::numeric_limits<double>::infinity(), sum_abs = 0;
-  for (std::size_t i = 0; i < b.n.size(); ++i) {
-    const double j = b.j_affine(i, m);
-    if (j <= cut) return floor;
-    lo = std::min(lo, j);
-    sum_abs += std::abs(j);
+  /// A j below this proves the cone's ratio at m <= floor (finite).
+  double cut(double floor, const Vec3& m) const {
+    return floor < 0 ? floor * upper(m) : floor * lower(m);
   }
-  return sum_abs > 0 ? lo / (sum_abs / double(b.n.size())) : -1;
-}
+};
 
 // Smallest ratio over the cones, for apex m. Without a floor (-inf) every cone's ratio is
 // taken. With one, the cones are tried in `order` (`bounds`: one per cone) and a value <= floor
@@ -149,7 +131,7 @@ double score(const std::vector<const ConeBaseSamples*>& bases,
              const Vec3& m, double floor, std::vector<double>& ratios) {
   double worst = std::numeric_limits<double>::infinity();
   for (std::size_t i : order) {
-    ratios[i] = ratio_above(*bases[i], bounds[i], m, floor);
+    ratios[i] = ratio(*bases[i], m, bounds[i].cut(floor, m), floor);
     worst = std::min(worst, ratios[i]);
     if (worst <= floor) return worst;
   }
@@ -618,7 +600,7 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
       const Vec3 apex = nodes[mesh.tets[p.tet][p.opposite]];
       const int f = t.faces[p.opposite];
       for (const auto& cell : face_cells_[f]) t.cones.push_back(ConeCell{cell, apex});
-      t.bad = check_apex(face_cells_[f], sampled(f), apex, check, report);
+      t.bad = check_cones(t.cones, check, report, sampled(f));
       t.valid = t.bad == 0;
     } else if (t.misoriented || !options_.vertex_cones || !build_vertex_cone(p.tet, t, report)) {
       build_split(p.tet, t, report, !t.misoriented);
@@ -719,10 +701,9 @@ bool ElementRules::build_vertex_cone(int tet, Tet& t, JacobianReport& report) {
     const Vec3& apex = mesh_->boundary.nodes[v[i]];
     face_cones(tet, t, i, apex, cones);
     JacobianReport r;
-    const int f = t.faces[i];
-    const int bad = f >= 0 ? check_apex(face_cells_[f], sampled(f), apex, check, r)
-                           : check_cones(cones, check, r);
-    if (bad != 0) continue;
+    // The cones over a boundary face are its cells', in order.
+    if (check_cones(cones, check, r, t.faces[i] >= 0 ? sampled(t.faces[i]) : nullptr) != 0)
+      continue;
     t.kind = TetKind::FaceCone;
     t.cones = std::move(cones);
     t.bad = 0;
@@ -739,22 +720,25 @@ void ElementRules::build_split(int tet, Tet& t, JacobianReport& report, bool sea
   const CellRules& check = rules(options_.validity_order);
   const Vec3 centroid = 0.25 * (x[0] + x[1] + x[2] + x[3]);
   std::vector<ConeCell> cones;
-  std::vector<ConeBaseSamples> own;       // cones not sampled with the boundary faces
-  std::vector<std::pair<int, int>> from;  // per cone: (boundary face, cell) or (-1, own index)
+  std::array<std::size_t, 5> from{};  // face i's cones are [from[i], from[i + 1])
   for (int i = 0; i < 4; ++i) {
-    const std::size_t first = cones.size();
     face_cones(tet, t, i, centroid, cones);
+    from[i + 1] = cones.size();
+  }
+  // Each cone's samples: its boundary face's, where taken, or its own (reserved: no moves).
+  std::vector<ConeBaseSamples> own;
+  own.reserve(cones.size());
+  std::vector<const ConeBaseSamples*> bases;
+  for (int i = 0; i < 4; ++i) {
     const std::vector<ConeBaseSamples>* done = t.faces[i] >= 0 ? sampled(t.faces[i]) : nullptr;
-    for (std::size_t k = first; k < cones.size(); ++k)
-      if (done && !(*done)[k - first].n.empty()) {
-        from.emplace_back(t.faces[i], int(k - first));
+    for (std::size_t k = from[i]; k < from[i + 1]; ++k)
+      if (done && !(*done)[k - from[i]].n.empty()) {
+        bases.push_back(&(*done)[k - from[i]]);
       } else {
-        from.emplace_back(-1, int(own.size()));
         own.emplace_back(cones[k], check);
+        bases.push_back(&own.back());
       }
   }
-  std::vector<const ConeBaseSamples*> bases;
-  for (const auto& [f, k] : from) bases.push_back(f >= 0 ? &(*sampled(f))[k] : &own[k]);
 
   Vec3 best = centroid;
   double best_score = score(bases, centroid);
@@ -852,8 +836,8 @@ const std::vector<ConeBaseSamples>* ElementRules::sampled(int face) const {
   const std::vector<ConeBaseSamples>* given = presampled_.of ? presampled_.of(face) : nullptr;
   if (given && given->size() != face_cells_[face].size()) given = nullptr;
   if (!rebuilt_) return given;
-  const CellRules& check = rules(options_.validity_order);
   std::call_once(face_samples_->once[face], [&] {
+    const CellRules& check = rules(options_.validity_order);
     auto& out = face_samples_->samples[face];
     const auto& cells = face_cells_[face];
     for (std::size_t k = 0; k < cells.size(); ++k)  // a plane's cells cost little to sample again
