@@ -3,6 +3,7 @@
 #include "quadrature/refine.hpp"
 
 #include "core/error.hpp"
+#include "core/lp.hpp"
 #include "core/parallel.hpp"
 
 #include <algorithm>
@@ -129,6 +130,42 @@ std::optional<Vec3> visible_apex(const std::vector<const CellSamples*>& faces,
   const Vec3 a = project(h, preferred, sweeps).first;
   if (!(apex_quality(faces, a) > 0)) return std::nullopt;
   return a;
+}
+
+std::optional<DeepestApex> deepest_apex(const std::vector<const CellSamples*>& faces,
+                                        const Vec3& centre, double reach,
+                                        const std::vector<HalfSpace>& also) {
+  // Unknowns (a - centre) / reach and t / reach: every row is of unit scale.
+  std::vector<Vec4> rows;
+  std::vector<double> bounds;
+  for (const CellSamples* f : faces)
+    for (const auto& s : *f)
+      for (std::size_t k = 0; k < s.n.size(); ++k) {
+        const double len = s.n[k].norm();
+        if (!(len > 0)) continue;
+        const Vec3 u = s.n[k] / len;
+        rows.emplace_back(u.x(), u.y(), u.z(), 1.0);
+        bounds.push_back((s.nx[k] / len - u.dot(centre)) / reach);
+      }
+  if (rows.empty()) return std::nullopt;
+  for (const HalfSpace& h : also) {
+    const double len = h.n.norm();
+    if (!(len > 0)) continue;
+    const Vec3 u = h.n / len;
+    rows.emplace_back(u.x(), u.y(), u.z(), 0.0);
+    bounds.push_back((h.bound / len - u.dot(centre)) / reach);
+  }
+  for (int i = 0; i < 3; ++i) {
+    Vec4 e = Vec4::Zero();
+    e[i] = 1;
+    rows.push_back(e);
+    bounds.push_back(1);
+    rows.push_back(-e);
+    bounds.push_back(1);
+  }
+  const LpResult r = maximize(rows, bounds, Vec4(0, 0, 0, 1));
+  if (r.status != LpStatus::Optimal) return std::nullopt;
+  return DeepestApex{centre + reach * r.x.head<3>(), reach * r.x[3]};
 }
 
 std::optional<Vec3> point_in(const std::vector<HalfSpace>& halfspaces, const Vec3& preferred,
@@ -260,6 +297,16 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
         std::vector<const CellSamples*> of;
         for (int f : faces) of.push_back(samples_of(f));
         return placed[key] = visible_apex(of, p, margin);
+      };
+    if (!lopt.deepest_apex)
+      lopt.deepest_apex = [&](const std::vector<int>& faces, const Vec3& centre, double reach,
+                              const Vec3& inward, double depth) -> std::optional<Vec3> {
+        std::vector<const CellSamples*> of;
+        for (int f : faces) of.push_back(samples_of(f));
+        const std::vector<HalfSpace> into{{-inward, -inward.dot(centre) - depth}};
+        const auto best = quad::deepest_apex(of, centre, reach, into);
+        if (!best || !(best->margin > 0)) return std::nullopt;
+        return best->point;
       };
     std::set<std::pair<int, int>> curved;  // the element rules' curved boundary edges
     for (const auto& [key, spec] : surface.edges)

@@ -157,6 +157,19 @@ std::optional<Vec3> visible_apex(const std::vector<const CellSamples*>& faces,
                                  const Vec3& preferred, double margin, int sweeps = 100,
                                  const std::vector<HalfSpace>& also = {});
 
+/// The point a of the box |a_i - centre_i| <= reach that sees every cell with the largest
+/// margin: it maximises t subject to n_k . a + t |n_k| <= n_k . F_k at the validity samples
+/// (the distance from a to every sample's tangent plane, on the side where the cone is valid) and
+/// n . a <= bound for each of `also` (core/lp.hpp). The point and its margin t; nothing when
+/// there is no sample or the programme fails. t <= 0: no point of the box sees every cell.
+struct DeepestApex {
+  Vec3 point;
+  double margin = 0;
+};
+std::optional<DeepestApex> deepest_apex(const std::vector<const CellSamples*>& faces,
+                                        const Vec3& centre, double reach,
+                                        const std::vector<HalfSpace>& also = {});
+
 /// A point of the half-spaces n . a <= bound near `preferred`, by the same cyclic projections;
 /// nothing when the sweeps end with one violated.
 std::optional<Vec3> point_in(const std::vector<HalfSpace>& halfspaces, const Vec3& preferred,

@@ -140,6 +140,10 @@ void merge_tops(const surface::BoundaryMesh& surface, const surface::Spacing& h,
       for (int m : members) faces.push_back(grown[m].face);
       p = opt.place_apex(faces, mean, opt.margin * d);
       if (p && !sees_all(*p)) p.reset();
+      if (!p && opt.deepest_apex) {
+        p = opt.deepest_apex(faces, mean, d, Vec3::Zero(), 0);
+        if (p && !sees_all(*p)) p.reset();
+      }
     }
     if (!p) continue;
     // A shared top near a corner of one of its triangles makes a short edge: move it further in
@@ -328,6 +332,22 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
       // place, and a top placed there crowds the apex (cone.brep at 29.5: min edge 0.45 -> 0.12).
       if (!placed && opt.apex_quality_at_poles && trav[f])
         placed = try_place([&](int g, const Vec3& y) { return opt.apex_quality_at_poles(g, y); });
+      // Still no top (cells that turn through most of a half-turn over a rounded edge, or whose
+      // |S_u x S_v| vanishes at a pole, so that every cone's ratio is tiny): the point of the box
+      // about c that sees the cells best, if its cones are valid at all. A valid tet of small
+      // margin over a curved face is better than what the interior mesher leaves there (a tet
+      // crossed by the face, or one on the curved edge alone).
+      // Traversing triangles only, as for the poles above.
+      if (!placed && opt.deepest_apex && trav[f]) {
+        const Vec3 n = unit_normal(x[t[0]], x[t[1]], x[t[2]]);
+        const std::optional<Vec3> p = opt.deepest_apex({f}, c, d0, -n, 0.25 * d0);
+        const double q = p ? quality(f, *p) : -1;
+        if (p && orientation(x[t[0]], x[t[1]], x[t[2]], *p) < 0 && q > 0) {
+          grown.push_back(Grown{f, static_cast<int>(nodes.size()), c, n, d0, *p});
+          nodes.push_back(*p);
+          placed = true;
+        }
+      }
       if (placed)
         used[f] = 1;
       else

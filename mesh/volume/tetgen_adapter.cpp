@@ -235,6 +235,21 @@ TetgenResult tetgen_mesh(const Plc& plc, const TetgenOptions& options) {
   }
   if (r.tets.empty())
     throw TetgenFailure("tetgen: no region lies inside the oriented surface", {}, {});
+  // Steiner points of the regions left out (inside a body) belong to no kept tet: they go, the
+  // others keeping their order.
+  std::vector<char> used(r.nodes.size(), 0);
+  for (const auto& t : r.tets)
+    for (int v : t) used[v] = 1;
+  std::vector<int> id(r.nodes.size(), -1);
+  int next = 0;
+  for (std::size_t v = 0; v < r.nodes.size(); ++v)
+    if (int(v) < n || used[v]) {
+      r.nodes[next] = r.nodes[v];
+      id[v] = next++;
+    }
+  r.nodes.resize(next);
+  for (auto& t : r.tets)
+    for (int& v : t) v = id[v];
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
 }

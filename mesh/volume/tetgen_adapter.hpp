@@ -49,7 +49,8 @@ struct TetgenOptions {
 };
 
 struct TetgenResult {
-  std::vector<Vec3> nodes;               ///< the input nodes first, then TetGen's interior nodes
+  /// The input nodes first, then TetGen's interior nodes that a kept tet uses (in its order).
+  std::vector<Vec3> nodes;
   std::vector<std::array<int, 4>> tets;  ///< positively oriented
   int regions = 0;                       ///< regions TetGen found
   int kept_regions = 0;                  ///< regions inside the domain

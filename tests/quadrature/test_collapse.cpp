@@ -59,7 +59,9 @@ TEST_CASE("regression: the blunt wing's layer tops where h grows at slope 4 go b
   CHECK(c.report.after >= 0.5);  // the issue's figure
   CHECK(test::free_minimum(*c.mesh, h) == Approx(c.report.after));
 
-  // Free nodes go, boundary nodes stay with their ids, and no node is left without a tet.
+  // Free nodes go, boundary nodes stay with their ids, and no node is left without a tet (what
+  // caught TetGen's Steiner points inside the body, left in the result after their region's tets
+  // were dropped, once the layer's tops by linear programme changed this mesh; 2026-12-24).
   const auto& x0 = nm.mesh->boundary;
   const auto& x1 = c.mesh->boundary;
   CHECK(x1.nodes.size() + c.report.collapsed == x0.nodes.size());
