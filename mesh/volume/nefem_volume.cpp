@@ -54,7 +54,8 @@ struct Grown {
   int top;  // node id
   Vec3 base, dir;
   double d;
-  Vec3 placed;  // the top as placed, before any merge
+  Vec3 placed;        // the top as placed, before any merge
+  double least = -1;  // a top by linear programme: the quality a shared top must keep (> 0)
   bool alive = true;
 };
 
@@ -129,7 +130,8 @@ void merge_tops(const surface::BoundaryMesh& surface, const surface::Spacing& h,
       for (int m : members) {
         const auto& t = surface.faces[grown[m].face].nodes;
         ok = ok && orientation(nodes[t[0]], nodes[t[1]], nodes[t[2]], p) < 0 &&
-             quality(grown[m].face, p) >= opt.min_apex_quality;
+             quality(grown[m].face, p) >=
+                 (grown[m].least > 0 ? grown[m].least : opt.min_apex_quality);
       }
       return ok;
     };
@@ -140,10 +142,6 @@ void merge_tops(const surface::BoundaryMesh& surface, const surface::Spacing& h,
       for (int m : members) faces.push_back(grown[m].face);
       p = opt.place_apex(faces, mean, opt.margin * d);
       if (p && !sees_all(*p)) p.reset();
-      if (!p && opt.deepest_apex) {
-        p = opt.deepest_apex(faces, mean, d, Vec3::Zero(), 0);
-        if (p && !sees_all(*p)) p.reset();
-      }
     }
     if (!p) continue;
     // A shared top near a corner of one of its triangles makes a short edge: move it further in
@@ -343,7 +341,8 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
         const std::optional<Vec3> p = opt.deepest_apex({f}, c, d0, -n, 0.25 * d0);
         const double q = p ? quality(f, *p) : -1;
         if (p && orientation(x[t[0]], x[t[1]], x[t[2]], *p) < 0 && q > 0) {
-          grown.push_back(Grown{f, static_cast<int>(nodes.size()), c, n, d0, *p});
+          grown.push_back(Grown{f, static_cast<int>(nodes.size()), c, n, d0, *p,
+                                std::min(opt.min_apex_quality, 0.5 * q)});
           nodes.push_back(*p);
           placed = true;
         }

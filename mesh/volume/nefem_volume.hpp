@@ -22,7 +22,10 @@
 // apex_quality(face, p) (the smallest Jacobian ratio of the cones from p over the face's cells,
 // from quadrature/) must then be >= min_apex_quality. d is halved (at most shrink_steps times)
 // until it is, then the straight normal is tried instead of m_T; failing both, the best top of
-// quality >= min_apex_quality / 5 found is taken.
+// quality >= min_apex_quality / 5 found is taken. A traversing triangle that still has no top
+// (cells turning through most of a half-turn, or at a pole, where S_u x S_v vanishes and every
+// cone's ratio is tiny) takes the point that sees its cells with the largest margin (a linear
+// programme, deepest_apex) when its cones are valid there.
 // A triangle whose top cannot be placed is left to TetGen and reported (unplaced).
 // Tops of grown tets on neighbouring triangles closer than merge_below h(x) are merged into one
 // shared top when it still sees each face (as the paper's top nodes serve both triangles of an
@@ -93,8 +96,9 @@ struct LayerOptions {
   /// box of half-width `reach` about `centre` and at least `depth` into the domain from the plane
   /// through `centre` normal to `inward` (inward . (p - centre) >= depth; inward = 0: no plane),
   /// or nothing when no point there sees every cell (quadrature's deepest_apex, a linear
-  /// programme). Tried where neither normal's tops are valid (centre: the triangle's centroid),
-  /// and for a shared top over a curved edge that place_apex misses. Empty: not tried.
+  /// programme). Tried for a traversing triangle where neither normal's tops are valid (centre:
+  /// its centroid, reach d, depth d / 4); such a top is taken when its cones are valid at all
+  /// (apex_quality > 0), and a shared top over it must keep half its quality. Empty: not tried.
   std::function<std::optional<Vec3>(const std::vector<int>& faces, const Vec3& centre, double reach,
                                     const Vec3& inward, double depth)>
       deepest_apex;
