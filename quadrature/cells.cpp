@@ -1,5 +1,7 @@
 #include "quadrature/cells.hpp"
 
+#include "core/lp.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -638,6 +640,41 @@ VolumeRule straight_tet_rule(const std::array<Vec3, 4>& v, const CellRules& rule
 VolumeRule straight_tet_rule(const std::array<Vec3, 4>& v, int order) {
   check_order(order);
   return mapped_tet(v, tet_rule(order));
+}
+
+std::optional<DeepestApex> deepest_apex(const std::vector<const ConeBaseSamples*>& samples,
+                                        const Vec3& centre, double reach,
+                                        const std::vector<ApexHalfSpace>& also) {
+  // Unknowns (a - centre) / reach and t / reach: every row is of unit scale.
+  std::vector<Vec4> rows;
+  std::vector<double> bounds;
+  for (const ConeBaseSamples* s : samples)
+    for (std::size_t k = 0; k < s->n.size(); ++k) {
+      const double len = s->n[k].norm();
+      if (!(len > 0)) continue;
+      const Vec3 u = s->n[k] / len;
+      rows.emplace_back(u.x(), u.y(), u.z(), 1.0);
+      bounds.push_back((s->nx[k] / len - u.dot(centre)) / reach);
+    }
+  if (rows.empty()) return std::nullopt;
+  for (const ApexHalfSpace& h : also) {
+    const double len = h.n.norm();
+    if (!(len > 0)) continue;
+    const Vec3 u = h.n / len;
+    rows.emplace_back(u.x(), u.y(), u.z(), 0.0);
+    bounds.push_back((h.bound / len - u.dot(centre)) / reach);
+  }
+  for (int i = 0; i < 3; ++i) {
+    Vec4 e = Vec4::Zero();
+    e[i] = 1;
+    rows.push_back(e);
+    bounds.push_back(1);
+    rows.push_back(-e);
+    bounds.push_back(1);
+  }
+  const LpResult r = maximize(rows, bounds, Vec4(0, 0, 0, 1));
+  if (r.status != LpStatus::Optimal) return std::nullopt;
+  return DeepestApex{centre + reach * r.x.head<3>(), reach * r.x[3]};
 }
 
 }  // namespace nefem::quad

@@ -324,6 +324,23 @@ struct ConeBaseSamples {
 };
 JacobianReport validity(const ConeBaseSamples& samples, const Vec3& apex);
 
+/// The point a of the box |a_i - centre_i| <= reach that sees every sample with the largest
+/// margin: it maximises t subject to n_k . a + t |n_k| <= n_k . F_k (the distance from a to each
+/// sample's tangent plane, on the side where j > 0) and n . a <= bound for each of `also`
+/// (core/lp.hpp). The point and its margin t; nothing when there is no sample or the programme
+/// fails. t > 0: every cone from a over these samples is valid; t <= 0: none of the box is.
+struct DeepestApex {
+  Vec3 point;
+  double margin = 0;
+};
+struct ApexHalfSpace {  ///< n . a <= bound
+  Vec3 n;
+  double bound = 0;
+};
+std::optional<DeepestApex> deepest_apex(const std::vector<const ConeBaseSamples*>& samples,
+                                        const Vec3& centre, double reach,
+                                        const std::vector<ApexHalfSpace>& also = {});
+
 /// Standard rule on a straight tetrahedron: x = v0 + xi (v1-v0) + eta (v2-v0) + zeta (v3-v0),
 /// w = w_ref |det| (unsigned: any vertex order), exact to degree rules.order().
 VolumeRule straight_tet_rule(const std::array<Vec3, 4>& v, const CellRules& rules);

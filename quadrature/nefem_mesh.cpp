@@ -3,7 +3,6 @@
 #include "quadrature/refine.hpp"
 
 #include "core/error.hpp"
-#include "core/lp.hpp"
 #include "core/parallel.hpp"
 
 #include <algorithm>
@@ -135,37 +134,12 @@ std::optional<Vec3> visible_apex(const std::vector<const CellSamples*>& faces,
 std::optional<DeepestApex> deepest_apex(const std::vector<const CellSamples*>& faces,
                                         const Vec3& centre, double reach,
                                         const std::vector<HalfSpace>& also) {
-  // Unknowns (a - centre) / reach and t / reach: every row is of unit scale.
-  std::vector<Vec4> rows;
-  std::vector<double> bounds;
+  std::vector<const ConeBaseSamples*> samples;
   for (const CellSamples* f : faces)
-    for (const auto& s : *f)
-      for (std::size_t k = 0; k < s.n.size(); ++k) {
-        const double len = s.n[k].norm();
-        if (!(len > 0)) continue;
-        const Vec3 u = s.n[k] / len;
-        rows.emplace_back(u.x(), u.y(), u.z(), 1.0);
-        bounds.push_back((s.nx[k] / len - u.dot(centre)) / reach);
-      }
-  if (rows.empty()) return std::nullopt;
-  for (const HalfSpace& h : also) {
-    const double len = h.n.norm();
-    if (!(len > 0)) continue;
-    const Vec3 u = h.n / len;
-    rows.emplace_back(u.x(), u.y(), u.z(), 0.0);
-    bounds.push_back((h.bound / len - u.dot(centre)) / reach);
-  }
-  for (int i = 0; i < 3; ++i) {
-    Vec4 e = Vec4::Zero();
-    e[i] = 1;
-    rows.push_back(e);
-    bounds.push_back(1);
-    rows.push_back(-e);
-    bounds.push_back(1);
-  }
-  const LpResult r = maximize(rows, bounds, Vec4(0, 0, 0, 1));
-  if (r.status != LpStatus::Optimal) return std::nullopt;
-  return DeepestApex{centre + reach * r.x.head<3>(), reach * r.x[3]};
+    for (const auto& s : *f) samples.push_back(&s);
+  std::vector<ApexHalfSpace> more;
+  for (const HalfSpace& h : also) more.push_back({h.n, h.bound});
+  return deepest_apex(samples, centre, reach, more);
 }
 
 std::optional<Vec3> point_in(const std::vector<HalfSpace>& halfspaces, const Vec3& preferred,

@@ -157,15 +157,7 @@ std::optional<Vec3> visible_apex(const std::vector<const CellSamples*>& faces,
                                  const Vec3& preferred, double margin, int sweeps = 100,
                                  const std::vector<HalfSpace>& also = {});
 
-/// The point a of the box |a_i - centre_i| <= reach that sees every cell with the largest
-/// margin: it maximises t subject to n_k . a + t |n_k| <= n_k . F_k at the validity samples
-/// (the distance from a to every sample's tangent plane, on the side where the cone is valid) and
-/// n . a <= bound for each of `also` (core/lp.hpp). The point and its margin t; nothing when
-/// there is no sample or the programme fails. t <= 0: no point of the box sees every cell.
-struct DeepestApex {
-  Vec3 point;
-  double margin = 0;
-};
+/// deepest_apex (cells.hpp) over every sample of the cells of `faces`.
 std::optional<DeepestApex> deepest_apex(const std::vector<const CellSamples*>& faces,
                                         const Vec3& centre, double reach,
                                         const std::vector<HalfSpace>& also = {});

@@ -321,6 +321,7 @@ int mend_invalid_tets(const cad::Model& model, volume::VolumeMesh& mesh,
   const CellRules check(options.check_order);
   std::map<int, CellSamples> samples;            // per boundary face: the faces do not change
   std::set<std::pair<int, int>> tried, removed;  // edges whose star, whose removal was tried
+  std::set<std::array<int, 3>> flipped;          // faces whose flip was tried
   std::set<int> weak_left;
   if (weak) weak_left.insert(weak->begin(), weak->end());
   int kept = 0;
@@ -378,6 +379,26 @@ int mend_invalid_tets(const cad::Model& model, volume::VolumeMesh& mesh,
           used.insert(change.shell.begin(), change.shell.end());
           changes.push_back(std::move(change));
         }
+      // Nor an edge removal: a 2-3 flip of one of its interior faces (a tet with three boundary
+      // faces has no interior edge; the flip gives each of them a tet of its own).
+      for (int i = 0; i < 4 && !used.count(t); ++i) {
+        std::array<int, 3> face{};
+        for (int k = 0, m = 0; k < 4; ++k)
+          if (k != i) face[m++] = v[k];
+        std::sort(face.begin(), face.end());
+        if (flipped.count(face)) continue;
+        std::optional<volume::FaceFlip> r = volume::face_flip(mesh, t, i);
+        if (!r) {
+          flipped.insert(face);
+          continue;
+        }
+        if (overlaps(r->shell)) continue;  // next round
+        flipped.insert(face);
+        LocalChange change{std::move(r->shell), std::move(r->tets), {}};
+        if (!keeps_shortest_edge(mesh, change)) continue;
+        used.insert(change.shell.begin(), change.shell.end());
+        changes.push_back(std::move(change));
+      }
     }
     if (changes.empty()) break;
     const volume::VolumeMesh before = mesh;

@@ -52,7 +52,7 @@ std::vector<surface::PointSource> sources_at_crossing_triangles(const surface::B
 int split_invalid_tets(const cad::Model& model, volume::VolumeMesh& mesh,
                        std::unique_ptr<ElementRules>& rules, int rounds);
 
-/// Local mending of tets with no valid cone decomposition, without touching the surface. Two
+/// Local mending of tets with no valid cone decomposition, without touching the surface. Three
 /// operations, tried in this order for each invalid tet:
 ///   1. A star over one of its curved edges (a, b) (volume::EdgeStar): the edge's shell is
 ///      replaced by the star from a new interior node p, so that only the cones over the edge's
@@ -66,6 +66,9 @@ int split_invalid_tets(const cad::Model& model, volume::VolumeMesh& mesh,
 ///      q found by the same projections (point_in).
 ///   2. Edge removal of one of its interior edges (volume::edge_removal): a sliver at a curved
 ///      edge goes with the edge it holds.
+///   3. A 2-3 flip of one of its interior faces (volume::face_flip): a tet with three boundary
+///      faces (a corner of the body) has no interior edge, and the flip gives each boundary face
+///      a tet of its own, from the neighbour's far vertex.
 /// Every new tet is checked exactly (orientation). The operations of one round have disjoint
 /// shells; the rules are rebuilt once per round (ElementRulesCache), and an operation is kept
 /// only if all its tets are valid with positive weights at weight_order, the others undone (the

@@ -259,6 +259,39 @@ std::optional<EdgeRemoval> edge_removal(const VolumeMesh& mesh, int c, int d, in
   return out;
 }
 
+std::optional<FaceFlip> face_flip(const VolumeMesh& mesh, int t, int opposite) {
+  if (t < 0 || t >= static_cast<int>(mesh.tets.size()) || opposite < 0 || opposite > 3)
+    throw_bad_input("face_flip: tet " + std::to_string(t) + " vertex " + std::to_string(opposite) +
+                    " of " + std::to_string(mesh.tets.size()) + " tets");
+  const auto& x = mesh.boundary.nodes;
+  const auto& tt = mesh.tets[t];
+  const int a = tt[opposite];
+  std::array<int, 3> f{};
+  for (int i = 0, k = 0; i < 4; ++i)
+    if (i != opposite) f[k++] = tt[i];
+  int u = -1;
+  for (int s : tets_holding(mesh, f[0], f[1])) {
+    const auto& v = mesh.tets[s];
+    if (s != t && std::find(v.begin(), v.end(), f[2]) != v.end()) u = s;
+  }
+  if (u < 0) return std::nullopt;  // a boundary face
+  int b = -1;
+  for (int v : mesh.tets[u])
+    if (v != f[0] && v != f[1] && v != f[2]) b = v;
+  const int s0 = orientation(x[a], x[b], x[f[0]], x[f[1]]);
+  const int s1 = orientation(x[a], x[b], x[f[1]], x[f[2]]);
+  const int s2 = orientation(x[a], x[b], x[f[2]], x[f[0]]);
+  if (s0 == 0 || s0 != s1 || s1 != s2) return std::nullopt;
+  FaceFlip out;
+  out.shell = {std::min(t, u), std::max(t, u)};
+  for (int k = 0; k < 3; ++k) {
+    std::array<int, 4> n{a, b, f[k], f[(k + 1) % 3]};
+    if (s0 < 0) std::swap(n[2], n[3]);
+    out.tets.push_back(n);
+  }
+  return out;
+}
+
 std::vector<int> replace_tets(VolumeMesh& mesh, const std::vector<int>& old,
                               const std::vector<std::array<int, 4>>& tets,
                               const std::vector<Vec3>& points) {

@@ -77,6 +77,19 @@ struct EdgeRemoval {
 };
 std::optional<EdgeRemoval> edge_removal(const VolumeMesh& mesh, int c, int d, int max_link = 7);
 
+/// The 2-3 flip of the face opposite vertex `opposite` of tet t: with u the other tet on that
+/// face (p, q, r) and a, b the two tets' vertices off it, the tets t and u are replaced by
+/// (a, b, p, q), (a, b, q, r), (a, b, r, p), positively oriented, when the segment ab crosses the
+/// face's interior (exact orientation tests: the three have one nonzero sign; they then tile the
+/// two). A tet with three boundary faces has no interior edge for edge_removal: this gives each
+/// of its boundary faces a tet of its own, with the apex b. Nothing when the face is a boundary
+/// face (no u) or ab misses it. Throws Error(BadInput) on a tet id or vertex out of range.
+struct FaceFlip {
+  std::vector<int> shell;                ///< t and u, ascending
+  std::vector<std::array<int, 4>> tets;  ///< the three new tets
+};
+std::optional<FaceFlip> face_flip(const VolumeMesh& mesh, int t, int opposite);
+
 /// Replaces the tets `old` (ids) by `tets`, in which a node id -(k + 1) stands for the new
 /// interior node points[k] (appended in order): the ids in `old` are overwritten by the first
 /// tets, the rest appended; when there are fewer tets than ids, the ids left over hold

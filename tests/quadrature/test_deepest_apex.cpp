@@ -10,6 +10,8 @@ using namespace nefem;
 
 namespace {
 
+using Faces = std::vector<const quad::CellSamples*>;
+
 // Samples of the unit sphere's cap z >= z0 with n = x (the ball's outward normal): a sees them
 // where n . a < n . x = 1, inside the ball.
 quad::CellSamples cap(double z0) {
@@ -33,12 +35,12 @@ TEST_CASE("deepest_apex: a sphere's cap is seen best from the far side of the bo
           "[quadrature][deepest_apex]") {
   const quad::CellSamples c = cap(0.5);
   // distance from a = (0, 0, -s) to the tangent plane at x: 1 - x . a = 1 + s z, least at z0
-  const auto best = quad::deepest_apex({&c}, Vec3::Zero(), 2.0);
+  const auto best = quad::deepest_apex(Faces{&c}, Vec3::Zero(), 2.0);
   REQUIRE(best);
   CHECK(best->margin == Approx(2.0).margin(1e-12));
   CHECK((best->point - Vec3(0, 0, -2)).norm() == Approx(0).margin(1e-12));
   // A half-space z >= -1 (-z <= 1) stops it there.
-  const auto held = quad::deepest_apex({&c}, Vec3::Zero(), 2.0, {{Vec3(0, 0, -1), 1.0}});
+  const auto held = quad::deepest_apex(Faces{&c}, Vec3::Zero(), 2.0, {{Vec3(0, 0, -1), 1.0}});
   REQUIRE(held);
   CHECK(held->margin == Approx(1.5).margin(1e-12));
   CHECK(held->point.z() == Approx(-1).margin(1e-12));
@@ -65,9 +67,9 @@ TEST_CASE("deepest_apex: cells that face each other are seen from no point",
       s.n[k] = -3.0 * s.x[k];
       s.nx[k] = s.n[k].dot(s.x[k]);
     }
-  const auto best = quad::deepest_apex({&both, &lower}, Vec3::Zero(), 10.0);
+  const auto best = quad::deepest_apex(Faces{&both, &lower}, Vec3::Zero(), 10.0);
   REQUIRE(best);
   CHECK(best->margin < 0);
   const quad::CellSamples none;
-  CHECK_FALSE(quad::deepest_apex({&none}, Vec3::Zero(), 1.0));
+  CHECK_FALSE(quad::deepest_apex(Faces{&none}, Vec3::Zero(), 1.0));
 }

@@ -1,7 +1,8 @@
 // quadrature/nefem_mesh: the first respacing is tried gently (gentle_refinement) and undone when
-// that pass is not valid. The solid plate-cylinders at 0.4 (a thin wall: several passes) is where
-// the trial fails: undone, the passes then give the very mesh they give without the trial. In its
-// farfield box the trial is valid, and keeps more of the spacing than the usual respacing.
+// that pass is not valid. The solid plate-cylinders at 0.35 (a thin wall: several passes) is where
+// the trial fails: undone, the passes then give the very mesh they give without the trial (at 0.4
+// the trial is valid since the split points by linear programme). In its farfield box at 0.4 the
+// trial is valid, and keeps more of the spacing than the usual respacing.
 #include <catch2/catch.hpp>
 
 #include "quadrature/nefem_mesh.hpp"
@@ -26,7 +27,7 @@ TEST_CASE(
     "without it",
     "[quadrature][nefem_mesh]") {
   const cad::Model model = cad::load_model("builtin:plate-cylinders");
-  const surface::Spacing h(0.4);
+  const surface::Spacing h(0.35);
   const quad::NefemMesh with = mesh_of(model, h, 0.9, false);
   const quad::NefemMesh without = mesh_of(model, h, 0, false);
   REQUIRE(without.passes >= 2);              // the trial's pass would have been the second meshing

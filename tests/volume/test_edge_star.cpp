@@ -221,3 +221,51 @@ TEST_CASE("edge removal: three tets round an edge become two (the 3-2 flip), ids
   }
   CHECK(!volume::edge_removal(m, 3, 4));
 }
+
+TEST_CASE("face flip: two tets on a triangle become three round the segment through it (2-3)",
+          "[volume][star]") {
+  // The bipyramid over the triangle (0, 1, 2) with apexes 3 above and 4 below: the two tets on the
+  // triangle, then a fourth node's tet elsewhere that keeps its place.
+  volume::VolumeMesh m;
+  m.boundary.nodes = {Vec3(1, 0, 0),   Vec3(-0.5, 0.8, 0),  Vec3(-0.5, -0.8, 0),
+                      Vec3(0.1, 0, 1), Vec3(-0.1, 0.1, -1), Vec3(5, 0, 0),
+                      Vec3(6, 0, 0),   Vec3(5, 1, 0),       Vec3(5, 0, 1)};
+  m.boundary.classes.resize(m.boundary.nodes.size());
+  m.tets = {{5, 6, 7, 8}};
+  for (int apex : {3, 4}) {
+    std::array<int, 4> t{0, 1, 2, apex};
+    if (signed_volume(m.boundary.nodes, t) < 0) std::swap(t[0], t[1]);
+    m.tets.push_back(t);
+  }
+  const double before = total_volume(m);
+  // Tet 1's vertex opposite the shared face is the apex 3.
+  const int opposite = int(std::find(m.tets[1].begin(), m.tets[1].end(), 3) - m.tets[1].begin());
+  const auto r = volume::face_flip(m, 1, opposite);
+  REQUIRE(r);
+  CHECK(r->shell == std::vector<int>{1, 2});
+  REQUIRE(r->tets.size() == 3);
+  for (const auto& t : r->tets) {  // each holds the new edge (3, 4) and one side of the triangle
+    CHECK(std::count(t.begin(), t.end(), 3) == 1);
+    CHECK(std::count(t.begin(), t.end(), 4) == 1);
+  }
+  volume::replace_tets(m, r->shell, r->tets, {});
+  REQUIRE(m.tets.size() == 4);
+  CHECK(all_positive(m));
+  CHECK(std::abs(total_volume(m) - before) < 1e-15);
+  // The face of a tet with no neighbour there (a boundary face) has no flip.
+  const int far = int(std::find(m.tets[0].begin(), m.tets[0].end(), 8) - m.tets[0].begin());
+  CHECK(!volume::face_flip(m, 0, far));
+  CHECK_THROWS(volume::face_flip(m, 0, 4));
+  // Apexes whose segment misses the triangle: no flip.
+  m = volume::VolumeMesh{};
+  m.boundary.nodes = {Vec3(1, 0, 0), Vec3(-0.5, 0.8, 0), Vec3(-0.5, -0.8, 0), Vec3(3, 0, 1),
+                      Vec3(3, 0.1, -1)};
+  m.boundary.classes.resize(5);
+  for (int apex : {3, 4}) {
+    std::array<int, 4> t{0, 1, 2, apex};
+    if (signed_volume(m.boundary.nodes, t) < 0) std::swap(t[0], t[1]);
+    m.tets.push_back(t);
+  }
+  const int o = int(std::find(m.tets[0].begin(), m.tets[0].end(), 3) - m.tets[0].begin());
+  CHECK(!volume::face_flip(m, 0, o));
+}
