@@ -811,11 +811,21 @@ void ElementRules::build_split(int tet, Tet& t, JacobianReport& report, bool sea
       if (best == from) h *= 0.5;
     }
     // No candidate is valid: the point that sees every cone's samples with the largest margin (a
-    // linear programme; j is affine in the apex), if there is one in the box. Only here, so a
-    // tet the candidates serve keeps its apex bit for bit.
+    // linear programme; j is affine in the apex), if there is one in the box and every cone's
+    // rule from it has positive weights at split_weight_order (a point valid at the samples
+    // alone can still leave the tet to fail there). Only here, so a tet the candidates serve
+    // keeps its apex bit for bit.
     if (!(best_score > 0))
-      if (const auto lp = deepest_apex(bases, 0.5 * (lo + hi), 0.5 * size); lp && lp->margin > 0)
-        consider(lp->point);
+      if (const auto lp = deepest_apex(bases, 0.5 * (lo + hi), 0.5 * size); lp && lp->margin > 0) {
+        const CellRules& w = rules(options_.split_weight_order);
+        bool positive = true;
+        for (std::size_t i = 0; i < cones.size() && positive; ++i) {
+          ConeCell c = cones[i];
+          c.apex = lp->point;
+          for (double wi : cone_rule(c, w).weights) positive = positive && wi > 0;
+        }
+        if (positive) consider(lp->point);
+      }
   }
   // The validity at the chosen apex from the same samples (the base is not evaluated again).
   report = {};

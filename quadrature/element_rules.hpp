@@ -130,6 +130,10 @@ struct ElementRulesOptions {
   bool vertex_cones = true;           ///< try cones from a vertex before a Split
   bool detect_straight_edges = true;  ///< straight boundary edges do not count as curved
   double accept_ratio = 0.1;          ///< centroid accepted as split point above this ratio
+  /// Where no split-point candidate is valid, the point by linear programme is taken only if
+  /// every cone's rule from it has positive weights at this order (nefem verify's and the
+  /// mending's 20).
+  int split_weight_order = 20;
   /// Edge curve ends vs nodes, relative to the model size; never below twice the model's
   /// measured edge gap (cad::Model::max_edge_gap): a node on one face and a curve on the other
   /// face's pcurve are that far apart in a file whose faces do not meet.
