@@ -35,7 +35,6 @@ LpResult maximize(const std::vector<Vec4>& a, const std::vector<double>& b, cons
     basis[r] = e;
   };
   // Minimises cost . y over the columns below `columns`; false when unbounded below.
-  std::vector<double> reduced(n);
   const auto run = [&](const std::vector<double>& cost, int columns, LpStatus& status) {
     const long limit = 100L * n;
     int stalled = 0;

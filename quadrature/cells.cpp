@@ -644,7 +644,7 @@ VolumeRule straight_tet_rule(const std::array<Vec3, 4>& v, int order) {
 
 std::optional<DeepestApex> deepest_apex(const std::vector<const ConeBaseSamples*>& samples,
                                         const Vec3& centre, double reach,
-                                        const std::vector<ApexHalfSpace>& also) {
+                                        const std::vector<HalfSpace>& also) {
   // Unknowns (a - centre) / reach and t / reach: every row is of unit scale.
   std::vector<Vec4> rows;
   std::vector<double> bounds;
@@ -657,7 +657,7 @@ std::optional<DeepestApex> deepest_apex(const std::vector<const ConeBaseSamples*
       bounds.push_back((s->nx[k] / len - u.dot(centre)) / reach);
     }
   if (rows.empty()) return std::nullopt;
-  for (const ApexHalfSpace& h : also) {
+  for (const HalfSpace& h : also) {
     const double len = h.n.norm();
     if (!(len > 0)) continue;
     const Vec3 u = h.n / len;

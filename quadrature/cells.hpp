@@ -333,13 +333,13 @@ struct DeepestApex {
   Vec3 point;
   double margin = 0;
 };
-struct ApexHalfSpace {  ///< n . a <= bound
+struct HalfSpace {  ///< n . a <= bound
   Vec3 n;
   double bound = 0;
 };
 std::optional<DeepestApex> deepest_apex(const std::vector<const ConeBaseSamples*>& samples,
                                         const Vec3& centre, double reach,
-                                        const std::vector<ApexHalfSpace>& also = {});
+                                        const std::vector<HalfSpace>& also = {});
 
 /// Standard rule on a straight tetrahedron: x = v0 + xi (v1-v0) + eta (v2-v0) + zeta (v3-v0),
 /// w = w_ref |det| (unsigned: any vertex order), exact to degree rules.order().

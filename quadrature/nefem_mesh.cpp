@@ -137,9 +137,7 @@ std::optional<DeepestApex> deepest_apex(const std::vector<const CellSamples*>& f
   std::vector<const ConeBaseSamples*> samples;
   for (const CellSamples* f : faces)
     for (const auto& s : *f) samples.push_back(&s);
-  std::vector<ApexHalfSpace> more;
-  for (const HalfSpace& h : also) more.push_back({h.n, h.bound});
-  return deepest_apex(samples, centre, reach, more);
+  return deepest_apex(samples, centre, reach, also);
 }
 
 std::optional<Vec3> point_in(const std::vector<HalfSpace>& halfspaces, const Vec3& preferred,
@@ -273,12 +271,10 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
         return placed[key] = visible_apex(of, p, margin);
       };
     if (!lopt.deepest_apex)
-      lopt.deepest_apex = [&](const std::vector<int>& faces, const Vec3& centre, double reach,
-                              const Vec3& inward, double depth) -> std::optional<Vec3> {
-        std::vector<const CellSamples*> of;
-        for (int f : faces) of.push_back(samples_of(f));
+      lopt.deepest_apex = [&](int f, const Vec3& centre, double reach, const Vec3& inward,
+                              double depth) -> std::optional<Vec3> {
         const std::vector<HalfSpace> into{{-inward, -inward.dot(centre) - depth}};
-        const auto best = quad::deepest_apex(of, centre, reach, into);
+        const auto best = quad::deepest_apex({samples_of(f)}, centre, reach, into);
         if (!best || !(best->margin > 0)) return std::nullopt;
         return best->point;
       };

@@ -149,10 +149,6 @@ double apex_quality(const std::vector<const CellSamples*>& faces, const Vec3& p)
 /// `sweeps` sweeps). Returns the point when every cone is valid, else nothing.
 /// `also`: further half-spaces n . a <= bound the point must meet (tested in the same sweeps; the
 /// caller checks them exactly).
-struct HalfSpace {
-  Vec3 n;
-  double bound = 0;
-};
 std::optional<Vec3> visible_apex(const std::vector<const CellSamples*>& faces,
                                  const Vec3& preferred, double margin, int sweeps = 100,
                                  const std::vector<HalfSpace>& also = {});

@@ -333,6 +333,12 @@ int mend_invalid_tets(const cad::Model& model, volume::VolumeMesh& mesh,
     const auto overlaps = [&](const std::vector<int>& shell) {
       return std::any_of(shell.begin(), shell.end(), [&](int s) { return used.count(s) > 0; });
     };
+    // A change of no new node, taken unless it shortens the shell's shortest edge.
+    const auto take = [&](LocalChange change) {
+      if (!keeps_shortest_edge(mesh, change)) return;
+      used.insert(change.shell.begin(), change.shell.end());
+      changes.push_back(std::move(change));
+    };
     for (int t = 0; t < rules->num_tets(); ++t) {
       if (rules->valid(t) && !weak_left.count(t)) continue;
       const auto v = mesh.tets[t];
@@ -374,10 +380,7 @@ int mend_invalid_tets(const cad::Model& model, volume::VolumeMesh& mesh,
           }
           if (overlaps(r->shell)) continue;  // next round
           removed.insert(edge);
-          LocalChange change{std::move(r->shell), std::move(r->tets), {}};
-          if (!keeps_shortest_edge(mesh, change)) continue;
-          used.insert(change.shell.begin(), change.shell.end());
-          changes.push_back(std::move(change));
+          take(LocalChange{std::move(r->shell), std::move(r->tets), {}});
         }
       // Nor an edge removal: a 2-3 flip of one of its interior faces (a tet with three boundary
       // faces has no interior edge; the flip gives each of them a tet of its own).
@@ -394,10 +397,7 @@ int mend_invalid_tets(const cad::Model& model, volume::VolumeMesh& mesh,
         }
         if (overlaps(r->shell)) continue;  // next round
         flipped.insert(face);
-        LocalChange change{std::move(r->shell), std::move(r->tets), {}};
-        if (!keeps_shortest_edge(mesh, change)) continue;
-        used.insert(change.shell.begin(), change.shell.end());
-        changes.push_back(std::move(change));
+        take(LocalChange{std::move(r->shell), std::move(r->tets), {}});
       }
     }
     if (changes.empty()) break;

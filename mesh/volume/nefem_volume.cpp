@@ -338,7 +338,7 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
       // Traversing triangles only, as for the poles above.
       if (!placed && opt.deepest_apex && trav[f]) {
         const Vec3 n = unit_normal(x[t[0]], x[t[1]], x[t[2]]);
-        const std::optional<Vec3> p = opt.deepest_apex({f}, c, d0, -n, 0.25 * d0);
+        const std::optional<Vec3> p = opt.deepest_apex(f, c, d0, -n, 0.25 * d0);
         const double q = p ? quality(f, *p) : -1;
         if (p && orientation(x[t[0]], x[t[1]], x[t[2]], *p) < 0 && q > 0) {
           grown.push_back(Grown{f, static_cast<int>(nodes.size()), c, n, d0, *p,

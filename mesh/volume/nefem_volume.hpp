@@ -92,15 +92,15 @@ struct LayerOptions {
   /// nothing (quadrature's visible_apex). Empty: p itself.
   std::function<std::optional<Vec3>(const std::vector<int>& faces, const Vec3& p, double margin)>
       place_apex;
-  /// The point that sees the cells of every face in `faces` with the largest margin, inside the
+  /// The point that sees the cells of boundary face `face` with the largest margin, inside the
   /// box of half-width `reach` about `centre` and at least `depth` into the domain from the plane
-  /// through `centre` normal to `inward` (inward . (p - centre) >= depth; inward = 0: no plane),
-  /// or nothing when no point there sees every cell (quadrature's deepest_apex, a linear
-  /// programme). Tried for a traversing triangle where neither normal's tops are valid (centre:
-  /// its centroid, reach d, depth d / 4); such a top is taken when its cones are valid at all
-  /// (apex_quality > 0), and a shared top over it must keep half its quality. Empty: not tried.
-  std::function<std::optional<Vec3>(const std::vector<int>& faces, const Vec3& centre, double reach,
-                                    const Vec3& inward, double depth)>
+  /// through `centre` normal to `inward` (inward . (p - centre) >= depth), or nothing when no
+  /// point there sees every cell (quadrature's deepest_apex, a linear programme). Tried for a
+  /// traversing triangle where neither normal's tops are valid (centre: its centroid, reach d,
+  /// depth d / 4); such a top is taken when its cones are valid at all (apex_quality > 0), and a
+  /// shared top over it must keep half its quality. Empty: not tried.
+  std::function<std::optional<Vec3>(int face, const Vec3& centre, double reach, const Vec3& inward,
+                                    double depth)>
       deepest_apex;
   double margin = 0.05;              ///< of the placement, times d
   double min_top_distance = 0.8;     ///< top to its triangle's corners, times d

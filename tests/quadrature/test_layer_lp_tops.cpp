@@ -25,7 +25,7 @@ quad::NefemMesh first_pass(bool linear_programme) {
   o.max_passes = 0;
   o.layer.grow_curved = true;  // as nefem mesh in a farfield
   if (!linear_programme)
-    o.layer.deepest_apex = [](const std::vector<int>&, const Vec3&, double, const Vec3&,
+    o.layer.deepest_apex = [](int, const Vec3&, double, const Vec3&,
                               double) -> std::optional<Vec3> { return std::nullopt; };
   return quad::nefem_mesh(d.model, *d.h, o);
 }
