@@ -22,7 +22,7 @@ CurvedStandardMesh curved_standard_mesh(const cad::Model& model, surface::Spacin
     if (out.rules->validity().invalid_tets == 0 || pass >= max_passes) return out;
     const std::vector<surface::PointSource> sources =
         sources_at_invalid_tets(*out.mesh, *out.rules, h);
-    for (const auto& s : sources) h.add(s);
+    h.add(sources);
     out.refined_tets += static_cast<int>(sources.size());
   }
 }

@@ -188,7 +188,7 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
     if (!trial) return false;
     trial = false;
     h = given;
-    for (const auto& s : fallback) h.add(s);
+    h.add(fallback);
     out.refined_tets += static_cast<int>(fallback.size()) - trial_sources;
     out.respace_seconds += seconds_since(since);
     if (options.on_pass) {
@@ -226,7 +226,7 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
           --pass;
           continue;
         }
-        for (const auto& s : crossing) h.add(s);
+        h.add(crossing);
         out.refined_triangles += static_cast<int>(crossing.size());
         out.respace_seconds += seconds_since(pass_start);
         tell(pass, "the straight surface crosses itself", crossing.size(), pass_start);
@@ -446,8 +446,7 @@ NefemMesh nefem_mesh(const cad::Model& model, surface::Spacing& h,
     std::vector<surface::LineSource> lines;
     if (pass > 0 && options.refine_cad_edges)
       lines = sources_along_cad_edges(model, out.mesh->boundary, out.respace_at, h, 0.5);
-    for (const auto& s : sources) h.add(s);
-    for (const auto& s : lines) h.add(s);
+    h.add(sources, lines);
     out.refined_tets += static_cast<int>(sources.size());
     out.refined_line_sources += static_cast<int>(lines.size());
     out.respace_seconds += seconds_since(pass_start);

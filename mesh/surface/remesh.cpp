@@ -8,6 +8,7 @@
 #include <map>
 #include <optional>
 #include <set>
+#include <stdexcept>
 #include <tuple>
 
 #include "core/bezier.hpp"
@@ -269,6 +270,7 @@ class Remesher {
   }
 
   void apply(const Change& c) {
+    if (trials_ > 0) journal(c);
     for (int t : c.removed) {
       for (int v : tris_[t]) std::erase(node_tris_[v], t);
       alive_[t] = false;
@@ -333,6 +335,7 @@ class Remesher {
     return v;
   }
 
+  // A whole copy of the mesh, for a result kept across trials (collapse_cluster's best).
   struct State {
     std::vector<Tri> tris;
     std::vector<bool> alive;
@@ -341,6 +344,7 @@ class Remesher {
   };
   State save() const { return {tris_, alive_, sub_, node_tris_}; }
   void restore(State s) {
+    if (trials_ > 0) throw std::logic_error("remesh: a whole state restored inside a trial");
     tris_ = std::move(s.tris);
     alive_ = std::move(s.alive);
     sub_ = std::move(s.sub);
@@ -348,10 +352,67 @@ class Remesher {
     node_tris_ = std::move(s.node_tris);
   }
 
+  // A trial: the operations applied while it is open are undone when it closes, unless kept.
+  // apply() logs what it overwrites while a trial is open, so undoing costs as much as the
+  // trial's changes (a copy of the whole mesh per trial made the collapse pass quadratic in the
+  // triangles). Trials nest; the log is emptied when the last one closes.
+  class Trial {
+   public:
+    explicit Trial(Remesher& r)
+        : r_(r), tris_(r.tris_.size()), slots_(r.slot_log_.size()), lists_(r.list_log_.size()) {
+      ++r_.trials_;
+    }
+    Trial(const Trial&) = delete;
+    Trial& operator=(const Trial&) = delete;
+    ~Trial() {
+      if (!kept_) undo();
+      if (--r_.trials_ == 0) r_.slot_log_.clear(), r_.list_log_.clear();
+    }
+    void keep() { kept_ = true; }
+    /// Back to the state at the trial's start; the trial stays open.
+    void undo() {
+      for (; r_.list_log_.size() > lists_; r_.list_log_.pop_back())
+        r_.node_tris_[r_.list_log_.back().first] = std::move(r_.list_log_.back().second);
+      for (; r_.slot_log_.size() > slots_; r_.slot_log_.pop_back()) {
+        SlotWas& w = r_.slot_log_.back();
+        r_.tris_[w.t] = w.tri;
+        r_.alive_[w.t] = w.alive;
+        r_.sub_[w.t] = std::move(w.sub);
+      }
+      r_.tris_.resize(tris_);
+      r_.alive_.resize(tris_);
+      r_.sub_.resize(tris_);
+    }
+
+   private:
+    Remesher& r_;
+    std::size_t tris_, slots_, lists_;
+    bool kept_ = false;
+  };
+  struct SlotWas {
+    int t;
+    Tri tri;
+    bool alive;
+    SubMesh sub;
+  };
+  // What apply(c) will overwrite: the slots it removes or changes, and every node list it edits.
+  void journal(const Change& c) {
+    std::vector<int> nodes;
+    for (const auto* ts : {&c.removed, &c.changed})
+      for (int t : *ts) {
+        slot_log_.push_back({t, tris_[t], alive_[t], sub_[t]});
+        nodes.insert(nodes.end(), tris_[t].begin(), tris_[t].end());
+      }
+    for (const Tri& x : c.new_tris) nodes.insert(nodes.end(), x.begin(), x.end());
+    std::sort(nodes.begin(), nodes.end());
+    nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+    for (int v : nodes) list_log_.emplace_back(v, node_tris_[v]);
+  }
+
   // A short edge whose ends cannot go onto each other (two sides of a narrow face, say): both go
   // onto a new node at its middle.
   bool collapse_to_middle(int a, int b, std::string* why) {
-    State s = save();
+    Trial trial(*this);
     const auto v = split(a, b, why, false);
     if (v) {
       auto c1 = collapse(a, *v, why);
@@ -359,11 +420,11 @@ class Remesher {
         apply(*c1);
         if (auto c2 = collapse(b, *v, why)) {
           apply(*c2);
+          trial.keep();
           return true;
         }
       }
     }
-    restore(std::move(s));
     return false;
   }
 
@@ -414,7 +475,6 @@ class Remesher {
     double floor = o_.min_quality;
     for (int v : cluster)
       for (int t : node_tris_[v]) floor = std::min(floor, tri_quality(tris_[t]));
-    const State start = save();
     std::optional<State> best;
     double best_score = -1;
     *why = "no node of its cluster takes the others";
@@ -424,6 +484,7 @@ class Remesher {
         if (v != t) rest.push_back(v);
       std::sort(rest.begin(), rest.end());
       do {  // every order of the others: the first collapse decides which cells the next sees
+        Trial trial(*this);
         bool ok = true;
         for (int r : rest) {
           std::string reason;
@@ -449,7 +510,6 @@ class Remesher {
             *why = "its cluster onto " + describe(atlas_.cls(t)) + ": " + reason;
           }
         }
-        restore(State(start));
       } while (std::next_permutation(rest.begin(), rest.end()));
     }
     if (!best) return false;
@@ -503,16 +563,19 @@ class Remesher {
       std::string ignored;
       auto f = flip(x, y, &ignored, false);
       if (!f) continue;
-      State s = save();
+      Trial trial(*this);
       apply(*f);
       auto c1 = collapse(a, b, &ignored);
       auto c2 = collapse(b, a, &ignored);
       if (c1 || c2) {
         apply(better(c1, c2));
+        trial.keep();
         return true;
       }
-      if (collapse_to_middle(a, b, &ignored)) return true;
-      restore(std::move(s));
+      if (collapse_to_middle(a, b, &ignored)) {
+        trial.keep();
+        return true;
+      }
     }
     *why = "no flip around it lets a collapse through";
     return false;
@@ -1010,6 +1073,9 @@ class Remesher {
   std::vector<bool> alive_;
   std::vector<SubMesh> sub_;
   std::vector<std::vector<int>> node_tris_;
+  int trials_ = 0;                                          // Trials open
+  std::vector<SlotWas> slot_log_;                           // their undo log: triangle slots,
+  std::vector<std::pair<int, std::vector<int>>> list_log_;  // and node lists
   std::map<std::pair<int, int>, std::optional<Path>> paths_;
   std::map<std::pair<int, int>, std::string> reasons_;
   std::map<Tri, std::pair<std::optional<SubMesh>, std::string>> subs_;

@@ -10,6 +10,7 @@
 // distance to the body, given as a callable (mesh/cad owns the geometry).
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -50,6 +51,8 @@ class Spacing {
 
   void add(const PointSource& s);
   void add(const LineSource& s);
+  /// Adds many sources at once (one rebuild of the index, not one per few sources).
+  void add(const std::vector<PointSource>& points, const std::vector<LineSource>& lines = {});
   void set_growth(Growth g);
   /// Replaces the background size (same check as the constructor), keeping the sources. A
   /// farfield domain raises a spacing file's background (the body's size) to the cap h_far, so
@@ -74,6 +77,22 @@ class Spacing {
     double half;
   };
   std::vector<Bound> line_bounds_;
+  /// A uniform grid over the sources' box, with each cell's candidates: the sources whose least
+  /// size over the cell is below a bound U of h over the cell (the least, over the sources, of
+  /// their largest size there). A source left out is at least U >= h(x) at every x of the cell,
+  /// so h(x) is the same bits as over every source. Points outside the box, and the sources
+  /// added since the last build (rebuilt once they outnumber an eighth of the indexed ones), are
+  /// visited one by one.
+  struct Grid {
+    Vec3 lo{0, 0, 0};
+    double cell = 1;
+    int n[3] = {0, 0, 0};
+    std::vector<std::uint32_t> start, items;  // cell c holds items[start[c] .. start[c + 1])
+    std::size_t points = 0, lines = 0;        // the sources indexed: the first ones
+  };
+  Grid grid_;
+  void index();
+  double lower(std::uint32_t item, const Vec3& x, double h) const;
   Growth growth_;
   bool has_growth_ = false;
 };

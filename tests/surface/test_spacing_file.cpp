@@ -162,6 +162,69 @@ TEST_CASE("spacing: line sources beyond their segment's ball are skipped without
   CHECK(lowered > 1000);
 }
 
+TEST_CASE("spacing: the source grid gives the same bits as every source, however it was built",
+          "[surface][spacing]") {
+  // The respacing passes add hundreds of sources around a body; h(x) visits only a grid cell's
+  // candidates. Sources clustered on a shell (so the grid leaves most out), added one by one
+  // (some not yet indexed), in batches, then the background raised (as a farfield does):
+  // against every source in full, at points inside the grid and far outside it.
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> u(-1, 1), pos(0.01, 0.2);
+  std::vector<surface::PointSource> points;
+  std::vector<surface::LineSource> lines;
+  surface::Spacing h(1.0);
+  auto on_shell = [&] { return Vec3(u(rng), u(rng), u(rng)).normalized(); };
+  auto reference = [&](const Vec3& x, double background) {
+    double ref = background;
+    for (const auto& s : points)
+      ref = std::min(ref, source_size((x - s.centre).norm(), s.h, s.radius, s.ratio));
+    for (const auto& s : lines) {
+      const Vec3 ab = s.b - s.a;
+      const double t = std::clamp((x - s.a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+      ref = std::min(ref, source_size((x - (s.a + t * ab)).norm(), s.h, s.radius, s.ratio));
+    }
+    return ref;
+  };
+  auto check_all = [&](double background) {
+    int lowered = 0;
+    for (int k = 0; k < 1500; ++k) {
+      const double scale = k % 4 == 0 ? 40 : 1.3;
+      const Vec3 x = scale * Vec3(u(rng), u(rng), u(rng));
+      const double ref = reference(x, background);
+      lowered += ref < background;
+      INFO(x.transpose() << " after " << points.size() << " points, " << lines.size() << " lines");
+      CHECK(h(x) == ref);
+    }
+    CHECK(lowered > 500);
+  };
+  for (int i = 0; i < 150; ++i) {  // one by one
+    const surface::PointSource s{on_shell(), pos(rng), pos(rng),
+                                 i % 9 == 0 ? 1.0 : 1 + 3 * pos(rng)};
+    points.push_back(s);
+    h.add(s);
+  }
+  check_all(1.0);
+  std::vector<surface::PointSource> batch;
+  std::vector<surface::LineSource> chords;
+  for (int i = 0; i < 200; ++i) {
+    batch.push_back({on_shell(), pos(rng), pos(rng), 1 + 2 * pos(rng)});
+    const Vec3 a = on_shell();
+    chords.push_back({a, a + 0.2 * Vec3(u(rng), u(rng), u(rng)), pos(rng), pos(rng),
+                      i % 11 == 0 ? 1.0 : 1 + 2 * pos(rng)});
+  }
+  h.add(batch, chords);
+  points.insert(points.end(), batch.begin(), batch.end());
+  lines.insert(lines.end(), chords.begin(), chords.end());
+  for (int i = 0; i < 20; ++i) {  // a tail the grid does not hold yet
+    const surface::LineSource s{on_shell(), on_shell(), pos(rng), pos(rng), 1.5};
+    lines.push_back(s);
+    h.add(s);
+  }
+  check_all(1.0);
+  h.set_background(30.0);
+  check_all(30.0);
+}
+
 TEST_CASE("distance field: the capped query, and h(x) through it, are the same bits",
           "[surface][spacing]") {
   // within(x, cap) searches only nodes nearer than cap; h(x) asks it for the distance below which
