@@ -60,12 +60,14 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -261,7 +263,15 @@ class ElementRules {
   const volume::VolumeMesh* mesh_ = nullptr;
   ElementRulesOptions options_;
   double endpoint_tol_ = 0;
-  std::map<std::pair<int, int>, std::shared_ptr<const EdgeCurve>> curved_;
+  struct EdgeKeyHash {
+    std::size_t operator()(const std::pair<int, int>& e) const {
+      return std::hash<std::uint64_t>{}(std::uint64_t(std::uint32_t(e.first)) << 32 |
+                                        std::uint32_t(e.second));
+    }
+  };
+  /// The curved edges by (smaller, larger) node: looked up per face of every cone and split
+  /// sample (a hash: the tree's lookups were 4 % of a crank_arm run). Never iterated in order.
+  std::unordered_map<std::pair<int, int>, std::shared_ptr<const EdgeCurve>, EdgeKeyHash> curved_;
   std::vector<char> curved_node_;  // nodes with a curved edge: a test before curved_'s lookup
   std::vector<std::vector<SurfaceCell>> face_cells_;
   /// Per boundary face, its cells' bases sampled at validity_order's points, taken on first use
