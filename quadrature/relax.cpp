@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <limits>
 #include <optional>
 #include <string>
@@ -60,6 +61,23 @@ class Relaxer {
     return f;
   }
 
+  // figure(v, p) if it is above `floor`, else some value <= floor: the edges are taken shortest
+  // first, and the search stops at the first one at or below the floor (h varies slowly, so the
+  // shortest edge is most often the one). A candidate that cannot beat the floor costs one or two
+  // spacing queries instead of one per edge.
+  double figure_above(int v, const Vec3& p, double floor) const {
+    thread_local std::vector<std::pair<double, int>> edges;
+    edges.clear();
+    for (int w : stars_[v].neighbours) edges.emplace_back((p - mesh_.boundary.nodes[w]).norm(), w);
+    std::sort(edges.begin(), edges.end());
+    double f = std::numeric_limits<double>::infinity();
+    for (const auto& [d, w] : edges) {
+      f = std::min(f, d / h_(0.5 * (p + mesh_.boundary.nodes[w])));
+      if (f <= floor) break;
+    }
+    return f;
+  }
+
   // Whether every tet of v's star is positively oriented with v at p; its worst mean ratio.
   bool oriented(int v, const Vec3& p, double& worst) const {
     worst = std::numeric_limits<double>::infinity();
@@ -101,19 +119,12 @@ class Relaxer {
         const Vec3 p = x + alpha * length * d;
         double worst = 0;
         if (!oriented(v, p, worst) || worst < std::min(worst0, o.min_quality)) continue;
-        if (const double f = figure(v, p); f > best_f) {
+        if (const double f = figure_above(v, p, best_f); f > best_f) {
           best_f = f;
           best = p;
         }
       }
     return best;
-  }
-
-  double smallest() const {
-    double f = 1;
-    for (int v = 0; v < size(); ++v)
-      if (free(v)) f = std::min(f, figure(v, mesh_.boundary.nodes[v]));
-    return f;
   }
 
  private:
@@ -129,16 +140,29 @@ RelaxReport relax_short_edges(const cad::Model& model, volume::VolumeMesh& mesh,
                               const std::function<double(const Vec3&)>& h, const RelaxOptions& o) {
   RelaxReport rep;
   const Relaxer relax(mesh, h);
-  rep.before = rep.after = relax.smallest();
-  if (!o.enabled || rep.before >= o.target) return rep;
   auto& x = mesh.boundary.nodes;
+  // figure(v, x_v) per free node, taken again only where v or a neighbour has moved.
+  std::vector<double> figure(x.size(), std::numeric_limits<double>::quiet_NaN());
+  const auto smallest = [&] {
+    double f = 1;
+    for (int v = 0; v < relax.size(); ++v)
+      if (relax.free(v)) {
+        if (std::isnan(figure[v])) figure[v] = relax.figure(v, x[v]);
+        f = std::min(f, figure[v]);
+      }
+    return f;
+  };
+  rep.before = rep.after = smallest();
+  if (!o.enabled || rep.before >= o.target) return rep;
   const int invalid = rules->validity().invalid_tets;
   std::vector<double> scale(x.size(), 1.0);  // of the steps; a move undone is tried 4x shorter
   for (int round = 0; round < o.rounds; ++round) {
     std::vector<std::pair<double, int>> short_nodes;
     for (int v = 0; v < relax.size(); ++v)
-      if (relax.free(v) && scale[v] >= kShortest)
-        if (const double f = relax.figure(v, x[v]); f < o.target) short_nodes.emplace_back(f, v);
+      if (relax.free(v) && scale[v] >= kShortest) {
+        if (std::isnan(figure[v])) figure[v] = relax.figure(v, x[v]);
+        if (const double f = figure[v]; f < o.target) short_nodes.emplace_back(f, v);
+      }
     std::sort(short_nodes.begin(), short_nodes.end());
     // No two moved nodes in one tet: each move is judged with its neighbours where they are.
     std::vector<char> taken(mesh.tets.size(), 0);
@@ -185,10 +209,15 @@ RelaxReport relax_short_edges(const cad::Model& model, volume::VolumeMesh& mesh,
                                              std::to_string(rules->validity().invalid_tets) +
                                              " invalid tets");
     }
+    for (const Move& m : moves) {  // moved, or tried and put back: taken again either way
+      figure[m.node] = std::numeric_limits<double>::quiet_NaN();
+      for (int w : relax.star(m.node).neighbours)
+        figure[w] = std::numeric_limits<double>::quiet_NaN();
+    }
     rep.undone += undone;
     rep.moved += static_cast<int>(moves.size()) - undone;
   }
-  rep.after = relax.smallest();
+  rep.after = smallest();
   return rep;
 }
 
