@@ -81,6 +81,13 @@ VerifyReport verify(const cad::Model& model, const volume::VolumeMesh& mesh,
   const auto t0 = std::chrono::steady_clock::now();
   VerifyReport r;
   r.order = opt.order;
+  r.model_tolerance = model.tolerances().length();
+  for (int e = 0; e < model.num_edges(); ++e)
+    if (model.edge(e).gap > r.max_edge_gap) r.max_edge_gap = model.edge(e).gap, r.gap_edge = e;
+  if (r.gap_edge >= 0)
+    for (const cad::EdgeUse& u : model.edge(r.gap_edge).uses)
+      if (std::find(r.gap_faces.begin(), r.gap_faces.end(), u.face) == r.gap_faces.end())
+        r.gap_faces.push_back(u.face);
   r.conformity = volume::check_conformity(mesh);
   const quad::ElementRules rules(model, mesh);
   const auto& v = rules.validity();

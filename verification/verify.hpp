@@ -35,6 +35,14 @@ struct VerifyReport {
   int straight_tets = 0, face_cone_tets = 0, split_tets = 0;
   std::size_t volume_points = 0, surface_points = 0;
   volume::ConformityReport conformity;
+  /// The file's widest gap between an edge's 3D curve and its faces' traces (cad::Edge::gap),
+  /// that edge (-1: none) and its faces. Above the model's tolerance (open_model()) the faces do
+  /// not meet: the domain is defined only to about the gap, and no mesh of it can make the volume
+  /// and the flux exact to round-off (loading with --heal closes such edges where it can).
+  double max_edge_gap = 0, model_tolerance = 0;
+  int gap_edge = -1;
+  std::vector<int> gap_faces;
+  bool open_model() const { return max_edge_gap > model_tolerance; }
   double seconds = 0;
 };
 

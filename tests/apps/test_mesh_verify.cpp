@@ -46,8 +46,36 @@ TEST_CASE("mesh then verify builtin:sphere: exact volume, area and flux", "[cli]
   CHECK(jv["volume"]["straight_rel_error"].get<double>() >
         1e-3);  // the straight mesh is visibly off
   CHECK(jv["jacobians"]["negative"] == 0);
+  CHECK(jv["model"]["open"] == false);  // the built-in's faces meet: nothing to explain
   fs::remove(out);
   fs::remove(tmp("sphere.xdmf"));
+}
+
+TEST_CASE("verify names the CAD edge whose gap keeps an open file's volume from round-off",
+          "[cli][verify]") {
+  // simple_wing.brep's faces leave gaps up to 0.648 between an edge's curve and the faces' traces:
+  // its volume error is about 1e-3 whatever the mesh (docs/ROBUSTNESS.md). verify says why, names
+  // the edge and its faces, and points to --heal; the JSON holds the same.
+  const std::string out = tmp("simple_wing.nefem.h5");
+  REQUIRE(run_cli("mesh " + nefem::test::cad_path("simple_wing.brep") + " --size 180 -o " + out +
+                  " --quiet")
+              .code == 0);
+  const auto v = run_cli("verify " + out + " --json --quiet");
+  INFO(v.err);
+  REQUIRE(v.code == 0);
+  const auto j = nlohmann::json::parse(v.out);
+  CHECK(j["model"]["open"] == true);
+  CHECK(j["model"]["max_edge_gap"].get<double>() > 0.5);
+  CHECK(j["model"]["max_edge_gap"].get<double>() > 1e3 * j["model"]["tolerance"].get<double>());
+  CHECK(j["model"]["gap_edge"].get<int>() >= 0);
+  CHECK(j["model"]["gap_faces"].size() == 2);
+  CHECK(j["volume"]["rel_error"].get<double>() > 1e-6);  // what the line explains
+  const auto text = run_cli("verify " + out + " --quiet");
+  REQUIRE(text.code == 0);
+  CHECK_THAT(text.out, Contains("the file's faces do not meet") && Contains("CAD edge") &&
+                           Contains("--heal"));
+  fs::remove(out);
+  fs::remove(tmp("simple_wing.xdmf"));
 }
 
 TEST_CASE("regression: the stage timings sum every pass, so the passes respaced lie within them",
