@@ -90,9 +90,13 @@ int run_verify(const VerifyArgs& a) {
   j["tets"] = {
       {"straight", r.straight_tets}, {"face_cone", r.face_cone_tets}, {"split", r.split_tets}};
   j["points"] = {{"volume", r.volume_points}, {"surface", r.surface_points}};
-  j["model"] = {{"max_edge_gap", r.max_edge_gap}, {"tolerance", r.model_tolerance},
-                {"gap_edge", r.gap_edge},         {"gap_faces", r.gap_faces},
-                {"open", r.open_model()},         {"healed", model.heal_gaps()}};
+  j["model"] = {{"max_edge_gap", r.max_edge_gap},
+                {"tolerance", r.model_tolerance},
+                {"volume_defined_to", r.volume_defined_to},
+                {"gap_edge", r.gap_edge},
+                {"gap_faces", r.gap_faces},
+                {"open", r.open_model()},
+                {"healed", model.heal_gaps()}};
   j["seconds"] = r.seconds;
   const bool ok = r.negative_cells == 0 && r.invalid_tets == 0 && r.conformity.conforming();
   if (a.json) {
@@ -115,9 +119,10 @@ int run_verify(const VerifyArgs& a) {
       for (int f : r.gap_faces) faces += (faces.empty() ? "" : ", ") + std::to_string(f);
       std::printf(
           "  %-12s the file's faces do not meet: a gap of %.3g (tolerance %.3g) at CAD "
-          "edge %d (faces %s); the volume and the flux are exact only to about the "
-          "file's gaps%s\n",
+          "edge %d (faces %s); its volume is defined only to about %.2g relative, and no "
+          "mesh's volume or flux is exact beyond the file's gaps%s\n",
           "model", r.max_edge_gap, r.model_tolerance, r.gap_edge, faces.c_str(),
+          r.volume_defined_to,
           model.heal_gaps() ? "" : " (nefem mesh --heal closes such edges where it can)");
     }
   }

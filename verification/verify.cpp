@@ -82,8 +82,12 @@ VerifyReport verify(const cad::Model& model, const volume::VolumeMesh& mesh,
   VerifyReport r;
   r.order = opt.order;
   r.model_tolerance = model.tolerances().length();
-  for (int e = 0; e < model.num_edges(); ++e)
-    if (model.edge(e).gap > r.max_edge_gap) r.max_edge_gap = model.edge(e).gap, r.gap_edge = e;
+  double cracks = 0;  // sum_e gap_e length_e
+  for (int e = 0; e < model.num_edges(); ++e) {
+    const cad::Edge& edge = model.edge(e);
+    cracks += edge.gap * edge.length;
+    if (edge.gap > r.max_edge_gap) r.max_edge_gap = edge.gap, r.gap_edge = e;
+  }
   if (r.gap_edge >= 0)
     for (const cad::EdgeUse& u : model.edge(r.gap_edge).uses)
       if (std::find(r.gap_faces.begin(), r.gap_faces.end(), u.face) == r.gap_faces.end())
@@ -124,6 +128,8 @@ VerifyReport verify(const cad::Model& model, const volume::VolumeMesh& mesh,
   r.area_nefem = area.value();
   r.flux_surface = fs.value();
   r.volume_exact = model.reference().volume;
+  r.volume_defined_to =
+      model.tolerances().size * cracks / (3 * std::max(std::abs(r.volume_exact), 1e-300));
   r.area_exact = model.reference().area;
   r.volume_rel_error = rel(r.volume_nefem, r.volume_exact);
   r.area_rel_error = rel(r.area_nefem, r.area_exact);

@@ -36,13 +36,16 @@ struct VerifyReport {
   std::size_t volume_points = 0, surface_points = 0;
   volume::ConformityReport conformity;
   /// The file's widest gap between an edge's 3D curve and its faces' traces (cad::Edge::gap),
-  /// that edge (-1: none) and its faces. Above the model's tolerance (open_model()) the faces do
-  /// not meet: the domain is defined only to about the gap, and no mesh of it can make the volume
-  /// and the flux exact to round-off (loading with --heal closes such edges where it can).
-  double max_edge_gap = 0, model_tolerance = 0;
+  /// that edge (-1: none) and its faces. Where the faces do not meet, the domain is defined only
+  /// to about its cracks: sum_e gap_e length_e bounds the area of the holes, and a cone volume
+  /// moves by up to L / 3 times that with its apex (L the model size), so
+  ///   volume_defined_to = L sum_e gap_e length_e / (3 V)
+  /// bounds how far any mesh's volume can be exact. open_model(): that is above 1e-12, the
+  /// volume target (loading with --heal closes such edges where it can).
+  double max_edge_gap = 0, model_tolerance = 0, volume_defined_to = 0;
   int gap_edge = -1;
   std::vector<int> gap_faces;
-  bool open_model() const { return max_edge_gap > model_tolerance; }
+  bool open_model() const { return volume_defined_to > 1e-12; }
   double seconds = 0;
 };
 

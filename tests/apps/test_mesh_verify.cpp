@@ -47,6 +47,7 @@ TEST_CASE("mesh then verify builtin:sphere: exact volume, area and flux", "[cli]
         1e-3);  // the straight mesh is visibly off
   CHECK(jv["jacobians"]["negative"] == 0);
   CHECK(jv["model"]["open"] == false);  // the built-in's faces meet: nothing to explain
+  CHECK(jv["model"]["volume_defined_to"].get<double>() <= 1e-12);
   fs::remove(out);
   fs::remove(tmp("sphere.xdmf"));
 }
@@ -69,7 +70,9 @@ TEST_CASE("verify names the CAD edge whose gap keeps an open file's volume from 
   CHECK(j["model"]["max_edge_gap"].get<double>() > 1e3 * j["model"]["tolerance"].get<double>());
   CHECK(j["model"]["gap_edge"].get<int>() >= 0);
   CHECK(j["model"]["gap_faces"].size() == 2);
-  CHECK(j["volume"]["rel_error"].get<double>() > 1e-6);  // what the line explains
+  CHECK(j["volume"]["rel_error"].get<double>() > 1e-6);  // what the line explains,
+  CHECK(j["volume"]["rel_error"].get<double>() <=        // within the file's own definition
+        j["model"]["volume_defined_to"].get<double>());
   const auto text = run_cli("verify " + out + " --quiet");
   REQUIRE(text.code == 0);
   CHECK_THAT(text.out, Contains("the file's faces do not meet") && Contains("CAD edge") &&
