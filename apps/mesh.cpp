@@ -260,8 +260,9 @@ int run_mesh(const MeshOptions& o) {
     volume::VolumeMesh vm;
     surface::RemeshOptions ropt;
     // Every new cell must also pass the quadrature's dense orientation test.
-    ropt.cell_check = [&model](const surface::CellSpec& c) {
-      return quad::orientation(quad::make_cell(model, c), 8).negative_points == 0;
+    const quad::CellRules check(8);
+    ropt.cell_check = [&model, &check](const surface::CellSpec& c) {
+      return quad::orientation(quad::make_cell(model, c), check).negative_points == 0;
     };
     ropt.cancel = cancel;
     ropt.slide = !o.no_slide;

@@ -366,10 +366,14 @@ FaceRule surface_rule(const SurfaceCell& cell, int order) {
   return surface_rule(cell, CellRules(order));
 }
 
-double area(const SurfaceCell& cell, int order) {
+double area(const SurfaceCell& cell, const CellRules& rules) {
   double a = 0;
-  for (double w : surface_rule(cell, order).weights) a += w;
+  for (double w : surface_rule(cell, rules).weights) a += w;
   return a;
+}
+
+double area(const SurfaceCell& cell, int order) {
+  return area(cell, CellRules(order));
 }
 
 JacobianReport orientation(const SurfaceCell& cell, const CellRules& rules) {

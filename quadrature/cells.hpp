@@ -218,6 +218,8 @@ FaceRule surface_rule(const SurfaceCell& cell, const CellRules& rules);
 void append_surface_rule(const SurfaceCell& cell, const CellRules& rules, FaceRule& out);
 FaceRule surface_rule(const SurfaceCell& cell, int order);
 double area(const SurfaceCell& cell, int order);
+/// The same with the reference rules built once (a loop over many cells).
+double area(const SurfaceCell& cell, const CellRules& rules);
 /// sigma det d(u,v)/d(xi,eta) sampled at the quadrature points and the lattice.
 JacobianReport orientation(const SurfaceCell& cell, const CellRules& rules);
 JacobianReport orientation(const SurfaceCell& cell, int order);

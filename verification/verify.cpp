@@ -145,20 +145,20 @@ SurfaceReport verify_surface(const cad::Model& model, const surface::BoundaryMes
   SurfaceReport r;
   r.face_area.assign(model.num_faces(), 0.0);
   r.min_jacobian_ratio = 1e300;
-  const quad::CellRules check(8);
-  quad::CellSplitter splitter(check);  // pieces smooth between the faces' knot lines
+  const quad::CellRules check(8), rules(order);  // built once, not per cell
+  quad::CellSplitter splitter(check);            // pieces smooth between the faces' knot lines
   std::vector<quad::SurfaceCell> pieces;
   std::map<std::pair<int, int>, int> directed;
   for (const auto& face : b.faces) {
     std::set<int> faces;
     for (const auto& spec : face.cells) {
       const quad::SurfaceCell cell = cell_within_gaps(model, spec);
-      const auto o = quad::orientation(cell, 8);
+      const auto o = quad::orientation(cell, check);
       r.inverted_cells += o.negative_points > 0;
       r.min_jacobian_ratio = std::min(r.min_jacobian_ratio, o.min_ratio);
       pieces.clear();
       splitter.split(cell, pieces);
-      for (const auto& piece : pieces) r.face_area[spec.face] += quad::area(piece, order);
+      for (const auto& piece : pieces) r.face_area[spec.face] += quad::area(piece, rules);
       faces.insert(spec.face);
     }
     r.traversing += faces.size() > 1;
