@@ -66,8 +66,8 @@ class Relaxer {
   // shortest edge is most often the one). A candidate that cannot beat the floor costs one or two
   // spacing queries instead of one per edge.
   double figure_above(int v, const Vec3& p, double floor) const {
-    thread_local std::vector<std::pair<double, int>> edges;
-    edges.clear();
+    std::vector<std::pair<double, int>> edges;
+    edges.reserve(stars_[v].neighbours.size());
     for (int w : stars_[v].neighbours) edges.emplace_back((p - mesh_.boundary.nodes[w]).norm(), w);
     std::sort(edges.begin(), edges.end());
     double f = std::numeric_limits<double>::infinity();
