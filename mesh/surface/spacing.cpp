@@ -113,11 +113,9 @@ void Spacing::index() {
   g.lo = lo;
   g.cell = std::max(std::cbrt(ext.prod() / kMaxCells), ext.maxCoeff() / 64);
   for (int k = 0; k < 3; ++k) g.n[k] = std::clamp(int(std::ceil(ext[k] / g.cell)), 1, 64);
-  // Sizes at distances, rounded down (least) or up (largest) by a relative margin far above
-  // the rounding of h(x)'s own arithmetic.
-  auto size = [](const Ball& b, double d) {
-    return d <= b.r ? b.h : b.h * (1 + (b.ratio - 1) * (d - b.r) / b.r);
-  };
+  // Sizes at distances (source_size), rounded down (least) or up (largest) by a relative margin
+  // far above the rounding of h(x)'s own arithmetic.
+  auto size = [](const Ball& b, double d) { return source_size(d, b.h, b.r, b.ratio); };
   const std::size_t cells = std::size_t(g.n[0]) * g.n[1] * g.n[2];
   g.start.assign(cells + 1, 0);
   std::vector<double> least(balls.size());
