@@ -568,7 +568,8 @@ void register_mesh(CLI::App& app, Commands& cmds) {
   sub->add_flag(
       "--heal", o->heal,
       "close the slits of a B-rep whose faces disagree on an edge: where one face's trace "
-      "lies on the other's surface, it becomes the edge of both (off: the file as it is)");
+      "lies on the other's surface, it becomes the edge of both; where neither does, the edge "
+      "follows the surfaces' intersection, if every such edge can (off: the file as it is)");
   sub->add_option("--stage", o->stage, "surface or volume (default volume)");
   sub->add_option(
       "--method", o->method,

@@ -50,15 +50,36 @@ class ProjectedPCurve final : public PCurve {
   std::shared_ptr<const PCurve> src_, old_;
 };
 
-/// C(t) = T_k(t), over the old curve's interval.
-class TraceCurve final : public CurveGeometry {
+/// A 3D curve known by its point function over the old curve's interval: the arc length (8-point
+/// Gauss-Legendre on 64 panels between breaks, far below the tolerances that use it) and the
+/// inverse (Gauss-Newton seeded by the old curve's inverse: the old curve lies within the file's
+/// gap) are shared by the healed curves. A derived class calls finish() once it can evaluate.
+class DerivedCurve : public CurveGeometry {
  public:
-  TraceCurve(const FaceGeometry& source, std::shared_ptr<const PCurve> pc,
-             std::unique_ptr<CurveGeometry> old)
-      : source_(source), pc_(std::move(pc)), old_(std::move(old)), range_(old_->bounds()) {
-    breaks_ = breaks_inside(*pc_, range_);
-    // Arc length by 8-point Gauss-Legendre on 64 panels (cut at the breaks): far below the
-    // tolerances that use it.
+  explicit DerivedCurve(std::shared_ptr<const CurveGeometry> old)
+      : old_(std::move(old)), range_(old_->bounds()) {}
+  Interval bounds() const override { return range_; }
+  CurveKind kind() const override { return old_->kind(); }
+  double length() const override { return length_; }
+  bool is_straight() const override { return false; }
+  double invert(const Vec3& x, const std::optional<double>& guess) const override {
+    double t = old_->invert(x, guess);
+    for (int it = 0; it < 30; ++it) {
+      const CurvePoint c = eval(t);
+      const double next = std::clamp(t - c.dt.dot(c.x - x) / std::max(c.dt.squaredNorm(), 1e-300),
+                                     range_.lo, range_.hi);
+      const bool done = std::abs(next - t) <= 1e-15 * (range_.length() + std::abs(t));
+      t = next;
+      if (done) break;
+    }
+    return t;
+  }
+  std::vector<double> breaks() const override { return breaks_; }
+
+ protected:
+  const CurveGeometry& old() const { return *old_; }
+  void finish(std::vector<double> breaks) {
+    breaks_ = std::move(breaks);
     static const double x[4] = {0.1834346424956498, 0.5255324099163290, 0.7966664774136267,
                                 0.9602898564975363};
     static const double w[4] = {0.3626837833783620, 0.3137066458778873, 0.2223810344533745,
@@ -75,34 +96,154 @@ class TraceCurve final : public CurveGeometry {
               h * w[q] * (eval(a + h * (1 - x[q])).dt.norm() + eval(a + h * (1 + x[q])).dt.norm());
       }
   }
-  CurvePoint eval(double t) const override { return trace(source_, *pc_, t); }
-  Interval bounds() const override { return range_; }
-  CurveKind kind() const override { return old_->kind(); }
-  double length() const override { return length_; }
-  bool is_straight() const override { return false; }
-  double invert(const Vec3& x, const std::optional<double>& guess) const override {
-    // The old curve is within the file's gap of this one: its inverse seeds Gauss-Newton on
-    // |C(t) - x|^2 (the residual is small, so it converges fast).
-    double t = old_->invert(x, guess);
-    for (int it = 0; it < 30; ++it) {
-      const CurvePoint c = eval(t);
-      const double next = std::clamp(t - c.dt.dot(c.x - x) / std::max(c.dt.squaredNorm(), 1e-300),
-                                     range_.lo, range_.hi);
-      const bool done = std::abs(next - t) <= 1e-15 * (range_.length() + std::abs(t));
-      t = next;
-      if (done) break;
-    }
-    return t;
+
+ private:
+  std::shared_ptr<const CurveGeometry> old_;
+  Interval range_;
+  std::vector<double> breaks_;
+  double length_ = 0;
+};
+
+/// C(t) = T_k(t), over the old curve's interval.
+class TraceCurve final : public DerivedCurve {
+ public:
+  TraceCurve(const FaceGeometry& source, std::shared_ptr<const PCurve> pc,
+             std::shared_ptr<const CurveGeometry> old)
+      : DerivedCurve(std::move(old)), source_(source), pc_(std::move(pc)) {
+    finish(breaks_inside(*pc_, bounds()));
   }
-  std::vector<double> breaks() const override { return breaks_; }
+  CurvePoint eval(double t) const override { return trace(source_, *pc_, t); }
 
  private:
   const FaceGeometry& source_;
   std::shared_ptr<const PCurve> pc_;
-  std::unique_ptr<CurveGeometry> old_;
+};
+
+/// The point X(t) of S_a ∩ S_b in the plane through Q(t) normal to C'(t) (see heal.hpp), with
+/// its parameters on both faces and their derivatives. Newton on the 4x4 system
+///   F(w_a, w_b) = [S_a(w_a) - S_b(w_b); (S_a(w_a) - Q(t)) . C'(t)] = 0,
+/// seeded by the old pcurves; dw/dt = -J^-1 dF/dt, dF/dt = [0; (X - Q) . C'' - Q' . C'].
+class Intersection {
+ public:
+  struct Point {
+    Vec2 wa, wb, dwa, dwb;
+    Vec3 x, dx;
+    double residual = 0;    ///< |F| at the last iterate
+    double transverse = 0;  ///< |n_a x n_b|
+  };
+  Intersection(const FaceGeometry& a, const FaceGeometry& b, std::shared_ptr<const PCurve> pa,
+               std::shared_ptr<const PCurve> pb, std::shared_ptr<const CurveGeometry> c,
+               const Vec3& end_lo, const Vec3& end_hi)
+      : a_(a),
+        b_(b),
+        pa_(std::move(pa)),
+        pb_(std::move(pb)),
+        cp_(std::move(c)),
+        c_(*cp_),
+        range_(c_.bounds()) {
+    d_lo_ = end_lo - c_.eval(range_.lo).x;
+    d_hi_ = end_hi - c_.eval(range_.hi).x;
+  }
+
+  Point solve(double t) const {
+    const CurvePoint c = c_.eval(t);
+    const double s = range_.length() > 0 ? (t - range_.lo) / range_.length() : 0.0;
+    const Vec3 q = c.x + (1 - s) * d_lo_ + s * d_hi_;
+    const Vec3 dq = c.dt + (d_hi_ - d_lo_) / range_.length();
+    Eigen::Vector4d w;
+    w << pa_->eval(t), pb_->eval(t);
+    Point p;
+    Eigen::Matrix4d J;
+    SurfacePoint sa, sb;
+    const auto system = [&](Eigen::Vector4d& F) {
+      sa = a_.eval(w.head<2>());
+      sb = b_.eval(w.tail<2>());
+      F.head<3>() = sa.x - sb.x;
+      F[3] = (sa.x - q).dot(c.dt);
+      J.setZero();
+      J.block<3, 1>(0, 0) = sa.du;
+      J.block<3, 1>(0, 1) = sa.dv;
+      J.block<3, 1>(0, 2) = -sb.du;
+      J.block<3, 1>(0, 3) = -sb.dv;
+      J(3, 0) = sa.du.dot(c.dt);
+      J(3, 1) = sa.dv.dot(c.dt);
+    };
+    Eigen::Vector4d F;
+    system(F);
+    for (int it = 0; it < 40; ++it) {
+      const Eigen::Vector4d step = J.partialPivLu().solve(F);
+      if (!step.allFinite()) break;
+      w -= step;
+      system(F);
+      if (step.norm() <= 1e-15 * (1 + w.norm())) break;
+    }
+    p.residual = std::hypot(F.head<3>().norm(), F[3] / std::max(c.dt.norm(), 1e-300));
+    // C'' by a difference of C' inside the interval (it multiplies |X - Q|, which is the
+    // file's gap at most, so its O(h^2) error is far below round-off of X').
+    const double h = 1e-5 * range_.length();
+    const double t0 = std::max(range_.lo, t - h), t1 = std::min(range_.hi, t + h);
+    const Vec3 ddc = (c_.eval(t1).dt - c_.eval(t0).dt) / (t1 - t0);
+    Eigen::Vector4d dF = Eigen::Vector4d::Zero();
+    dF[3] = (sa.x - q).dot(ddc) - dq.dot(c.dt);
+    const Eigen::Vector4d dw = -J.partialPivLu().solve(dF);
+    p.wa = w.head<2>();
+    p.wb = w.tail<2>();
+    p.dwa = dw.head<2>();
+    p.dwb = dw.tail<2>();
+    p.x = sa.x;
+    p.dx = sa.du * dw[0] + sa.dv * dw[1];
+    p.transverse = sa.du.cross(sa.dv).normalized().cross(sb.du.cross(sb.dv).normalized()).norm();
+    return p;
+  }
+  const FaceGeometry& face_a() const { return a_; }
+  const FaceGeometry& face_b() const { return b_; }
+  const std::shared_ptr<const CurveGeometry>& curve() const { return cp_; }
+
+ private:
+  const FaceGeometry &a_, &b_;
+  std::shared_ptr<const PCurve> pa_, pb_;
+  std::shared_ptr<const CurveGeometry> cp_;
+  const CurveGeometry& c_;
   Interval range_;
-  std::vector<double> breaks_;
-  double length_ = 0;
+  Vec3 d_lo_, d_hi_;
+};
+
+/// One face's parameters along an Intersection.
+class IntersectionPCurve final : public PCurve {
+ public:
+  IntersectionPCurve(std::shared_ptr<const Intersection> x, bool side_b,
+                     std::shared_ptr<const std::vector<double>> breaks)
+      : x_(std::move(x)), b_(side_b), breaks_(std::move(breaks)) {}
+  Vec2 eval(double t) const override {
+    const Intersection::Point p = x_->solve(t);
+    return b_ ? p.wb : p.wa;
+  }
+  Vec2 deriv(double t) const override {
+    const Intersection::Point p = x_->solve(t);
+    return b_ ? p.dwb : p.dwa;
+  }
+  std::vector<double> breaks() const override { return *breaks_; }
+
+ private:
+  std::shared_ptr<const Intersection> x_;
+  bool b_;
+  std::shared_ptr<const std::vector<double>> breaks_;
+};
+
+/// C(t) = X(t) of an Intersection.
+class IntersectionCurve final : public DerivedCurve {
+ public:
+  IntersectionCurve(std::shared_ptr<const Intersection> x, std::vector<double> breaks)
+      : DerivedCurve(x->curve()), x_(std::move(x)) {
+    finish(std::move(breaks));
+  }
+  CurvePoint eval(double t) const override {
+    const Intersection::Point p = x_->solve(t);
+    return {p.x, p.dx};
+  }
+
+ private:
+  std::shared_ptr<const Intersection> x_;
 };
 
 /// Largest distance of the trace of `use` from the surface of `other` (seeded by other's pcurve).
@@ -116,6 +257,157 @@ double off_surface(const std::vector<Face>& faces, const EdgeUse& use, const Edg
     d = std::max(d, o.project(x, other.pcurve->eval(t)).distance);
   }
   return d;
+}
+
+/// The parameter of edge `e` at vertex v: its start (v0) or its end.
+double end_at(const Edge& e, int v, bool lo) {
+  const Interval r = e.geometry ? e.geometry->bounds() : e.uses.front().range;
+  return lo && e.v0 == v ? r.lo : r.hi;
+}
+
+/// The vertex where the surfaces of all faces around it meet, by Gauss-Newton on
+///   r_i = S_i(w_i) - S_0(w_0) = 0,  i = 1..n-1  (3(n-1) rows, 2n unknowns; square for n = 3),
+/// seeded by the pcurves' ends; X is the mean of the S_i(w_i). Nothing for fewer than three
+/// faces (the point is not fixed) or when some face stays farther than `fit` from X.
+std::optional<Vec3> meeting_point(const std::vector<Face>& faces, const std::vector<Edge>& edges,
+                                  int v, const std::vector<int>& vertex_edges, double fit) {
+  std::vector<int> fs;
+  std::vector<Vec2> w;
+  for (int e : vertex_edges)
+    for (const EdgeUse& u : edges[e].uses) {
+      if (!u.pcurve || std::find(fs.begin(), fs.end(), u.face) != fs.end()) continue;
+      fs.push_back(u.face);
+      w.push_back(u.pcurve->eval(end_at(edges[e], v, true)));
+    }
+  const int n = static_cast<int>(fs.size());
+  if (n != 3) return std::nullopt;
+  Eigen::VectorXd x(2 * n), F(3 * (n - 1));
+  for (int i = 0; i < n; ++i) x.segment<2>(2 * i) = w[i];
+  Eigen::MatrixXd J(3 * (n - 1), 2 * n);
+  std::vector<SurfacePoint> sp(n);
+  const auto system = [&] {
+    for (int i = 0; i < n; ++i) sp[i] = faces[fs[i]].geometry->eval(x.segment<2>(2 * i));
+    J.setZero();
+    for (int i = 1; i < n; ++i) {
+      F.segment<3>(3 * (i - 1)) = sp[i].x - sp[0].x;
+      J.block<3, 1>(3 * (i - 1), 0) = -sp[0].du;
+      J.block<3, 1>(3 * (i - 1), 1) = -sp[0].dv;
+      J.block<3, 1>(3 * (i - 1), 2 * i) = sp[i].du;
+      J.block<3, 1>(3 * (i - 1), 2 * i + 1) = sp[i].dv;
+    }
+  };
+  system();
+  for (int it = 0; it < 60; ++it) {
+    const Eigen::VectorXd step = J.colPivHouseholderQr().solve(F);
+    if (!step.allFinite()) return std::nullopt;
+    x -= step;
+    system();
+    if (step.norm() <= 1e-15 * (1 + x.norm())) break;
+  }
+  Vec3 X = Vec3::Zero();
+  for (const SurfacePoint& p : sp) X += p.x / n;
+  for (const SurfacePoint& p : sp)
+    if (!((p.x - X).norm() <= fit)) return std::nullopt;
+  return X;
+}
+
+/// Whether edge e already ends within `fit` of X at vertex v: its curve and its traces.
+bool fits(const std::vector<Face>& faces, const Edge& e, int v, const Vec3& X, double fit) {
+  for (bool lo : {true, false}) {
+    if ((lo ? e.v0 : e.v1) != v) continue;
+    const double t = end_at(e, v, lo);
+    if (e.geometry && !((e.geometry->eval(t).x - X).norm() <= fit)) return false;
+    for (const EdgeUse& u : e.uses)
+      if (u.pcurve && !((faces[u.face].geometry->eval(u.pcurve->eval(t)).x - X).norm() <= fit))
+        return false;
+  }
+  return true;
+}
+
+/// The Intersection of edge e's two faces, if Newton converges to a transversal point at 65
+/// samples (with the ends corrected to `lo`, `hi`).
+std::shared_ptr<const Intersection> intersect(const std::vector<Face>& faces, const Edge& e,
+                                              std::shared_ptr<const CurveGeometry> curve,
+                                              const Vec3& lo, const Vec3& hi, double on_surface) {
+  const EdgeUse &a = e.uses[0], &b = e.uses[1];
+  auto x = std::make_shared<const Intersection>(*faces[a.face].geometry, *faces[b.face].geometry,
+                                                a.pcurve, b.pcurve, std::move(curve), lo, hi);
+  constexpr double kTransverse = 0.035;  // sin 2 degrees: below it the faces are near tangent
+  const Interval r = x->curve()->bounds();
+  for (int k = 0; k <= 64; ++k) {
+    const Intersection::Point p = x->solve(r.lo + r.length() * k / 64);
+    if (!(p.residual <= on_surface) || !(p.transverse >= kTransverse)) return nullptr;
+  }
+  return x;
+}
+
+/// Parameters where X(t) crosses a knot line of either face, or C has a break (X is less smooth
+/// there): sign changes over 64 samples per piece between C's breaks, bisected.
+std::vector<double> intersection_breaks(const Intersection& x) {
+  const Interval r = x.curve()->bounds();
+  std::vector<double> cuts{r.lo};
+  for (double b : x.curve()->breaks())
+    if (b > r.lo && b < r.hi) cuts.push_back(b);
+  cuts.push_back(r.hi);
+  std::vector<double> out(cuts.begin() + 1, cuts.end() - 1);
+  struct Line {
+    bool b, v;
+    double k;
+  };
+  std::vector<Line> lines;
+  for (bool side : {false, true}) {
+    const FaceGeometry& g = side ? x.face_b() : x.face_a();
+    for (double k : g.u_breaks()) lines.push_back({side, false, k});
+    for (double k : g.v_breaks()) lines.push_back({side, true, k});
+  }
+  if (lines.empty()) return out;
+  const auto f = [&](const Intersection::Point& p, const Line& l) {
+    const Vec2& w = l.b ? p.wb : p.wa;
+    return (l.v ? w.y() : w.x()) - l.k;
+  };
+  for (std::size_t i = 0; i + 1 < cuts.size(); ++i) {
+    constexpr int kSamples = 64;
+    std::vector<double> ts(kSamples + 1);
+    std::vector<Intersection::Point> ps(kSamples + 1);
+    for (int q = 0; q <= kSamples; ++q) {
+      ts[q] = cuts[i] + (cuts[i + 1] - cuts[i]) * q / kSamples;
+      ps[q] = x.solve(ts[q]);
+    }
+    for (const Line& l : lines)
+      for (int q = 0; q < kSamples; ++q) {
+        const double fa = f(ps[q], l), fb = f(ps[q + 1], l);
+        if (fa == 0 || fb == 0 || (fa < 0) == (fb < 0)) continue;
+        double lo = ts[q], hi = ts[q + 1];
+        for (int it = 0; it < 100 && hi - lo > 1e-15 * (std::abs(lo) + std::abs(hi)); ++it) {
+          const double mid = 0.5 * (lo + hi);
+          if ((f(x.solve(mid), l) < 0) == (fa < 0))
+            lo = mid;
+          else
+            hi = mid;
+        }
+        out.push_back(0.5 * (lo + hi));
+      }
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+/// Largest |a(t) - b(t)| at 65 samples of a's interval.
+double distance(const CurveGeometry& a, const CurveGeometry& b) {
+  const Interval r = a.bounds();
+  double d = 0;
+  for (int k = 0; k <= 64; ++k) {
+    const double t = r.lo + r.length() * k / 64.0;
+    d = std::max(d, (a.eval(t).x - b.eval(t).x).norm());
+  }
+  return d;
+}
+
+/// Moves vertex v to x, keeping how far it went from the file's point.
+void move_vertex(Vertex& v, const Vec3& x) {
+  v.moved += (x - v.x).norm();
+  v.x = x;
 }
 
 }  // namespace
@@ -184,15 +476,134 @@ std::vector<HealedEdge> heal_by_traces(std::vector<Face>& faces, std::vector<Edg
     HealedEdge h{e, kept.face, moved.face, edge.gap, 0};
     moved.pcurve = std::make_shared<ProjectedPCurve>(*faces[moved.face].geometry, ks, kept.pcurve,
                                                      moved.pcurve);
-    edge.geometry = std::make_unique<TraceCurve>(ks, kept.pcurve, std::move(edge.geometry));
+    std::shared_ptr<const CurveGeometry> old(std::move(edge.geometry));
+    edge.geometry = std::make_unique<TraceCurve>(ks, kept.pcurve, old);
+    h.shift = distance(*edge.geometry, *old);
     edge.length = edge.geometry->length();
     edge.gap = measure_gap(faces, edge);
     h.gap_after = edge.gap;
     const Interval r = edge.geometry->bounds();
-    if (edge.v0 >= 0) vertices[edge.v0].x = edge.geometry->eval(r.lo).x;
-    if (edge.v1 >= 0 && edge.v1 != edge.v0) vertices[edge.v1].x = edge.geometry->eval(r.hi).x;
+    if (edge.v0 >= 0) move_vertex(vertices[edge.v0], edge.geometry->eval(r.lo).x);
+    if (edge.v1 >= 0 && edge.v1 != edge.v0)
+      move_vertex(vertices[edge.v1], edge.geometry->eval(r.hi).x);
     healed.push_back(h);
   }
+  return healed;
+}
+
+std::vector<HealedEdge> heal_by_intersections(std::vector<Face>& faces, std::vector<Edge>& edges,
+                                              std::vector<Vertex>& vertices, double gap_tol,
+                                              double on_surface, double fit) {
+  const int ne = static_cast<int>(edges.size()), nv = static_cast<int>(vertices.size());
+  const auto two_faces = [&](const Edge& e) {
+    return !e.degenerate && e.geometry && e.uses.size() == 2 && e.uses[0].face != e.uses[1].face &&
+           e.uses[0].pcurve && e.uses[1].pcurve;
+  };
+  // Which edges can follow the intersection at all (their own ends): cached.
+  std::vector<int> can(ne, -1);
+  const auto eligible = [&](int e) {
+    if (can[e] < 0) {
+      const Edge& E = edges[e];
+      can[e] = 0;
+      if (two_faces(E)) {
+        const std::shared_ptr<const CurveGeometry> c(E.geometry.get(), [](const CurveGeometry*) {});
+        const Interval r = c->bounds();
+        can[e] = intersect(faces, E, c, c->eval(r.lo).x, c->eval(r.hi).x, on_surface) ? 1 : 0;
+      }
+    }
+    return can[e] == 1;
+  };
+  // Edges beyond `on_surface` must heal; those between `gap_tol` and it heal where they can.
+  std::vector<char> heal(ne, 0), must(ne, 0);
+  for (int e = 0; e < ne; ++e)
+    if (two_faces(edges[e]) && edges[e].gap > gap_tol) {
+      must[e] = edges[e].gap > on_surface;
+      if (eligible(e))
+        heal[e] = 1;
+      else if (must[e])
+        return {};  // it cannot close: leave the model as it is
+    }
+  // Grow the set to a fixpoint: every vertex of a healed edge moves to its meeting point, so the
+  // other edges there must end at it too, or follow the intersection, or the vertex stays and
+  // its edges are left as they are. Then every healed edge must follow the intersection with
+  // its ends moved; the vertices of one that does not stay, and the fixpoint is sought again.
+  std::vector<std::optional<Vec3>> at(nv);
+  std::vector<char> frozen(nv, 0), solved(nv, 0);
+  const auto ends = [&](const Edge& E) {
+    const Interval r = E.geometry->bounds();
+    return std::pair{at[E.v0].value_or(E.geometry->eval(r.lo).x),
+                     at[E.v1].value_or(E.geometry->eval(r.hi).x)};
+  };
+  for (bool again = true; again;) {
+    for (bool changed = true; changed;) {
+      changed = false;
+      for (int v = 0; v < nv; ++v) {
+        bool touched = false;
+        for (int e : vertices[v].edges) touched = touched || heal[e];
+        if (!touched) continue;
+        if (frozen[v]) {
+          for (int e : vertices[v].edges)
+            if (heal[e]) heal[e] = 0, changed = true;
+          continue;
+        }
+        if (!solved[v]) {
+          solved[v] = 1;
+          at[v] = meeting_point(faces, edges, v, vertices[v].edges, fit);
+        }
+        if (!at[v]) {
+          frozen[v] = 1, changed = true;
+          continue;
+        }
+        for (int e : vertices[v].edges)
+          if (!heal[e] && !fits(faces, edges[e], v, *at[v], fit)) {
+            if (two_faces(edges[e]) && eligible(e))
+              heal[e] = 1;
+            else
+              frozen[v] = 1;
+            changed = true;
+          }
+      }
+    }
+    for (int v = 0; v < nv; ++v)
+      if (frozen[v]) at[v].reset();
+    again = false;
+    for (int e = 0; e < ne; ++e) {
+      if (!heal[e]) continue;
+      const Edge& E = edges[e];
+      const std::shared_ptr<const CurveGeometry> view(E.geometry.get(),
+                                                      [](const CurveGeometry*) {});
+      const auto [lo, hi] = ends(E);
+      if (intersect(faces, E, view, lo, hi, on_surface)) continue;
+      heal[e] = 0;
+      for (int v : {E.v0, E.v1})
+        if (v >= 0 && at[v]) frozen[v] = 1, at[v].reset(), again = true;
+    }
+  }
+
+  // All or nothing: a model left open in places keeps the file's faces (partly moved faces
+  // would disagree with the rest by more than the file does).
+  for (int e = 0; e < ne; ++e)
+    if (must[e] && !heal[e]) return {};
+  std::vector<HealedEdge> healed;
+  for (int e = 0; e < ne; ++e) {
+    if (!heal[e]) continue;
+    Edge& edge = edges[e];
+    const auto [lo, hi] = ends(edge);
+    std::shared_ptr<const CurveGeometry> old(std::move(edge.geometry));
+    const auto x = intersect(faces, edge, old, lo, hi, on_surface);  // checked above
+    auto breaks = std::make_shared<const std::vector<double>>(intersection_breaks(*x));
+    HealedEdge h{e, -1, -1, edge.gap, 0, HealRule::Intersection};
+    edge.uses[0].pcurve = std::make_shared<IntersectionPCurve>(x, false, breaks);
+    edge.uses[1].pcurve = std::make_shared<IntersectionPCurve>(x, true, breaks);
+    edge.geometry = std::make_unique<IntersectionCurve>(x, *breaks);
+    h.shift = distance(*edge.geometry, *old);
+    edge.length = edge.geometry->length();
+    edge.gap = measure_gap(faces, edge);
+    h.gap_after = edge.gap;
+    healed.push_back(h);
+  }
+  for (int v = 0; v < nv; ++v)
+    if (at[v]) move_vertex(vertices[v], *at[v]);
   return healed;
 }
 

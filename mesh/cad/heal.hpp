@@ -29,6 +29,15 @@ std::vector<HealedEdge> heal_by_traces(std::vector<Face>& faces, std::vector<Edg
                                        std::vector<Vertex>& vertices, double gap_tol,
                                        double on_surface);
 
+/// Heals by intersections (the rule above) the two-face edges whose gap exceeds `on_surface`,
+/// all or nothing: when one of them cannot follow its intersection (near-tangent faces, a seam,
+/// a vertex without exactly three faces), the model is left as it is and nothing is returned.
+/// Edges with gaps between `gap_tol` and `on_surface` are healed too where they can be.
+/// `on_surface` is Newton's residual to reach, `fit` how close the edges at a vertex must end.
+std::vector<HealedEdge> heal_by_intersections(std::vector<Face>& faces, std::vector<Edge>& edges,
+                                              std::vector<Vertex>& vertices, double gap_tol,
+                                              double on_surface, double fit);
+
 /// The measured gap of an edge: the largest distance between C(t) and S_f(p_f(t)) over its uses,
 /// at 17 samples each (Edge::gap).
 double measure_gap(const std::vector<Face>& faces, const Edge& edge);

@@ -64,6 +64,7 @@ struct Edge {
 
 struct Vertex {
   Vec3 x;
+  double moved = 0;  ///< how far LoadOptions::heal_gaps moved it from the file's point
   std::vector<int> edges;
 };
 
@@ -90,15 +91,25 @@ struct ReferenceFigures {
   /// The volume is the sum of those faces' cones from one point (every face took one of nefem's
   /// rules and the faces meet within the model's tolerance), not BRepGProp's.
   bool volume_by_faces = false;
+  /// A healed model's figures are its own (face_figures.hpp); these are the file's as it was
+  /// read (0 when not healed). They differ by about the gaps that healing closed.
+  double file_volume = 0, file_area = 0;
 };
 
 enum class ModelSource { File, Builtin, Farfield };
 
-/// An edge closed by LoadOptions::heal_gaps (mesh/cad/heal.hpp): the trace of face `kept` was
-/// taken as the edge, the pcurve on face `moved` was replaced by its projection.
+/// How LoadOptions::heal_gaps closed an edge (mesh/cad/heal.hpp).
+enum class HealRule {
+  Trace,         ///< face `kept`'s trace is the edge; the pcurve on `moved` is its projection
+  Intersection,  ///< both pcurves and the curve follow the intersection of the two surfaces
+};
+
+/// An edge closed by LoadOptions::heal_gaps. `kept` and `moved` are -1 for an Intersection.
 struct HealedEdge {
   int edge = -1, kept = -1, moved = -1;
   double gap_before = 0, gap_after = 0;  ///< Edge::gap before and after
+  HealRule rule = HealRule::Trace;
+  double shift = 0;  ///< largest |C_healed(t) - C_file(t)| at 65 samples
 };
 
 class Model {

@@ -56,6 +56,7 @@
 #include <utility>
 
 #include "core/error.hpp"
+#include "mesh/cad/face_figures.hpp"
 #include "mesh/cad/heal.hpp"
 #include "mesh/cad/iges_precheck.hpp"
 #include "mesh/cad/occ_adapter.hpp"
@@ -237,12 +238,34 @@ class ModelBuilder {
     m.num_surfaces_ = static_cast<int>(surface_ids.size());
     for (Edge& edge : m.edges_) edge.gap = measure_gap(m.faces_, edge);
     m.heal_gaps_ = heal_gaps;
-    if (heal_gaps)
-      m.healed_ =
-          heal_by_traces(m.faces_, m.edges_, m.vertices_, m.tol_.length(), 1e-12 * m.tol_.size);
-
-    // Closed: at least one solid, no free edges, positive volume.
+    // Closed: at least one solid, no free edges, positive volume. The file's figures are taken
+    // before healing (integrate_figures judges by the gaps whether its faces meet).
     m.reference_ = integrate_figures(m);
+    if (heal_gaps) {
+      const double on_surface = 1e-12 * m.tol_.size;
+      m.healed_ = heal_by_traces(m.faces_, m.edges_, m.vertices_, m.tol_.length(), on_surface);
+      const std::vector<HealedEdge> more = heal_by_intersections(
+          m.faces_, m.edges_, m.vertices_, 0.1 * on_surface, on_surface, 10 * on_surface);
+      m.healed_.insert(m.healed_.end(), more.begin(), more.end());
+      std::sort(m.healed_.begin(), m.healed_.end(),
+                [](const HealedEdge& a, const HealedEdge& b) { return a.edge < b.edge; });
+    }
+
+    if (!m.healed_.empty()) {
+      // The file's figures are of the faces before healing; the healed faces' own are computed
+      // on nefem's geometry (face_figures.hpp), their volume only where the faces now meet.
+      if (std::optional<ReferenceFigures> own = own_figures(m.faces_, m.edges_, m.bbox_)) {
+        m.reference_.file_volume = m.reference_.volume;
+        m.reference_.file_area = m.reference_.area;
+        if (m.num_solids_ == 0 || !(m.max_edge_gap() <= m.tol_.length())) {
+          own->volume = m.reference_.volume;
+          own->volume_by_faces = false;
+        }
+        own->file_volume = m.reference_.file_volume;
+        own->file_area = m.reference_.file_area;
+        m.reference_ = std::move(*own);
+      }
+    }
     m.closed_ = m.num_solids_ > 0 && m.free_edges().empty() && m.reference_.volume > 0;
     if (closed_form) {
       ReferenceFigures integrated = std::move(m.reference_);

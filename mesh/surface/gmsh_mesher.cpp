@@ -153,7 +153,15 @@ int face_at_points(const cad::Model& m, int tag, double tol) {
   return -1;
 }
 
-int match_edge(const cad::Model& m, int tag, double tol) {
+/// How far healing moved each edge from the file's curve, which Gmsh meshes (by edge id).
+std::vector<double> healed_moves(const cad::Model& m) {
+  std::vector<double> moved(m.num_edges(), 0.0);
+  for (const cad::HealedEdge& h : m.healed_edges())
+    moved[h.edge] += h.shift;  // an edge may be healed twice
+  return moved;
+}
+
+int match_edge(const cad::Model& m, int tag, double tol, const std::vector<double>& moved) {
   std::vector<double> lo, hi;
   gmsh::model::getParametrizationBounds(1, tag, lo, hi);
   if (lo.empty()) return -1;
@@ -168,7 +176,8 @@ int match_edge(const cad::Model& m, int tag, double tol) {
       const cad::Edge& edge = m.edge(e);
       if (edge.degenerate) continue;
       if (!edge.geometry->bounds().contains(t, 1e-9 * edge.geometry->bounds().length())) continue;
-      if ((edge.geometry->eval(t).x - xt).norm() <= tol) here = e;
+      // A healed curve is checked at samples: allow half as much again between them.
+      if ((edge.geometry->eval(t).x - xt).norm() <= tol + 1.5 * moved[e]) here = e;
     }
     if (here < 0 || (found >= 0 && here != found)) return -1;
     found = here;
@@ -182,8 +191,10 @@ int match_vertex(const cad::Model& m, int tag, double tol) {
   const Vec3 p(x[0], x[1], x[2]);
   int best = -1;
   double d = tol;
-  for (int v = 0; v < m.num_vertices(); ++v)
-    if ((m.vertex(v).x - p).norm() <= d) best = v, d = (m.vertex(v).x - p).norm();
+  for (int v = 0; v < m.num_vertices(); ++v) {
+    const double dv = (m.vertex(v).x - p).norm() - m.vertex(v).moved;
+    if (dv <= d) best = v, d = std::max(dv, 0.0);
+  }
   return best;
 }
 
@@ -193,6 +204,7 @@ EntityMap map_entities(const cad::Model& m) {
   gmsh::vectorpair ents;
   gmsh::model::getEntities(ents);
   std::vector<int> face_hits(m.num_faces()), edge_hits(m.num_edges());
+  const std::vector<double> moves = healed_moves(m);
   for (auto [dim, tag] : ents) {
     const std::string ent = "entity (" + std::to_string(dim) + ", " + std::to_string(tag) + ")";
     if (dim == 2) {
@@ -224,7 +236,7 @@ EntityMap map_entities(const cad::Model& m) {
       std::vector<std::size_t> etags, enodes;
       gmsh::model::mesh::getElementsByType(1, etags, enodes, tag);
       if (etags.empty()) continue;  // a degenerate curve (a pole): no mesh
-      const int e = match_edge(m, tag, tol);
+      const int e = match_edge(m, tag, tol, moves);
       if (e < 0) fail(m, ent + " matches no edge of the model; the shape changed on import");
       map.edge[tag] = e;
       ++edge_hits[e];

@@ -196,3 +196,26 @@ TEST_CASE(
   CHECK(std::abs(jh["area"]["nefem"].get<double>() - area) <= 1e-12 * area);
   for (const auto& p : {healed, tmp("p6_heal.xdmf")}) fs::remove(p);
 }
+
+TEST_CASE("screw.step and pump_nut.brep --heal: the volume to 1e-12 once the faces meet",
+          "[cli][mesh][verify][heal]") {
+  // Regression: unhealed, their faces miss each other by up to 1.1e-3 and 1.3e-8 and their
+  // volumes stop at 3.4e-7 and 5.7e-11 (docs/RESULTS.md); healed by intersections, they close.
+  for (const auto& [name, size] : {std::pair{"screw.step", "3"}, {"pump_nut.brep", "8"}}) {
+    INFO(name);
+    const std::string out = tmp("healed.nefem.h5");
+    const auto m = run_cli("mesh " + nefem::test::cad_path(name) + " --size " + size +
+                           " --heal -o " + out + " --quiet");
+    INFO(m.err);
+    REQUIRE(m.code == 0);
+    const auto v = run_cli("verify " + out + " --json --quiet");
+    INFO(v.err);
+    REQUIRE(v.code == 0);
+    const auto j = nlohmann::json::parse(v.out);
+    CHECK(j["volume"]["rel_error"].get<double>() <= 1e-12);
+    CHECK(j["area"]["rel_error"].get<double>() <= 1e-12);
+    CHECK(j["jacobians"]["negative"] == 0);
+    CHECK(j["model"]["healed"] == true);
+    for (const auto& p : {out, tmp("healed.xdmf")}) fs::remove(p);
+  }
+}

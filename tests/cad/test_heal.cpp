@@ -77,3 +77,73 @@ TEST_CASE("healing leaves a watertight model alone", "[cad][heal]") {
     CHECK(cad::load_model(test::cad_path(f), lo).healed_edges().empty());
   }
 }
+
+TEST_CASE(
+    "screw.step and pump_nut.brep: faces that both miss their edge meet on their surfaces' "
+    "intersection once healed",
+    "[cad][heal]") {
+  // Regression: the trace rule needs one face's trace on the other surface; these files'
+  // B-spline faces both leave theirs (screw: 1.1e-3 on edge 6), so --heal left them open and
+  // their volumes stopped at 3.4e-7 and 5.7e-11 (docs/RESULTS.md).
+  cad::LoadOptions lo;
+  lo.heal_gaps = true;
+  for (const char* name : {"screw.step", "pump_nut.brep"}) {
+    INFO(name);
+    const cad::Model file = cad::load_model(test::cad_path(name));
+    const cad::Model m = cad::load_model(test::cad_path(name), lo);
+    const double L = m.tolerances().size;
+    int by_intersection = 0;
+    double widest = 0;
+    for (const cad::HealedEdge& h : m.healed_edges()) {
+      if (h.rule != cad::HealRule::Intersection) continue;
+      ++by_intersection;
+      INFO("edge " << h.edge);
+      const cad::Edge& E = m.edge(h.edge);
+      widest = std::max(widest, trace_gap(file, h.edge));
+      CHECK(trace_gap(m, h.edge) <= 1e-12 * L);
+      CHECK(h.gap_after <= 1e-12 * L);
+      const cad::Interval r = E.geometry->bounds();
+      CHECK((m.vertex(E.v0).x - E.geometry->eval(r.lo).x).norm() <= 1e-11 * L);
+      CHECK((m.vertex(E.v1).x - E.geometry->eval(r.hi).x).norm() <= 1e-11 * L);
+      for (double s : {0.3, 0.7}) {
+        const double t = r.lo + s * r.length(), dt = 1e-5 * r.length();
+        const Vec3 fd = (E.geometry->eval(t + dt).x - E.geometry->eval(t - dt).x) / (2 * dt);
+        CHECK((E.geometry->eval(t).dt - fd).norm() <= 1e-6 * fd.norm());
+        for (const cad::EdgeUse& u : E.uses) {
+          const Vec2 pd = (u.pcurve->eval(t + dt) - u.pcurve->eval(t - dt)) / (2 * dt);
+          CHECK((u.pcurve->deriv(t) - pd).norm() <= 1e-6 * pd.norm() + 1e-12);
+        }
+      }
+    }
+    CHECK(by_intersection >= 7);
+    CHECK(widest > 1e-8);  // the file's traces were apart
+    CHECK(m.max_edge_gap() <= 1e-12 * L);
+    CHECK(file.max_edge_gap() > 1e-8);
+    // Its figures are its own (the faces meet now), within the file's own definition of them:
+    // the slits' area is at most sum_e gap_e len_e, a cone moves by L/3 times that.
+    const cad::ReferenceFigures& ref = m.reference();
+    CHECK(ref.volume_by_faces);
+    CHECK(ref.file_volume == file.reference().volume);
+    CHECK(ref.file_area == file.reference().area);
+    double slits = 0;
+    for (int e = 0; e < file.num_edges(); ++e) slits += file.edge(e).gap * file.edge(e).length;
+    CHECK(std::abs(ref.area - ref.file_area) <= slits);
+    CHECK(std::abs(ref.volume - ref.file_volume) <= L * slits / 3);
+    CHECK(std::abs(ref.volume - ref.file_volume) > 1e-13 * ref.volume);  // they are not the file's
+  }
+}
+
+TEST_CASE("healing by intersections is all or nothing: tangent faces keep the file's faces",
+          "[cad][heal]") {
+  // simple_wing's upper and lower faces touch along the leading edge, t20_part's faces 3 and 20
+  // along edges 14 and 18: those edges cannot follow an intersection, so no edge of the model
+  // does (moving some faces and not the others would open it further).
+  cad::LoadOptions lo;
+  lo.heal_gaps = true;
+  for (const char* name : {"simple_wing.brep", "t20_part.step"}) {
+    INFO(name);
+    const cad::Model m = cad::load_model(test::cad_path(name), lo);
+    for (const cad::HealedEdge& h : m.healed_edges()) CHECK(h.rule == cad::HealRule::Trace);
+    CHECK(m.max_edge_gap() > 1e-3);
+  }
+}
