@@ -528,7 +528,8 @@ std::vector<HealedEdge> heal_by_intersections(std::vector<Face>& faces, std::vec
   // its edges are left as they are. Then every healed edge must follow the intersection with
   // its ends moved; the vertices of one that does not stay, and the fixpoint is sought again.
   std::vector<std::optional<Vec3>> at(nv);
-  std::vector<char> frozen(nv, 0), solved(nv, 0);
+  // An edge dropped once is never taken again, and frozen vertices stay frozen: it ends.
+  std::vector<char> frozen(nv, 0), solved(nv, 0), dropped(ne, 0);
   const auto ends = [&](const Edge& E) {
     const Interval r = E.geometry->bounds();
     return std::pair{at[E.v0].value_or(E.geometry->eval(r.lo).x),
@@ -543,7 +544,7 @@ std::vector<HealedEdge> heal_by_intersections(std::vector<Face>& faces, std::vec
         if (!touched) continue;
         if (frozen[v]) {
           for (int e : vertices[v].edges)
-            if (heal[e]) heal[e] = 0, changed = true;
+            if (heal[e]) heal[e] = 0, dropped[e] = 1, changed = true;
           continue;
         }
         if (!solved[v]) {
@@ -556,7 +557,7 @@ std::vector<HealedEdge> heal_by_intersections(std::vector<Face>& faces, std::vec
         }
         for (int e : vertices[v].edges)
           if (!heal[e] && !fits(faces, edges[e], v, *at[v], fit)) {
-            if (two_faces(edges[e]) && eligible(e))
+            if (!dropped[e] && two_faces(edges[e]) && eligible(e))
               heal[e] = 1;
             else
               frozen[v] = 1;
@@ -575,6 +576,7 @@ std::vector<HealedEdge> heal_by_intersections(std::vector<Face>& faces, std::vec
       const auto [lo, hi] = ends(E);
       if (intersect(faces, E, view, lo, hi, on_surface)) continue;
       heal[e] = 0;
+      dropped[e] = 1;
       for (int v : {E.v0, E.v1})
         if (v >= 0 && at[v]) frozen[v] = 1, at[v].reset(), again = true;
     }
