@@ -532,8 +532,9 @@ std::vector<HealedEdge> heal_by_intersections(std::vector<Face>& faces, std::vec
   std::vector<char> frozen(nv, 0), solved(nv, 0), dropped(ne, 0);
   const auto ends = [&](const Edge& E) {
     const Interval r = E.geometry->bounds();
-    return std::pair{at[E.v0].value_or(E.geometry->eval(r.lo).x),
-                     at[E.v1].value_or(E.geometry->eval(r.hi).x)};
+    const auto moved_to = [&](int v) { return v >= 0 ? at[v] : std::nullopt; };
+    return std::pair{moved_to(E.v0).value_or(E.geometry->eval(r.lo).x),
+                     moved_to(E.v1).value_or(E.geometry->eval(r.hi).x)};
   };
   for (bool again = true; again;) {
     for (bool changed = true; changed;) {
@@ -592,7 +593,8 @@ std::vector<HealedEdge> heal_by_intersections(std::vector<Face>& faces, std::vec
     Edge& edge = edges[e];
     const auto [lo, hi] = ends(edge);
     std::shared_ptr<const CurveGeometry> old(std::move(edge.geometry));
-    const auto x = intersect(faces, edge, old, lo, hi, on_surface);  // checked above
+    // The same computation as the check above (deterministic), now owning the old curve.
+    const auto x = intersect(faces, edge, old, lo, hi, on_surface);
     auto breaks = std::make_shared<const std::vector<double>>(intersection_breaks(*x));
     HealedEdge h{e, -1, -1, edge.gap, 0, HealRule::Intersection};
     edge.uses[0].pcurve = std::make_shared<IntersectionPCurve>(x, false, breaks);
@@ -604,8 +606,11 @@ std::vector<HealedEdge> heal_by_intersections(std::vector<Face>& faces, std::vec
     h.gap_after = edge.gap;
     healed.push_back(h);
   }
-  for (int v = 0; v < nv; ++v)
-    if (at[v]) move_vertex(vertices[v], *at[v]);
+  for (int v = 0; v < nv; ++v) {
+    bool touched = false;  // only the vertices of healed edges move
+    for (int e : vertices[v].edges) touched = touched || heal[e];
+    if (at[v] && touched) move_vertex(vertices[v], *at[v]);
+  }
   return healed;
 }
 
