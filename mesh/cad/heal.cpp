@@ -246,6 +246,18 @@ class IntersectionCurve final : public DerivedCurve {
   std::shared_ptr<const Intersection> x_;
 };
 
+/// Largest |T_a(t) - T_b(t)| of an edge's two uses, at kSamples + 1 points.
+double traces_apart(const std::vector<Face>& faces, const EdgeUse& a, const EdgeUse& b) {
+  double d = 0;
+  for (int k = 0; k <= kSamples; ++k) {
+    const double t = a.range.lo + a.range.length() * k / kSamples;
+    d = std::max(d, (faces[a.face].geometry->eval(a.pcurve->eval(t)).x -
+                     faces[b.face].geometry->eval(b.pcurve->eval(t)).x)
+                        .norm());
+  }
+  return d;
+}
+
 /// Largest distance of the trace of `use` from the surface of `other` (seeded by other's pcurve).
 double off_surface(const std::vector<Face>& faces, const EdgeUse& use, const EdgeUse& other) {
   const FaceGeometry& s = *faces[use.face].geometry;
@@ -464,18 +476,23 @@ std::vector<HealedEdge> heal_by_traces(std::vector<Face>& faces, std::vector<Edg
     if (u0.face == u1.face || !u0.pcurve || !u1.pcurve) continue;  // seams: one surface
     const double d0 = off_surface(faces, u0, u1), d1 = off_surface(faces, u1, u0);
     int keep;
+    bool curve_only = false;
     if (d0 <= on_surface && d1 > on_surface)
       keep = 0;
     else if (d1 <= on_surface && d0 > on_surface)
       keep = 1;
+    else if (d0 <= on_surface && d1 <= on_surface && traces_apart(faces, u0, u1) <= on_surface)
+      keep = 0, curve_only = true;  // the traces agree: the gap is the 3D curve's alone
     else
-      continue;  // both on (the gap is the 3D curve's alone) or both off: not this rule
+      continue;  // both off, or on each other's surface but apart: not this rule
     EdgeUse& kept = edge.uses[keep];
     EdgeUse& moved = edge.uses[1 - keep];
     const FaceGeometry& ks = *faces[kept.face].geometry;
-    HealedEdge h{e, kept.face, moved.face, edge.gap, 0};
-    moved.pcurve = std::make_shared<ProjectedPCurve>(*faces[moved.face].geometry, ks, kept.pcurve,
-                                                     moved.pcurve);
+    HealedEdge h{e,        kept.face, curve_only ? -1 : moved.face,
+                 edge.gap, 0,         curve_only ? HealRule::Curve : HealRule::Trace};
+    if (!curve_only)
+      moved.pcurve = std::make_shared<ProjectedPCurve>(*faces[moved.face].geometry, ks, kept.pcurve,
+                                                       moved.pcurve);
     std::shared_ptr<const CurveGeometry> old(std::move(edge.geometry));
     edge.geometry = std::make_unique<TraceCurve>(ks, kept.pcurve, old);
     h.shift = distance(*edge.geometry, *old);

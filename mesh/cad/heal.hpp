@@ -12,8 +12,24 @@
 //   C'(t)   := T_k(t),
 // both exact to round-off wherever T_k lies on S_j. Derivatives follow from the chain rule:
 //   dT_k/dt = S_k,u p_k,u' + S_k,v p_k,v',   dp_j/dt = (J^T J)^-1 J^T dT_k/dt,  J = [S_j,u S_j,v].
-// Vertices at the ends of a healed edge move to T_k's end points. Edges whose traces both leave
-// the other surface (two approximated B-spline faces) are left as they are.
+// Vertices at the ends of a healed edge move to T_k's end points. When both traces lie on the
+// other surface and agree (to `on_surface`: faces tangent along the edge, t20_part.step's edges
+// 14 and 18) and only C is off them, C := T_k alone.
+//
+// Healing by intersections, for edges whose traces both leave the other surface (two
+// approximated B-spline faces: screw.step, pump_nut.brep): the edge becomes the intersection
+// curve of the two surfaces, X(t) in S_a ∩ S_b on the plane through Q(t) normal to the old
+// curve's tangent C'(t),
+//   S_a(w_a(t)) = S_b(w_b(t)),  (S_a(w_a(t)) - Q(t)) . C'(t) = 0,
+//   Q(t) = C(t) + (1 - s)(X_0 - C(t_0)) + s (X_1 - C(t_1)),  s = (t - t_0)/(t_1 - t_0),
+// with p_a := w_a, p_b := w_b and C := X (Newton on the 4x4 system at each evaluation; X' from
+// the implicit function theorem), exact to round-off wherever the faces cross transversally.
+// X_0, X_1 are the edge's vertices moved to where the surfaces of their three faces meet, so
+// consecutive edges of a loop still end together. Every other edge at a moved vertex must end
+// within `fit` of it or follow its intersection too. A model this cannot close everywhere
+// (simple_wing.brep: a tangent leading edge; crank_arm.brep: vertices of four and five faces) is
+// left as the file has it: healing some edges and not others would leave faces that disagree
+// more than the file's.
 #pragma once
 
 #include <vector>
@@ -22,7 +38,8 @@
 
 namespace nefem::cad {
 
-/// Heals every edge with two uses on two faces whose gap exceeds `gap_tol`, by the rule above.
+/// Heals every edge with two uses on two faces whose gap exceeds `gap_tol`, by the trace rule
+/// above (or the curve alone).
 /// Returns what it did, in edge order. `on_surface` is the distance up to which a trace counts
 /// as lying on a surface (nefem: 1e-12 of the model size).
 std::vector<HealedEdge> heal_by_traces(std::vector<Face>& faces, std::vector<Edge>& edges,

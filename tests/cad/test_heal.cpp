@@ -143,7 +143,42 @@ TEST_CASE("healing by intersections is all or nothing: tangent faces keep the fi
   for (const char* name : {"simple_wing.brep", "t20_part.step"}) {
     INFO(name);
     const cad::Model m = cad::load_model(test::cad_path(name), lo);
-    for (const cad::HealedEdge& h : m.healed_edges()) CHECK(h.rule == cad::HealRule::Trace);
+    for (const cad::HealedEdge& h : m.healed_edges()) CHECK(h.rule != cad::HealRule::Intersection);
     CHECK(m.max_edge_gap() > 1e-3);
   }
+}
+
+TEST_CASE("t20_part.step: tangent faces whose traces agree take the trace as the edge's curve",
+          "[cad][heal]") {
+  // Regression: on edges 14 and 18 faces 3 and 20 are tangent and both traces lie on the other
+  // surface (they agree to 1.8e-13), but the file's 3D curve is 4.3e-3 off them. The trace rule
+  // skipped them (neither trace is the odd one out), so the edges kept a curve off both faces.
+  const std::string path = test::cad_path("t20_part.step");
+  const cad::Model file = cad::load_model(path);
+  cad::LoadOptions lo;
+  lo.heal_gaps = true;
+  const cad::Model m = cad::load_model(path, lo);
+  const double L = m.tolerances().size;
+  int curves = 0;
+  for (const cad::HealedEdge& h : m.healed_edges()) {
+    if (h.rule != cad::HealRule::Curve) continue;
+    ++curves;
+    INFO("edge " << h.edge);
+    CHECK((h.edge == 14 || h.edge == 18));
+    CHECK(h.moved == -1);
+    CHECK(h.gap_before > 1e-3);
+    CHECK(h.gap_after <= 1e-12 * L);
+    CHECK(trace_gap(m, h.edge) <= 1e-12 * L);
+    const cad::Edge& E = m.edge(h.edge);
+    const cad::Edge& F = file.edge(h.edge);
+    // The pcurves are the file's; only the 3D curve changed, and now lies on the faces.
+    for (int u = 0; u < 2; ++u)
+      for (double s : {0.0, 0.25, 0.5, 0.75, 1.0}) {
+        const double t = F.uses[u].range.lo + s * F.uses[u].range.length();
+        CHECK((E.uses[u].pcurve->eval(t) - F.uses[u].pcurve->eval(t)).norm() == 0);
+        const Vec3 x = m.face(E.uses[u].face).geometry->eval(E.uses[u].pcurve->eval(t)).x;
+        CHECK((E.geometry->eval(t).x - x).norm() <= 1e-12 * L);
+      }
+  }
+  CHECK(curves == 2);
 }
