@@ -390,6 +390,7 @@ int run_mesh(const MeshOptions& o) {
                   {"collapsed", vr.collapsed},
                   {"unplaced", vr.unplaced},
                   {"repairs", vr.repairs},
+                  {"recoveries", vr.recoveries},
                   {"interior_tets", vr.interior_tets},
                   {"interior_nodes", vr.interior_nodes},
                   {"regions", vr.regions},

@@ -116,16 +116,17 @@ struct LayerOptions {
 };
 
 struct NefemVolumeReport {
-  int traversing = 0;                 ///< traversing boundary triangles
-  int layer_tets = 0;                 ///< grown tets plus closing tets
-  int closing_tets = 0;               ///< tets closing two triangles at a sharp edge
-  int gap_tets = 0;                   ///< tets closing the gap between two grown tets over an edge
-  int unplaced = 0;                   ///< traversing triangles left to TetGen
-  int repairs = 0;                    ///< layer tets shrunk or removed for self-intersection
-  int merged_tops = 0;                ///< grown tets that share a neighbour's top
-  int interior_tets = 0;              ///< TetGen's
-  int interior_nodes = 0;             ///< TetGen's new nodes, after the collapses
-  int collapsed = 0;                  ///< TetGen's short interior edges collapsed
+  int traversing = 0;      ///< traversing boundary triangles
+  int layer_tets = 0;      ///< grown tets plus closing tets
+  int closing_tets = 0;    ///< tets closing two triangles at a sharp edge
+  int gap_tets = 0;        ///< tets closing the gap between two grown tets over an edge
+  int unplaced = 0;        ///< traversing triangles left to TetGen
+  int repairs = 0;         ///< layer tets shrunk or removed for self-intersection
+  int recoveries = 0;      ///< TetGen runs redone after it lost a layer facet (the layer repaired)
+  int merged_tops = 0;     ///< grown tets that share a neighbour's top
+  int interior_tets = 0;   ///< TetGen's
+  int interior_nodes = 0;  ///< TetGen's new nodes, after the collapses
+  int collapsed = 0;       ///< TetGen's short interior edges collapsed
   int regions = 0, kept_regions = 0;  ///< regions TetGen found, and those inside the domain
   double layer_seconds = 0;           ///< the layer and the PLC checks, up to TetGen
   double interior_seconds = 0;        ///< TetGen and the short-edge collapse

@@ -225,9 +225,17 @@ TetgenResult tetgen_mesh(const Plc& plc, const TetgenOptions& options) {
   }
   r.regions = static_cast<int>(votes.size());
   for (const auto& [reg, vote] : votes) r.kept_regions += vote > 0 ? 1 : 0;
+  std::vector<char> kept(nf, 0);  // facets that a kept tet has as a face
   for (int t = 0; t < nt; ++t) {
     if (!(votes[region[t]] > 0)) continue;
     const int* v = out.tetrahedronlist + corners * t;
+    for (int i = 0; i < 4; ++i) {
+      std::array<int, 3> key{};
+      for (int k = 0, m = 0; k < 4; ++k)
+        if (k != i) key[m++] = v[k];
+      std::sort(key.begin(), key.end());
+      if (const auto it = facet_of.find(key); it != facet_of.end()) kept[it->second] = 1;
+    }
     std::array<int, 4> tet{v[0], v[1], v[2], v[3]};
     if (orientation(r.nodes[tet[0]], r.nodes[tet[1]], r.nodes[tet[2]], r.nodes[tet[3]]) < 0)
       std::swap(tet[2], tet[3]);
@@ -235,6 +243,18 @@ TetgenResult tetgen_mesh(const Plc& plc, const TetgenOptions& options) {
   }
   if (r.tets.empty())
     throw TetgenFailure("tetgen: no region lies inside the oriented surface", {}, {});
+  // -Y keeps the facets unless boundary recovery gives up on a segment: TetGen then leaves a
+  // Steiner point on it, and the facets there are no faces of the mesh (a hole at the seam).
+  std::vector<int> lost;
+  for (int f = 0; f < nf; ++f)
+    if (!kept[f]) lost.push_back(f);
+  if (!lost.empty()) {
+    const std::string what = "tetgen: " + std::to_string(lost.size()) + " of " +
+                             std::to_string(nf) +
+                             " PLC triangles are not faces of the mesh (a Steiner point left on "
+                             "the boundary)";
+    throw TetgenBoundaryLost(what, std::move(lost));
+  }
   // Steiner points of the regions left out (inside a body) belong to no kept tet: they go, the
   // others keeping their order.
   std::vector<char> used(r.nodes.size(), 0);

@@ -72,6 +72,15 @@ class TetgenFailure : public Error {
   std::vector<int> nodes_, facets_;
 };
 
+/// TetGen meshed the PLC but some facets are not faces of its tets (boundary recovery left a
+/// Steiner point on a segment): `facets()` lists them. The caller may change the PLC there and
+/// mesh again.
+class TetgenBoundaryLost : public TetgenFailure {
+ public:
+  TetgenBoundaryLost(const std::string& message, std::vector<int> facets)
+      : TetgenFailure(message, {}, std::move(facets)) {}
+};
+
 /// Throws Error(BadInput) on a malformed PLC (indices, sizes) and TetgenFailure when TetGen
 /// fails or changes the boundary.
 TetgenResult tetgen_mesh(const Plc& plc, const TetgenOptions& options = {});
