@@ -4,6 +4,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <memory>
 
 namespace nefem::cad {
@@ -58,6 +59,8 @@ class DerivedCurve : public CurveGeometry {
  public:
   explicit DerivedCurve(std::shared_ptr<const CurveGeometry> old)
       : old_(std::move(old)), range_(old_->bounds()) {}
+  DerivedCurve(std::shared_ptr<const CurveGeometry> old, const Interval& range)
+      : old_(std::move(old)), range_(range) {}
   Interval bounds() const override { return range_; }
   CurveKind kind() const override { return old_->kind(); }
   double length() const override { return length_; }
@@ -117,6 +120,19 @@ class TraceCurve final : public DerivedCurve {
  private:
   const FaceGeometry& source_;
   std::shared_ptr<const PCurve> pc_;
+};
+
+/// The old curve over another interval: an edge whose ends slide along its own curve.
+class RetrimmedCurve final : public DerivedCurve {
+ public:
+  RetrimmedCurve(std::shared_ptr<const CurveGeometry> old, const Interval& range)
+      : DerivedCurve(std::move(old), range) {
+    std::vector<double> inside;
+    for (double b : this->old().breaks())
+      if (b > range.lo && b < range.hi) inside.push_back(b);
+    finish(std::move(inside));
+  }
+  CurvePoint eval(double t) const override { return old().eval(t); }
 };
 
 /// The point X(t) of S_a ∩ S_b in the plane through Q(t) normal to C'(t) (see heal.hpp), with
@@ -277,6 +293,21 @@ double end_at(const Edge& e, int v, bool lo) {
   return lo && e.v0 == v ? r.lo : r.hi;
 }
 
+/// Newton's iteration x -= step() (step() = J^-1 F at x, which system() refreshes) until the
+/// step is below 1e-15 |x|, at most `iterations` times; false when a step is not finite.
+template <class X, class System, class Step>
+bool newton(X& x, int iterations, System&& system, Step&& step) {
+  system();
+  for (int it = 0; it < iterations; ++it) {
+    const X dx = step();
+    if (!dx.allFinite()) return false;
+    x -= dx;
+    system();
+    if (dx.norm() <= 1e-15 * (1 + x.norm())) break;
+  }
+  return true;
+}
+
 /// The vertex where the surfaces of all faces around it meet, by Gauss-Newton on
 ///   r_i = S_i(w_i) - S_0(w_0) = 0,  i = 1..n-1  (3(n-1) rows, 2n unknowns; square for n = 3),
 /// seeded by the pcurves' ends; X is the mean of the S_i(w_i). Nothing for fewer than three
@@ -308,14 +339,8 @@ std::optional<Vec3> meeting_point(const std::vector<Face>& faces, const std::vec
       J.block<3, 1>(3 * (i - 1), 2 * i + 1) = sp[i].dv;
     }
   };
-  system();
-  for (int it = 0; it < 60; ++it) {
-    const Eigen::VectorXd step = J.colPivHouseholderQr().solve(F);
-    if (!step.allFinite()) return std::nullopt;
-    x -= step;
-    system();
-    if (step.norm() <= 1e-15 * (1 + x.norm())) break;
-  }
+  if (!newton(x, 60, system, [&] { return Eigen::VectorXd(J.colPivHouseholderQr().solve(F)); }))
+    return std::nullopt;
   Vec3 X = Vec3::Zero();
   for (const SurfacePoint& p : sp) X += p.x / n;
   for (const SurfacePoint& p : sp)
@@ -323,17 +348,52 @@ std::optional<Vec3> meeting_point(const std::vector<Face>& faces, const std::vec
   return X;
 }
 
-/// Whether edge e already ends within `fit` of X at vertex v: its curve and its traces.
-bool fits(const std::vector<Face>& faces, const Edge& e, int v, const Vec3& X, double fit) {
+/// New end parameters of edges that slide along their own curve: (edge, at its start) -> t.
+using Trims = std::map<std::pair<int, bool>, double>;
+
+/// Whether edge e already ends within `fit` of X at vertex v (at its trimmed end, if any): its
+/// curve and its traces.
+bool fits(const std::vector<Face>& faces, const std::vector<Edge>& edges, int ei, int v,
+          const Vec3& X, double fit, const Trims& trims) {
+  const Edge& e = edges[ei];
   for (bool lo : {true, false}) {
     if ((lo ? e.v0 : e.v1) != v) continue;
-    const double t = end_at(e, v, lo);
+    const auto trimmed = trims.find({ei, lo});
+    const double t = trimmed != trims.end() ? trimmed->second : end_at(e, v, lo);
     if (e.geometry && !((e.geometry->eval(t).x - X).norm() <= fit)) return false;
     for (const EdgeUse& u : e.uses)
       if (u.pcurve && !((faces[u.face].geometry->eval(u.pcurve->eval(t)).x - X).norm() <= fit))
         return false;
   }
   return true;
+}
+
+/// Where the curve of edge e meets the surface S_c near e's end at v (lo: its start): Newton on
+///   C(t) - S_c(w) = 0  (three equations; t and w unknown),
+/// seeded by the end and `wc`. Nothing unless it converges to `on_surface`, t stays within a
+/// tenth of the range from the end and the curve crosses S_c at more than 2 degrees.
+std::optional<std::pair<Vec3, double>> on_edge(const FaceGeometry& c, const Edge& e, bool lo,
+                                               const Vec2& wc, double on_surface) {
+  const Interval r = e.geometry->bounds();
+  double t = lo ? r.lo : r.hi;
+  Eigen::Vector3d x(t, wc.x(), wc.y()), F;
+  Eigen::Matrix3d J;
+  CurvePoint cp;
+  SurfacePoint sp;
+  const auto system = [&] {
+    cp = e.geometry->eval(x[0]);
+    sp = c.eval(x.tail<2>());
+    F = cp.x - sp.x;
+    J.col(0) = cp.dt;
+    J.col(1) = -sp.du;
+    J.col(2) = -sp.dv;
+  };
+  if (!newton(x, 40, system, [&] { return Eigen::Vector3d(J.partialPivLu().solve(F)); }))
+    return std::nullopt;
+  const double sine = std::abs(cp.dt.normalized().dot(sp.du.cross(sp.dv).normalized()));
+  if (!(F.norm() <= on_surface) || !(std::abs(x[0] - t) <= 0.1 * r.length()) || !(sine >= 0.035))
+    return std::nullopt;
+  return std::pair{cp.x, x[0]};
 }
 
 /// The Intersection of edge e's two faces, if Newton converges to a transversal point at 65
@@ -547,6 +607,42 @@ std::vector<HealedEdge> heal_by_intersections(std::vector<Face>& faces, std::vec
   std::vector<std::optional<Vec3>> at(nv);
   // An edge dropped once is never taken again, and frozen vertices stay frozen: it ends.
   std::vector<char> frozen(nv, 0), solved(nv, 0), dropped(ne, 0);
+  // A vertex whose faces' point misses an edge that already agrees with its faces (two of them
+  // tangent along it, simple_wing.brep's leading and trailing edges, where that point is
+  // ill-posed) goes where the edge's own curve meets the third surface; the edge slides there.
+  Trims trims;
+  const auto on_own_curve = [&](int v) -> std::optional<Vec3> {
+    std::vector<int> fs;
+    std::vector<Vec2> w;
+    for (int e : vertices[v].edges)
+      for (const EdgeUse& u : edges[e].uses) {
+        if (!u.pcurve || std::find(fs.begin(), fs.end(), u.face) != fs.end()) continue;
+        fs.push_back(u.face);
+        w.push_back(u.pcurve->eval(end_at(edges[e], v, true)));
+      }
+    if (fs.size() != 3) return at[v];
+    for (int e : vertices[v].edges) {
+      const Edge& E = edges[e];
+      if (heal[e] || !two_faces(E) || E.gap > on_surface || E.v0 == E.v1) continue;
+      if (at[v] && fits(faces, edges, e, v, *at[v], fit, trims)) continue;
+      std::size_t c = 0;
+      while (c < fs.size() && (fs[c] == E.uses[0].face || fs[c] == E.uses[1].face)) ++c;
+      if (c == fs.size()) continue;
+      const bool lo = E.v0 == v;
+      const auto hit = on_edge(*faces[fs[c]].geometry, E, lo, w[c], on_surface);
+      if (!hit) continue;
+      bool on_faces = true;
+      for (const EdgeUse& u : E.uses)
+        on_faces =
+            on_faces &&
+            (faces[u.face].geometry->eval(u.pcurve->eval(hit->second)).x - hit->first).norm() <=
+                fit;
+      if (!on_faces) continue;
+      trims[{e, lo}] = hit->second;
+      return hit->first;
+    }
+    return at[v];
+  };
   const auto ends = [&](const Edge& E) {
     const Interval r = E.geometry->bounds();
     const auto moved_to = [&](int v) { return v >= 0 ? at[v] : std::nullopt; };
@@ -568,13 +664,14 @@ std::vector<HealedEdge> heal_by_intersections(std::vector<Face>& faces, std::vec
         if (!solved[v]) {
           solved[v] = 1;
           at[v] = meeting_point(faces, edges, v, vertices[v].edges, fit);
+          at[v] = on_own_curve(v);
         }
         if (!at[v]) {
           frozen[v] = 1, changed = true;
           continue;
         }
         for (int e : vertices[v].edges)
-          if (!heal[e] && !fits(faces, edges[e], v, *at[v], fit)) {
+          if (!heal[e] && !fits(faces, edges, e, v, *at[v], fit, trims)) {
             if (!dropped[e] && two_faces(edges[e]) && eligible(e))
               heal[e] = 1;
             else
@@ -623,11 +720,41 @@ std::vector<HealedEdge> heal_by_intersections(std::vector<Face>& faces, std::vec
     h.gap_after = edge.gap;
     healed.push_back(h);
   }
-  for (int v = 0; v < nv; ++v) {
-    bool touched = false;  // only the vertices of healed edges move
-    for (int e : vertices[v].edges) touched = touched || heal[e];
-    if (at[v] && touched) move_vertex(vertices[v], *at[v]);
+  const auto touched = [&](int v) {  // only the vertices of healed edges move
+    for (int e : vertices[v].edges)
+      if (heal[e]) return true;
+    return false;
+  };
+  // Edges that slide along their own curve to a moved vertex: that curve over the new interval.
+  std::map<int, Interval> trimmed;
+  for (const auto& [key, t] : trims) {
+    const auto [e, lo] = key;
+    const int v = lo ? edges[e].v0 : edges[e].v1;
+    if (heal[e] || !at[v] || !touched(v)) continue;
+    Interval& r = trimmed.try_emplace(e, edges[e].geometry->bounds()).first->second;
+    (lo ? r.lo : r.hi) = t;
   }
+  for (const auto& [e, r] : trimmed) {
+    Edge& edge = edges[e];
+    std::shared_ptr<const CurveGeometry> old(std::move(edge.geometry));
+    const Interval was = old->bounds();
+    HealedEdge h{e, -1, -1, edge.gap, 0, HealRule::Trim};
+    h.shift = std::max((old->eval(r.lo).x - old->eval(was.lo).x).norm(),
+                       (old->eval(r.hi).x - old->eval(was.hi).x).norm());
+    edge.geometry = std::make_unique<RetrimmedCurve>(old, r);
+    for (EdgeUse& u : edge.uses) {
+      if (r.lo != was.lo) u.range.lo = r.lo;
+      if (r.hi != was.hi) u.range.hi = r.hi;
+    }
+    edge.length = edge.geometry->length();
+    edge.gap = measure_gap(faces, edge);
+    h.gap_after = edge.gap;
+    healed.push_back(h);
+  }
+  std::stable_sort(healed.begin(), healed.end(),
+                   [](const HealedEdge& a, const HealedEdge& b) { return a.edge < b.edge; });
+  for (int v = 0; v < nv; ++v)
+    if (at[v] && touched(v)) move_vertex(vertices[v], *at[v]);
   return healed;
 }
 

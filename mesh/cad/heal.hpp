@@ -26,10 +26,15 @@
 // the implicit function theorem), exact to round-off wherever the faces cross transversally.
 // X_0, X_1 are the edge's vertices moved to where the surfaces of their three faces meet, so
 // consecutive edges of a loop still end together. Every other edge at a moved vertex must end
-// within `fit` of it or follow its intersection too. A model this cannot close everywhere
-// (simple_wing.brep: a tangent leading edge; crank_arm.brep: vertices of four and five faces) is
-// left as the file has it: healing some edges and not others would leave faces that disagree
-// more than the file's.
+// within `fit` of it or follow its intersection too. Where that point misses an edge that
+// already lies on its two faces (they are tangent along it, so the three surfaces' point is
+// ill-posed: simple_wing.brep's rounded leading and trailing edges), the vertex goes instead
+// where that edge's curve crosses the third surface, C(t*) = S_c(w) (Newton in t, w; t* within a
+// tenth of the range of the end, the crossing steeper than 2 degrees), and the edge slides
+// along its own curve to t* (HealRule::Trim). A model this cannot close everywhere
+// (t20_part.step: hyperbolae touching a circle at vertices of four faces; crank_arm.brep:
+// vertices of four and five faces) is left as the file has it: healing some edges and not
+// others would leave faces that disagree more than the file's.
 #pragma once
 
 #include <vector>
@@ -49,7 +54,8 @@ std::vector<HealedEdge> heal_by_traces(std::vector<Face>& faces, std::vector<Edg
 /// Heals by intersections (the rule above) the two-face edges whose gap exceeds `on_surface`,
 /// all or nothing: when one of them cannot follow its intersection (near-tangent faces, a seam,
 /// a vertex without exactly three faces), the model is left as it is and nothing is returned.
-/// Edges with gaps between `gap_tol` and `on_surface` are healed too where they can be.
+/// Edges with gaps between `gap_tol` and `on_surface` are healed too where they can be, and
+/// edges that slide to a moved vertex are returned as HealRule::Trim.
 /// `on_surface` is Newton's residual to reach, `fit` how close the edges at a vertex must end.
 std::vector<HealedEdge> heal_by_intersections(std::vector<Face>& faces, std::vector<Edge>& edges,
                                               std::vector<Vertex>& vertices, double gap_tol,

@@ -103,10 +103,11 @@ enum class HealRule {
   Trace,         ///< face `kept`'s trace is the edge; the pcurve on `moved` is its projection
   Intersection,  ///< both pcurves and the curve follow the intersection of the two surfaces
   Curve,         ///< the two traces agree; only the 3D curve, off them, becomes face `kept`'s trace
+  Trim,  ///< the edge agrees with its faces; its ends slide along its curve to moved vertices
 };
 
-/// An edge closed by LoadOptions::heal_gaps. `kept` and `moved` are -1 for an Intersection,
-/// `moved` for a Curve.
+/// An edge closed by LoadOptions::heal_gaps. `kept` and `moved` are -1 for an Intersection and
+/// a Trim, `moved` for a Curve.
 struct HealedEdge {
   int edge = -1, kept = -1, moved = -1;
   double gap_before = 0, gap_after = 0;  ///< Edge::gap before and after

@@ -219,3 +219,34 @@ TEST_CASE("screw.step and pump_nut.brep --heal: the volume to 1e-12 once the fac
     for (const auto& p : {out, tmp("healed.xdmf")}) fs::remove(p);
   }
 }
+
+TEST_CASE(
+    "simple_wing.brep --heal: the volume converges to 1e-12 with the order once the caps meet the "
+    "wing",
+    "[cli][mesh][verify][heal]") {
+  // Regression: the caps' edges miss the wing by 0.65 and the volume stopped at 1.2e-3 with or
+  // without --heal (the wing's faces are tangent along the edges at the caps' corners). Healed,
+  // the geometry is exact: the error is the quadrature's, which goes to round-off with the order
+  // (cells of 50 over the rounded trailing edge).
+  const std::string out = tmp("wing.nefem.h5");
+  const auto m = run_cli("mesh " + nefem::test::cad_path("simple_wing.brep") +
+                         " --size 50.5 --heal -o " + out + " --quiet");
+  INFO(m.err);
+  REQUIRE(m.code == 0);
+  double previous = 1;
+  for (const char* order : {"20", "30", "40"}) {
+    INFO("order " << order);
+    const auto v = run_cli("verify " + out + " --order " + order + " --json --quiet");
+    INFO(v.err);
+    REQUIRE(v.code == 0);
+    const auto j = nlohmann::json::parse(v.out);
+    const double err = j["volume"]["rel_error"].get<double>();
+    CHECK(err < previous / 10);
+    previous = err;
+    CHECK(j["jacobians"]["negative"] == 0);
+    CHECK(j["model"]["healed"] == true);
+    CHECK(j["model"]["max_edge_gap"].get<double>() <= 1e-12 * 404.1);
+  }
+  CHECK(previous <= 2e-12);
+  for (const auto& p : {out, tmp("wing.xdmf")}) fs::remove(p);
+}

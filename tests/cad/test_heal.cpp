@@ -1,6 +1,8 @@
 // mesh/cad/heal: closing the slits between faces that disagree on a shared edge.
 #include <catch2/catch.hpp>
 
+#include <set>
+
 #include "mesh/cad/model.hpp"
 #include "tests/support/cad_files.hpp"
 
@@ -133,19 +135,66 @@ TEST_CASE(
   }
 }
 
-TEST_CASE("healing by intersections is all or nothing: tangent faces keep the file's faces",
-          "[cad][heal]") {
-  // simple_wing's upper and lower faces touch along the leading edge, t20_part's faces 3 and 20
-  // along edges 14 and 18: those edges cannot follow an intersection, so no edge of the model
-  // does (moving some faces and not the others would open it further).
+TEST_CASE(
+    "healing by intersections is all or nothing: a model it cannot close keeps the file's faces",
+    "[cad][heal]") {
+  // t20_part's chamfer cone meets the hexagon's faces in hyperbolae that touch the top circle at
+  // the six corners (vertices of four faces whose normals are coplanar): the surfaces' point
+  // there is not fixed, so no vertex moves and no edge follows an intersection (moving some
+  // faces and not the others would open the model further).
   cad::LoadOptions lo;
   lo.heal_gaps = true;
-  for (const char* name : {"simple_wing.brep", "t20_part.step"}) {
-    INFO(name);
-    const cad::Model m = cad::load_model(test::cad_path(name), lo);
-    for (const cad::HealedEdge& h : m.healed_edges()) CHECK(h.rule != cad::HealRule::Intersection);
-    CHECK(m.max_edge_gap() > 1e-3);
+  const cad::Model m = cad::load_model(test::cad_path("t20_part.step"), lo);
+  for (const cad::HealedEdge& h : m.healed_edges()) CHECK(h.rule != cad::HealRule::Intersection);
+  CHECK(m.max_edge_gap() > 1e-3);
+}
+
+TEST_CASE(
+    "simple_wing.brep: where the upper and lower faces are tangent, the caps' corners slide along "
+    "the leading and trailing edges",
+    "[cad][heal]") {
+  // Regression: the wing's faces 0 and 3 are tangent along its rounded leading and trailing edges
+  // (edges 1 and 3), so the point where they and a cap's plane meet is ill-posed; the caps'
+  // edges (0.65 and 0.33 off the wing) could not heal and the volume stopped at 1.2e-3. The
+  // corner now goes where the edge's own curve crosses the cap's plane, and the edge follows.
+  const std::string path = test::cad_path("simple_wing.brep");
+  const cad::Model file = cad::load_model(path);
+  cad::LoadOptions lo;
+  lo.heal_gaps = true;
+  const cad::Model m = cad::load_model(path, lo);
+  const double L = m.tolerances().size;
+  CHECK(file.max_edge_gap() > 0.6);
+  CHECK(m.max_edge_gap() <= 1e-12 * L);
+  std::set<int> intersections, trims;
+  for (const cad::HealedEdge& h : m.healed_edges()) {
+    INFO("edge " << h.edge);
+    const cad::Edge& E = m.edge(h.edge);
+    CHECK(trace_gap(m, h.edge) <= 1e-12 * L);
+    const cad::Interval r = E.geometry->bounds();
+    CHECK((m.vertex(E.v0).x - E.geometry->eval(r.lo).x).norm() <= 1e-11 * L);
+    CHECK((m.vertex(E.v1).x - E.geometry->eval(r.hi).x).norm() <= 1e-11 * L);
+    if (h.rule == cad::HealRule::Intersection) intersections.insert(h.edge);
+    if (h.rule != cad::HealRule::Trim) continue;
+    trims.insert(h.edge);
+    // The same curve over a new interval, and the pcurves' ranges with it.
+    const cad::Edge& F = file.edge(h.edge);
+    for (double s : {0.25, 0.5, 0.75}) {
+      const double t = r.lo + s * r.length();
+      CHECK((E.geometry->eval(t).x - F.geometry->eval(t).x).norm() == 0);
+    }
+    for (const cad::EdgeUse& u : E.uses) {
+      CHECK(u.range.lo == r.lo);
+      CHECK(u.range.hi == r.hi);
+    }
   }
+  CHECK(intersections == std::set<int>{0, 2, 4, 5});  // the caps' edges
+  CHECK(trims.count(3) == 1);                         // the trailing edge, 0.235 longer
+  // Every corner lies on its three surfaces.
+  for (int v = 0; v < m.num_vertices(); ++v)
+    for (int e : m.vertex(v).edges)
+      for (const cad::EdgeUse& u : m.edge(e).uses)
+        CHECK(m.face(u.face).geometry->project(m.vertex(v).x).distance <= 1e-11 * L);
+  CHECK(m.reference().volume_by_faces);
 }
 
 TEST_CASE("t20_part.step: tangent faces whose traces agree take the trace as the edge's curve",
