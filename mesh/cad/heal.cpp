@@ -308,20 +308,33 @@ bool newton(X& x, int iterations, System&& system, Step&& step) {
   return true;
 }
 
+/// The faces around vertex v (each once, in the order of its edges' uses) and the (u,v) where
+/// the first pcurve met on each ends at v.
+struct VertexFaces {
+  std::vector<int> face;
+  std::vector<Vec2> uv;
+};
+VertexFaces faces_at(const std::vector<Edge>& edges, int v, const std::vector<int>& vertex_edges) {
+  VertexFaces out;
+  for (int e : vertex_edges)
+    for (const EdgeUse& u : edges[e].uses) {
+      if (!u.pcurve || std::find(out.face.begin(), out.face.end(), u.face) != out.face.end())
+        continue;
+      out.face.push_back(u.face);
+      out.uv.push_back(u.pcurve->eval(end_at(edges[e], v, true)));
+    }
+  return out;
+}
+
 /// The vertex where the surfaces of all faces around it meet, by Gauss-Newton on
 ///   r_i = S_i(w_i) - S_0(w_0) = 0,  i = 1..n-1  (3(n-1) rows, 2n unknowns; square for n = 3),
 /// seeded by the pcurves' ends; X is the mean of the S_i(w_i). Nothing for fewer than three
 /// faces (the point is not fixed) or when some face stays farther than `fit` from X.
 std::optional<Vec3> meeting_point(const std::vector<Face>& faces, const std::vector<Edge>& edges,
                                   int v, const std::vector<int>& vertex_edges, double fit) {
-  std::vector<int> fs;
-  std::vector<Vec2> w;
-  for (int e : vertex_edges)
-    for (const EdgeUse& u : edges[e].uses) {
-      if (!u.pcurve || std::find(fs.begin(), fs.end(), u.face) != fs.end()) continue;
-      fs.push_back(u.face);
-      w.push_back(u.pcurve->eval(end_at(edges[e], v, true)));
-    }
+  const VertexFaces around = faces_at(edges, v, vertex_edges);
+  const std::vector<int>& fs = around.face;
+  const std::vector<Vec2>& w = around.uv;
   const int n = static_cast<int>(fs.size());
   if (n != 3) return std::nullopt;
   Eigen::VectorXd x(2 * n), F(3 * (n - 1));
@@ -612,14 +625,9 @@ std::vector<HealedEdge> heal_by_intersections(std::vector<Face>& faces, std::vec
   // ill-posed) goes where the edge's own curve meets the third surface; the edge slides there.
   Trims trims;
   const auto on_own_curve = [&](int v) -> std::optional<Vec3> {
-    std::vector<int> fs;
-    std::vector<Vec2> w;
-    for (int e : vertices[v].edges)
-      for (const EdgeUse& u : edges[e].uses) {
-        if (!u.pcurve || std::find(fs.begin(), fs.end(), u.face) != fs.end()) continue;
-        fs.push_back(u.face);
-        w.push_back(u.pcurve->eval(end_at(edges[e], v, true)));
-      }
+    const VertexFaces around = faces_at(edges, v, vertices[v].edges);
+    const std::vector<int>& fs = around.face;
+    const std::vector<Vec2>& w = around.uv;
     if (fs.size() != 3) return at[v];
     for (int e : vertices[v].edges) {
       const Edge& E = edges[e];

@@ -406,166 +406,17 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
                                        : "layer tet on boundary triangle ") +
            std::to_string(f) + " (" + cad_faces(surface.faces[f]) + ")";
   };
-  // The interior by TetGen on the surface nodes and the live top nodes (renumbered after them),
-  // remade with the layer repaired where TetGen lost a facet.
+  // Interior by TetGen, on the surface nodes and the live top nodes (renumbered after them), of
+  // the PLC the rounds below have made valid. False when TetGen lost some of its facets: they go
+  // to `lost`, and the rounds repair their layer tets.
   const int ns = static_cast<int>(surface.nodes.size());
   std::vector<int> id;
   Plc p, q;
   std::vector<int> from_q;
   TetgenResult tg;
-  for (int recovery = 0;; ++recovery) {
-    for (int round = 0;; ++round) {
-      plc.clear();
-      std::vector<char> covered(nf, 0);
-      for (std::size_t i = 0; i < grown.size(); ++i) {
-        const Grown& g = grown[i];
-        if (!g.alive) continue;
-        covered[g.face] = 1;
-        const auto& t = surface.faces[g.face].nodes;
-        for (int k = 0; k < 3; ++k)
-          plc.push_back(PlcTriangle{{t[k], t[(k + 1) % 3], g.top}, -1, int(i), -1});
-      }
-      for (std::size_t i = 0; i < closing.size(); ++i) {
-        const Closing& c = closing[i];
-        if (!c.alive) continue;
-        covered[c.f1] = covered[c.f2] = 1;
-        const auto [a, b, cc, d] = c.v;
-        plc.push_back(PlcTriangle{{cc, a, d}, -1, -1, int(i)});
-        plc.push_back(PlcTriangle{{b, cc, d}, -1, -1, int(i)});
-      }
-      for (std::size_t i = 0; i < gaps.size(); ++i) {
-        Gap& g = gaps[i];
-        g.alive = g.alive && grown[g.g1].alive && grown[g.g2].alive;
-        // A shrunk top can turn a gap into an overlap of the two tents: their side faces over
-        // (a, b) then stay in the PLC, whose check sees them cross.
-        g.open = g.alive && opens(g.g1, g.g2, g.a, g.b);
-        if (!g.open) continue;
-        const int p1 = grown[g.g1].top, p2 = grown[g.g2].top;
-        // It takes the two side faces over (a, b) inside, and adds (a, p2, p1) and (b, p1, p2).
-        const int gi = static_cast<int>(i);
-        plc.push_back(
-            PlcTriangle{{g.a, g.b, p2}, -1, -1, -1, gi});  // cancels the side face (b, a, p2)
-        plc.push_back(PlcTriangle{{g.b, g.a, p1}, -1, -1, -1, gi});  // and (a, b, p1)
-        plc.push_back(PlcTriangle{{g.a, p2, p1}, -1, -1, -1, gi});
-        plc.push_back(PlcTriangle{{g.b, p1, p2}, -1, -1, -1, gi});
-      }
-      for (int f = 0; f < nf; ++f)
-        if (!covered[f]) plc.push_back(PlcTriangle{surface.faces[f].nodes, f, -1, -1});
-      // Two layer tets with a shared top have one side face in common: it is inside, not in the
-      // PLC.
-      {
-        // Triangles with the same nodes are adjacent once sorted (a flat array: this runs every
-        // repair round over the whole PLC; a map of it held half of nefem_volume's own time in a
-        // profile of crank_arm in box:5 at 12.5).
-        std::vector<std::pair<std::array<int, 3>, std::size_t>> same(plc.size());
-        for (std::size_t i = 0; i < plc.size(); ++i) {
-          same[i] = {plc[i].v, i};
-          std::sort(same[i].first.begin(), same[i].first.end());
-        }
-        std::sort(same.begin(), same.end());
-        std::vector<char> drop(plc.size(), 0);
-        for (std::size_t b = 0, e = 0; b < same.size(); b = e) {
-          while (e < same.size() && same[e].first == same[b].first) ++e;
-          if (e - b != 2) continue;
-          const std::size_t i = same[b].second, j = same[b + 1].second;
-          if (plc[i].face < 0 && plc[j].face < 0) drop[i] = drop[j] = 1;
-        }
-        std::size_t w = 0;
-        for (std::size_t i = 0; i < plc.size(); ++i)
-          if (!drop[i]) plc[w++] = plc[i];
-        plc.resize(w);
-      }
-      std::vector<std::array<int, 3>> tris;
-      for (const auto& p : plc) tris.push_back(p.v);
-      const PlcReport check = check_plc(nodes, tris, 64);
-      std::vector<int> unkept;
-      if (!lost.empty())
-        for (std::size_t i = 0; i < plc.size(); ++i)
-          if (lost.count(sorted(plc[i].v))) unkept.push_back(static_cast<int>(i));
-      if (check.valid() && unkept.empty()) break;
-      bool repaired = false;
-      // Halves a grown tet's height, unless its top is shared (it stays put) or the rounds for
-      // shrinking are over: false then.
-      const auto shrink = [&](Grown& g) {
-        const bool shared = std::count_if(grown.begin(), grown.end(),
-                                          [&](const Grown& o) { return o.top == g.top; }) > 1;
-        if (shared || round >= opt.shrink_rounds) return false;
-        g.d *= 0.5;
-        nodes[g.top] = g.base - g.d * g.dir;
-        return true;
-      };
-      const auto repair = [&](int i) {
-        const PlcTriangle& p = plc[i];
-        if (p.grown >= 0) {
-          Grown& g = grown[p.grown];
-          if (!g.alive) return;
-          if (!shrink(g)) g.alive = false;
-          repaired = true;
-          ++rep.repairs;
-        } else if (p.gap >= 0 && gaps[p.gap].alive) {
-          // A gap tet follows its two grown tets: shrink both, and remove it only when they cannot
-          // shrink (its edge then goes to the interior mesher).
-          Gap& gap = gaps[p.gap];
-          const bool shrunk = shrink(grown[gap.g1]);
-          if (!(shrink(grown[gap.g2]) || shrunk)) gap.alive = false;
-          repaired = true;
-          ++rep.repairs;
-        } else if (p.closed >= 0 && closing[p.closed].alive) {
-          closing[p.closed].alive = false;
-          repaired = true;
-          ++rep.repairs;
-        }
-      };
-      if (!check.manifold) {
-        // Only the layer's faces can break manifoldness (the surface itself is closed): remove the
-        // gap, closing or grown tet that owns the offending triangle.
-        const int i = check.bad_triangle;
-        const PlcTriangle* t = i >= 0 ? &plc[i] : nullptr;
-        bool removed = false;
-        const auto remove = [&](const PlcTriangle& x) {
-          if (x.gap >= 0) return std::exchange(gaps[x.gap].alive, false);
-          if (x.closed >= 0) return std::exchange(closing[x.closed].alive, false);
-          if (x.grown >= 0) return std::exchange(grown[x.grown].alive, false);
-          return false;
-        };
-        if (t) removed = remove(*t);
-        if (t &&
-            !removed)  // a boundary triangle pinched by the layer: remove the layer at its corners
-          for (const auto& x : plc)
-            for (int v : t->v)
-              if (std::find(x.v.begin(), x.v.end(), v) != x.v.end()) removed = remove(x) || removed;
-        if (!removed) {
-          throw Error(ErrorKind::MeshingFailure,
-                      model.name() + ": the NEFEM surface is not a closed manifold (" +
-                          check.problem + "); nothing written");
-        }
-        ++rep.repairs;
-        --round;  // a topological repair does not count against max_repairs
-        continue;
-      }
-      for (const auto& [i, j] : check.intersections) {
-        repair(i);
-        repair(j);
-      }
-      for (int i : unkept) repair(i);
-      lost.clear();
-      if ((!repaired || round >= opt.max_repairs) && check.intersections.empty())
-        throw Error(ErrorKind::MeshingFailure,
-                    model.name() + ": the interior mesher could not keep " +
-                        describe(unkept.front()) +
-                        " as a face (a Steiner point on its edge); refine the spacing there (a "
-                        "smaller --size or a source)");
-      if (!repaired || round >= opt.max_repairs) {
-        const auto [i, j] = check.intersections.front();
-        throw Error(ErrorKind::MeshingFailure,
-                    model.name() + ": the straight surface intersects itself: " + describe(i) +
-                        " and " + describe(j) +
-                        "; refine the spacing there (a smaller --size or a source)");
-      }
-    }
+  const auto mesh_interior = [&]() -> bool {
     rep.layer_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-
     id.assign(nodes.size(), -1);
     for (int i = 0; i < ns; ++i) id[i] = i;
     p = Plc{};
@@ -630,14 +481,166 @@ VolumeMesh nefem_volume(const cad::Model& model, const surface::BoundaryMesh& su
     try {
       tg = tetgen_mesh(q, checked);
     } catch (const TetgenBoundaryLost& e) {
-      if (recovery >= kRecoveries) throw tetgen_failure(e);
+      if (rep.recoveries >= kRecoveries) throw tetgen_failure(e);
       for (int f : e.facets()) lost.insert(sorted(plc.at(f).v));
       ++rep.recoveries;
-      continue;
+      return false;
     } catch (const TetgenFailure& e) {
       throw tetgen_failure(e);
     }
-    break;
+    return true;
+  };
+  for (int round = 0;; ++round) {
+    plc.clear();
+    std::vector<char> covered(nf, 0);
+    for (std::size_t i = 0; i < grown.size(); ++i) {
+      const Grown& g = grown[i];
+      if (!g.alive) continue;
+      covered[g.face] = 1;
+      const auto& t = surface.faces[g.face].nodes;
+      for (int k = 0; k < 3; ++k)
+        plc.push_back(PlcTriangle{{t[k], t[(k + 1) % 3], g.top}, -1, int(i), -1});
+    }
+    for (std::size_t i = 0; i < closing.size(); ++i) {
+      const Closing& c = closing[i];
+      if (!c.alive) continue;
+      covered[c.f1] = covered[c.f2] = 1;
+      const auto [a, b, cc, d] = c.v;
+      plc.push_back(PlcTriangle{{cc, a, d}, -1, -1, int(i)});
+      plc.push_back(PlcTriangle{{b, cc, d}, -1, -1, int(i)});
+    }
+    for (std::size_t i = 0; i < gaps.size(); ++i) {
+      Gap& g = gaps[i];
+      g.alive = g.alive && grown[g.g1].alive && grown[g.g2].alive;
+      // A shrunk top can turn a gap into an overlap of the two tents: their side faces over
+      // (a, b) then stay in the PLC, whose check sees them cross.
+      g.open = g.alive && opens(g.g1, g.g2, g.a, g.b);
+      if (!g.open) continue;
+      const int p1 = grown[g.g1].top, p2 = grown[g.g2].top;
+      // It takes the two side faces over (a, b) inside, and adds (a, p2, p1) and (b, p1, p2).
+      const int gi = static_cast<int>(i);
+      plc.push_back(
+          PlcTriangle{{g.a, g.b, p2}, -1, -1, -1, gi});  // cancels the side face (b, a, p2)
+      plc.push_back(PlcTriangle{{g.b, g.a, p1}, -1, -1, -1, gi});  // and (a, b, p1)
+      plc.push_back(PlcTriangle{{g.a, p2, p1}, -1, -1, -1, gi});
+      plc.push_back(PlcTriangle{{g.b, p1, p2}, -1, -1, -1, gi});
+    }
+    for (int f = 0; f < nf; ++f)
+      if (!covered[f]) plc.push_back(PlcTriangle{surface.faces[f].nodes, f, -1, -1});
+    // Two layer tets with a shared top have one side face in common: it is inside, not in the PLC.
+    {
+      // Triangles with the same nodes are adjacent once sorted (a flat array: this runs every
+      // repair round over the whole PLC; a map of it held half of nefem_volume's own time in a
+      // profile of crank_arm in box:5 at 12.5).
+      std::vector<std::pair<std::array<int, 3>, std::size_t>> same(plc.size());
+      for (std::size_t i = 0; i < plc.size(); ++i) {
+        same[i] = {plc[i].v, i};
+        std::sort(same[i].first.begin(), same[i].first.end());
+      }
+      std::sort(same.begin(), same.end());
+      std::vector<char> drop(plc.size(), 0);
+      for (std::size_t b = 0, e = 0; b < same.size(); b = e) {
+        while (e < same.size() && same[e].first == same[b].first) ++e;
+        if (e - b != 2) continue;
+        const std::size_t i = same[b].second, j = same[b + 1].second;
+        if (plc[i].face < 0 && plc[j].face < 0) drop[i] = drop[j] = 1;
+      }
+      std::size_t w = 0;
+      for (std::size_t i = 0; i < plc.size(); ++i)
+        if (!drop[i]) plc[w++] = plc[i];
+      plc.resize(w);
+    }
+    std::vector<std::array<int, 3>> tris;
+    for (const auto& p : plc) tris.push_back(p.v);
+    const PlcReport check = check_plc(nodes, tris, 64);
+    std::vector<int> unkept;
+    if (!lost.empty())
+      for (std::size_t i = 0; i < plc.size(); ++i)
+        if (lost.count(sorted(plc[i].v))) unkept.push_back(static_cast<int>(i));
+    if (check.valid() && unkept.empty()) {
+      if (mesh_interior()) break;
+      round = -1;  // the repairs of the facets TetGen lost start their rounds afresh
+      continue;
+    }
+    bool repaired = false;
+    // Halves a grown tet's height, unless its top is shared (it stays put) or the rounds for
+    // shrinking are over: false then.
+    const auto shrink = [&](Grown& g) {
+      const bool shared = std::count_if(grown.begin(), grown.end(),
+                                        [&](const Grown& o) { return o.top == g.top; }) > 1;
+      if (shared || round >= opt.shrink_rounds) return false;
+      g.d *= 0.5;
+      nodes[g.top] = g.base - g.d * g.dir;
+      return true;
+    };
+    const auto repair = [&](int i) {
+      const PlcTriangle& p = plc[i];
+      if (p.grown >= 0) {
+        Grown& g = grown[p.grown];
+        if (!g.alive) return;
+        if (!shrink(g)) g.alive = false;
+        repaired = true;
+        ++rep.repairs;
+      } else if (p.gap >= 0 && gaps[p.gap].alive) {
+        // A gap tet follows its two grown tets: shrink both, and remove it only when they cannot
+        // shrink (its edge then goes to the interior mesher).
+        Gap& gap = gaps[p.gap];
+        const bool shrunk = shrink(grown[gap.g1]);
+        if (!(shrink(grown[gap.g2]) || shrunk)) gap.alive = false;
+        repaired = true;
+        ++rep.repairs;
+      } else if (p.closed >= 0 && closing[p.closed].alive) {
+        closing[p.closed].alive = false;
+        repaired = true;
+        ++rep.repairs;
+      }
+    };
+    if (!check.manifold) {
+      // Only the layer's faces can break manifoldness (the surface itself is closed): remove the
+      // gap, closing or grown tet that owns the offending triangle.
+      const int i = check.bad_triangle;
+      const PlcTriangle* t = i >= 0 ? &plc[i] : nullptr;
+      bool removed = false;
+      const auto remove = [&](const PlcTriangle& x) {
+        if (x.gap >= 0) return std::exchange(gaps[x.gap].alive, false);
+        if (x.closed >= 0) return std::exchange(closing[x.closed].alive, false);
+        if (x.grown >= 0) return std::exchange(grown[x.grown].alive, false);
+        return false;
+      };
+      if (t) removed = remove(*t);
+      if (t &&
+          !removed)  // a boundary triangle pinched by the layer: remove the layer at its corners
+        for (const auto& x : plc)
+          for (int v : t->v)
+            if (std::find(x.v.begin(), x.v.end(), v) != x.v.end()) removed = remove(x) || removed;
+      if (!removed) {
+        throw Error(ErrorKind::MeshingFailure,
+                    model.name() + ": the NEFEM surface is not a closed manifold (" +
+                        check.problem + "); nothing written");
+      }
+      ++rep.repairs;
+      --round;  // a topological repair does not count against max_repairs
+      continue;
+    }
+    for (const auto& [i, j] : check.intersections) {
+      repair(i);
+      repair(j);
+    }
+    for (int i : unkept) repair(i);
+    lost.clear();
+    if ((!repaired || round >= opt.max_repairs) && check.intersections.empty())
+      throw Error(ErrorKind::MeshingFailure,
+                  model.name() + ": the interior mesher could not keep " +
+                      describe(unkept.front()) +
+                      " as a face (a Steiner point on its edge); refine the spacing there (a "
+                      "smaller --size or a source)");
+    if (!repaired || round >= opt.max_repairs) {
+      const auto [i, j] = check.intersections.front();
+      throw Error(ErrorKind::MeshingFailure,
+                  model.name() + ": the straight surface intersects itself: " + describe(i) +
+                      " and " + describe(j) +
+                      "; refine the spacing there (a smaller --size or a source)");
+    }
   }
   for (auto& g : grown)
     if (g.alive) g.top = id[g.top];

@@ -204,6 +204,7 @@ TetgenResult tetgen_mesh(const Plc& plc, const TetgenOptions& options) {
   const bool attributes = out.numberoftetrahedronattributes > 0;
   std::map<int, int> votes;  // region -> inside minus outside boundary faces
   std::vector<int> region(nt, 0);
+  std::vector<std::pair<int, int>> hits;  // (facet, tet) for every tet face that is a facet
   for (int t = 0; t < nt; ++t) {
     const int* v = out.tetrahedronlist + corners * t;
     region[t] =
@@ -218,6 +219,7 @@ TetgenResult tetgen_mesh(const Plc& plc, const TetgenOptions& options) {
       std::sort(key.begin(), key.end());
       const auto it = facet_of.find(key);
       if (it == facet_of.end()) continue;
+      hits.emplace_back(it->second, t);
       const auto& f = plc.triangles[it->second];
       const int s = orientation(r.nodes[f[0]], r.nodes[f[1]], r.nodes[f[2]], r.nodes[v[i]]);
       votes[region[t]] += s < 0 ? 1 : (s > 0 ? -1 : 0);
@@ -226,16 +228,11 @@ TetgenResult tetgen_mesh(const Plc& plc, const TetgenOptions& options) {
   r.regions = static_cast<int>(votes.size());
   for (const auto& [reg, vote] : votes) r.kept_regions += vote > 0 ? 1 : 0;
   std::vector<char> kept(nf, 0);  // facets that a kept tet has as a face
+  for (const auto& [f, t] : hits)
+    if (votes[region[t]] > 0) kept[f] = 1;
   for (int t = 0; t < nt; ++t) {
     if (!(votes[region[t]] > 0)) continue;
     const int* v = out.tetrahedronlist + corners * t;
-    for (int i = 0; i < 4; ++i) {
-      std::array<int, 3> key{};
-      for (int k = 0, m = 0; k < 4; ++k)
-        if (k != i) key[m++] = v[k];
-      std::sort(key.begin(), key.end());
-      if (const auto it = facet_of.find(key); it != facet_of.end()) kept[it->second] = 1;
-    }
     std::array<int, 4> tet{v[0], v[1], v[2], v[3]};
     if (orientation(r.nodes[tet[0]], r.nodes[tet[1]], r.nodes[tet[2]], r.nodes[tet[3]]) < 0)
       std::swap(tet[2], tet[3]);
