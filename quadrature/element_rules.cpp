@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <mutex>
 #include <numeric>
@@ -364,33 +365,61 @@ struct ElementRulesCache::Data {
     }
   };
   struct Entry {
+    ElementRules::Key key;
     ElementRules::Tet tet;
     JacobianReport report;
+    bool held = false;  // not taken yet (straight tets are never held)
   };
   const cad::Model* model = nullptr;
   ElementRulesOptions options;
   std::vector<surface::BoundaryFace> faces;
   std::map<std::pair<int, int>, surface::EdgeCurveSpec> edges;
   std::map<std::pair<int, int>, surface::EdgeChain> chains;
-  std::unordered_map<ElementRules::Key, Entry, Hash> tets;
-  // The boundary faces' cells and their figures: they depend on the faces and options alone.
+  // The tets by their index in the old mesh: a change that keeps most tets where they were
+  // (moved nodes, the rules of a round undone) finds them there; the others by key, in a hash
+  // made on the first miss.
+  std::vector<Entry> tets;
+  std::unordered_map<ElementRules::Key, int, Hash> index;
+  bool indexed = false;
+  // What depends on the boundary alone (faces, edges, options), taken whole by a rebuild on it:
+  // the faces' cells and their figures, the edge curves, the face look-up, the reference rules.
   std::vector<std::vector<SurfaceCell>> face_cells;
   std::shared_ptr<ElementRules::FaceSamples> face_samples;
   ElementValidity surface;  // surface_cells, negative_surface_cells, min_surface_ratio, breaks
+  decltype(ElementRules::curved_) curved;
+  decltype(ElementRules::face_of_) face_of;
+  std::vector<char> face_node;
+  std::map<int, std::unique_ptr<const CellRules>> cell_rules;
+  // The boundary edges' end nodes and where they were (the curves' ends were checked there).
+  std::vector<std::pair<int, Vec3>> ends;
 
-  bool fits(const cad::Model& m, const ElementRulesOptions& o,
-            const surface::BoundaryMesh& b) const {
+  bool fits(const cad::Model& m, const ElementRulesOptions& o, const volume::VolumeMesh& v) const {
     ElementRulesOptions same = o;  // the worker count does not change the results
     same.threads = options.threads;
+    const surface::BoundaryMesh& b = v.boundary;
+    const auto same_place = [&](const std::pair<int, Vec3>& e) {
+      return e.first < static_cast<int>(b.nodes.size()) &&
+             std::memcmp(b.nodes[e.first].data(), e.second.data(), sizeof(Vec3)) == 0;
+    };
     return model == &m && options == same && faces == b.faces && edges == b.edges &&
-           chains == b.chains;
+           chains == b.chains && std::all_of(ends.begin(), ends.end(), same_place);
   }
-  bool take(const ElementRules::Key& k, ElementRules::Tet& t, JacobianReport& report) {
-    const auto it = tets.find(k);
-    if (it == tets.end()) return false;
-    t = std::move(it->second.tet);
-    report = it->second.report;
-    tets.erase(it);
+  bool take(int tet, const ElementRules::Key& k, ElementRules::Tet& t, JacobianReport& report) {
+    int i = tet;
+    if (i >= static_cast<int>(tets.size()) || !tets[i].held || !(tets[i].key == k)) {
+      if (!indexed) {
+        for (int j = 0; j < static_cast<int>(tets.size()); ++j)
+          if (tets[j].held) index.emplace(tets[j].key, j);
+        indexed = true;
+      }
+      const auto it = index.find(k);
+      if (it == index.end() || !tets[it->second].held) return false;
+      i = it->second;
+    }
+    Entry& e = tets[i];
+    t = std::move(e.tet);
+    report = e.report;
+    e.held = false;
     return true;
   }
 };
@@ -406,26 +435,54 @@ void ElementRulesCache::hold(Rules&& rules) {
   constexpr bool move = !std::is_lvalue_reference_v<Rules>;
   data_ = std::make_unique<Data>();
   const surface::BoundaryMesh& b = rules.mesh_->boundary;
-  *data_ = {rules.model_, rules.options_, b.faces, b.edges, b.chains, {}, {}, {}, {}};
+  Data& d = *data_;
+  d.model = rules.model_;
+  d.options = rules.options_;
+  d.faces = b.faces;
+  d.edges = b.edges;
+  d.chains = b.chains;
+  d.tets.resize(rules.tets_.size());
   for (int tet = 0; tet < rules.num_tets(); ++tet) {
     auto& t = rules.tets_[tet];
     if (t.kind == TetKind::Straight) continue;
-    const auto key = rules.key(tet, t);
+    Data::Entry& e = d.tets[tet];
+    e.key = rules.key(tet, t);
+    e.report = rules.validity_.tets[tet];
+    e.held = true;
     if constexpr (move)
-      data_->tets.emplace(key, Data::Entry{std::move(t), rules.validity_.tets[tet]});
+      e.tet = std::move(t);
     else
-      data_->tets.emplace(key, Data::Entry{t, rules.validity_.tets[tet]});
+      e.tet = t;
   }
+  const auto keep = [&](auto& from, auto& to) {
+    if constexpr (move)
+      to = std::move(from);
+    else
+      to = from;
+  };
+  keep(rules.face_cells_, d.face_cells);
+  keep(rules.face_samples_, d.face_samples);
+  keep(rules.curved_, d.curved);
+  keep(rules.face_of_, d.face_of);
+  keep(rules.face_node_, d.face_node);
   if constexpr (move) {
     rules.tets_.clear();
-    data_->face_cells = std::move(rules.face_cells_);
-    data_->face_samples = std::move(rules.face_samples_);
-  } else {
-    data_->face_cells = rules.face_cells_;
-    data_->face_samples = rules.face_samples_;
+    d.cell_rules = std::move(rules.cache_->rules);  // the reference rules are not copied
   }
-  data_->surface = rules.validity_;
-  data_->surface.tets.clear();
+  const auto end_nodes = [&](const auto& edges) {
+    for (const auto& entry : edges)
+      for (int v : {entry.first.first, entry.first.second})
+        if (0 <= v && v < static_cast<int>(b.nodes.size())) d.ends.emplace_back(v, b.nodes[v]);
+  };
+  end_nodes(b.edges);
+  end_nodes(b.chains);
+  std::sort(d.ends.begin(), d.ends.end(),
+            [](const auto& x, const auto& y) { return x.first < y.first; });
+  d.ends.erase(std::unique(d.ends.begin(), d.ends.end(),
+                           [](const auto& x, const auto& y) { return x.first == y.first; }),
+               d.ends.end());
+  d.surface = rules.validity_;
+  d.surface.tets.clear();
 }
 
 ElementRulesCache::ElementRulesCache(ElementRules&& rules) {
@@ -436,7 +493,9 @@ ElementRulesCache::ElementRulesCache(const ElementRules& rules) {
 }
 
 int ElementRulesCache::size() const {
-  return data_ ? static_cast<int>(data_->tets.size()) : 0;
+  if (!data_) return 0;
+  return static_cast<int>(std::count_if(data_->tets.begin(), data_->tets.end(),
+                                        [](const Data::Entry& e) { return e.held; }));
 }
 
 ElementRules::~ElementRules() = default;
@@ -461,10 +520,10 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
       cache_(std::make_unique<Cache>()) {
   if (presampled_.order != options.validity_order) presampled_.of = nullptr;
   ElementRulesCache::Data* const reuse =
-      previous.data_ && previous.data_->fits(model, options, mesh.boundary) ? previous.data_.get()
-                                                                            : nullptr;
+      previous.data_ && previous.data_->fits(model, options, mesh) ? previous.data_.get() : nullptr;
   const auto& nodes = mesh.boundary.nodes;
   const int n = static_cast<int>(nodes.size());
+  if (reuse) cache_->rules = std::move(reuse->cell_rules);
   const CellRules& check = rules(options.validity_order);
   endpoint_tol_ = std::max(options.endpoint_tol * std::max(model.tolerances().size, 1e-300),
                            2 * model.max_edge_gap());
@@ -479,67 +538,76 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
                       std::to_string(miss) + " (tolerance " + std::to_string(endpoint_tol_) +
                       "); orient it from the smaller node id to the larger");
   };
-  for (const auto& [key, spec] : mesh.boundary.edges) {
-    const auto [a, b] = key;
-    if (!(0 <= a && a < b && b < n))
-      throw_bad_input("boundary edge " + nodes_text(a, b) +
-                      ": node ids out of order or out of range (nodes: " + std::to_string(n) + ")");
-    auto curve = std::make_shared<const EdgeCurve>(model, spec);
-    check_ends(key, *curve);
-    if (!(options.detect_straight_edges && curve->straight()))
+  if (reuse) {  // the same edges, ends where they were: the same curves
+    curved_ = std::move(reuse->curved);
+  } else {
+    const auto check_order = [&](const std::pair<int, int>& key, const char* what) {
+      const auto [a, b] = key;
+      if (!(0 <= a && a < b && b < n))
+        throw_bad_input(what + nodes_text(a, b) +
+                        ": node ids out of order or out of range (nodes: " + std::to_string(n) +
+                        ")");
+    };
+    for (const auto& [key, spec] : mesh.boundary.edges) {
+      check_order(key, "boundary edge ");
+      auto curve = std::make_shared<const EdgeCurve>(model, spec);
+      check_ends(key, *curve);
+      if (!(options.detect_straight_edges && curve->straight()))
+        curved_.emplace(key, std::move(curve));
+    }
+    for (const auto& [key, chain] : mesh.boundary.chains) {
+      check_order(key, "traversing edge ");
+      if (mesh.boundary.edges.count(key))
+        throw_bad_input("traversing edge " + nodes_text(key.first, key.second) +
+                        " is also a one-piece boundary edge");
+      auto curve = std::make_shared<const EdgeCurve>(model, chain);
+      check_ends(key, *curve);
       curved_.emplace(key, std::move(curve));
-  }
-  for (const auto& [key, chain] : mesh.boundary.chains) {
-    const auto [a, b] = key;
-    if (!(0 <= a && a < b && b < n))
-      throw_bad_input("traversing edge " + nodes_text(a, b) +
-                      ": node ids out of order or out of range (nodes: " + std::to_string(n) + ")");
-    if (mesh.boundary.edges.count(key))
-      throw_bad_input("traversing edge " + nodes_text(a, b) + " is also a one-piece boundary edge");
-    auto curve = std::make_shared<const EdgeCurve>(model, chain);
-    check_ends(key, *curve);
-    curved_.emplace(key, std::move(curve));
+    }
   }
 
   curved_node_.assign(n, 0);
   for (const auto& [key, curve] : curved_) curved_node_[key.first] = curved_node_[key.second] = 1;
 
   // Boundary faces and their cells.
-  std::map<std::array<int, 3>, int> face_of;
-  std::vector<char> face_node(n, 0);  // nodes of a boundary face: a test before face_of's lookup
-  CellSplitter splitter(check);
-  face_cells_.reserve(mesh.boundary.faces.size());
-  for (std::size_t f = 0; f < mesh.boundary.faces.size(); ++f) {
-    const auto& bf = mesh.boundary.faces[f];
-    for (int v : bf.nodes)
+  for (std::size_t f = 0; f < mesh.boundary.faces.size(); ++f)
+    for (int v : mesh.boundary.faces[f].nodes)
       if (v < 0 || v >= n)
         throw_bad_input("boundary face " + std::to_string(f) + ": node id out of range");
-    if (bf.cells.empty())
-      throw_bad_input("boundary face " + std::to_string(f) + " has no integration cells");
-    for (int v : bf.nodes) face_node[v] = 1;
-    if (!face_of.emplace(sorted(bf.nodes), int(f)).second)
-      throw_bad_input("boundary face " + std::to_string(f) + " repeats another face's nodes");
-    if (reuse) continue;  // the same faces: their cells are taken below
-    std::vector<SurfaceCell> cells;
-    for (const auto& c : bf.cells) splitter.split(make_cell(model, c), cells);
-    for (const auto& cell : cells) {
-      const JacobianReport r = orientation(cell, check);
-      ++validity_.surface_cells;
-      validity_.negative_surface_cells += r.valid() ? 0 : 1;
-      validity_.min_surface_ratio = std::min(validity_.min_surface_ratio, r.min_ratio);
-    }
-    face_cells_.push_back(std::move(cells));
-  }
-  validity_.breaks = splitter.stats();
-  if (reuse) {
+  if (reuse) {  // the same faces: their cells, figures and look-up
     face_cells_ = std::move(reuse->face_cells);
     face_samples_ = std::move(reuse->face_samples);
+    face_of_ = std::move(reuse->face_of);
+    face_node_ = std::move(reuse->face_node);
     rebuilt_ = true;
     validity_.surface_cells = reuse->surface.surface_cells;
     validity_.negative_surface_cells = reuse->surface.negative_surface_cells;
     validity_.min_surface_ratio = reuse->surface.min_surface_ratio;
     validity_.breaks = reuse->surface.breaks;
+  } else {
+    face_node_.assign(n, 0);
+    CellSplitter splitter(check);
+    face_cells_.reserve(mesh.boundary.faces.size());
+    for (std::size_t f = 0; f < mesh.boundary.faces.size(); ++f) {
+      const auto& bf = mesh.boundary.faces[f];
+      if (bf.cells.empty())
+        throw_bad_input("boundary face " + std::to_string(f) + " has no integration cells");
+      for (int v : bf.nodes) face_node_[v] = 1;
+      if (!face_of_.emplace(sorted(bf.nodes), int(f)).second)
+        throw_bad_input("boundary face " + std::to_string(f) + " repeats another face's nodes");
+      std::vector<SurfaceCell> cells;
+      for (const auto& c : bf.cells) splitter.split(make_cell(model, c), cells);
+      for (const auto& cell : cells) {
+        const JacobianReport r = orientation(cell, check);
+        ++validity_.surface_cells;
+        validity_.negative_surface_cells += r.valid() ? 0 : 1;
+        validity_.min_surface_ratio = std::min(validity_.min_surface_ratio, r.min_ratio);
+      }
+      face_cells_.push_back(std::move(cells));
+    }
+    validity_.breaks = splitter.stats();
   }
+  face_node_.resize(n, 0);
   if (!face_samples_) face_samples_ = std::make_shared<FaceSamples>(face_cells_.size());
 
   // Tets: classified in order (and taken from `previous` where they match), then the ones with
@@ -560,9 +628,9 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
     int boundary = 0, opposite = -1;
     for (int i = 0; i < 4; ++i) {
       const std::array<int, 3> f = {v[kFaces[i][0]], v[kFaces[i][1]], v[kFaces[i][2]]};
-      if (!face_node[f[0]] || !face_node[f[1]] || !face_node[f[2]]) continue;
-      const auto it = face_of.find(sorted(f));
-      if (it == face_of.end()) continue;
+      if (!face_node_[f[0]] || !face_node_[f[1]] || !face_node_[f[2]]) continue;
+      const auto it = face_of_.find(sorted(f));
+      if (it == face_of_.end()) continue;
       t.faces[i] = it->second;
       ++boundary;
       opposite = i;
@@ -576,7 +644,7 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
           apex_curved = apex_curved || i == opposite || j == opposite;
         }
     JacobianReport& report = validity_.tets[ti];
-    if (reuse && (boundary > 0 || any_curved) && reuse->take(key(tet, t), t, report)) {
+    if (reuse && (boundary > 0 || any_curved) && reuse->take(tet, key(tet, t), t, report)) {
       ++reused_;
     } else if (boundary == 0 && !any_curved) {
       t.kind = TetKind::Straight;
@@ -647,7 +715,9 @@ std::array<Vec3, 4> ElementRules::vertices(int tet) const {
 }
 
 bool ElementRules::curved_edge(int a, int b) const {
-  return edge_curve(a, b) != nullptr;
+  const auto in = [&](int v) { return 0 <= v && v < static_cast<int>(curved_node_.size()); };
+  if (in(a) && in(b) && !(curved_node_[a] && curved_node_[b])) return false;
+  return curved_.count(surface::edge_key(a, b)) > 0;  // no copy of the curve's shared_ptr
 }
 
 std::shared_ptr<const EdgeCurve> ElementRules::edge_curve(int a, int b) const {

@@ -273,6 +273,17 @@ class ElementRules {
   /// sample (a hash: the tree's lookups were 4 % of a crank_arm run). Never iterated in order.
   std::unordered_map<std::pair<int, int>, std::shared_ptr<const EdgeCurve>, EdgeKeyHash> curved_;
   std::vector<char> curved_node_;  // nodes with a curved edge: a test before curved_'s lookup
+  struct FaceKeyHash {
+    std::size_t operator()(const std::array<int, 3>& f) const {
+      std::uint64_t h = 1469598103934665603ull;
+      for (int v : f) h = (h ^ std::uint64_t(std::uint32_t(v))) * 1099511628211ull;
+      return h;
+    }
+  };
+  /// The boundary face of each sorted node triple, and the nodes of some boundary face (a test
+  /// before the lookup).
+  std::unordered_map<std::array<int, 3>, int, FaceKeyHash> face_of_;
+  std::vector<char> face_node_;
   std::vector<std::vector<SurfaceCell>> face_cells_;
   /// Per boundary face, its cells' bases sampled at validity_order's points, taken on first use
   /// in a rebuild on the same boundary (relax, mend, layer regrowth: the faces do not change, the
