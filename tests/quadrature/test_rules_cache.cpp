@@ -8,6 +8,7 @@
 #include <cstring>
 #include <string>
 
+#include "core/error.hpp"
 #include "mesh/cad/model.hpp"
 #include "quadrature/curved_mesh.hpp"
 
@@ -153,5 +154,27 @@ TEST_CASE("element rules reuse a previous build's unchanged tets, bitwise",
     CHECK(b.reused() == 0);
     const ElementRules c(model, mesh, {}, ElementRulesCache(ElementRules(model, mesh)));
     CHECK(c.reused() == curved);
+  }
+
+  SECTION(
+      "regression: a boundary edge's end node moved: nothing is taken, its ends checked again") {
+    // The rebuild takes the edge curves whole; it did not see that a curve's end node had moved,
+    // so a mesh whose nodes left their curve's ends passed on a cache that a fresh build refuses.
+    REQUIRE(!m.mesh->boundary.edges.empty());
+    const int v = m.mesh->boundary.edges.begin()->first.first;
+    const ElementRules before(model, *m.mesh);
+    const double tol = before.endpoint_tolerance();
+    volume::VolumeMesh nudged = *m.mesh, far = *m.mesh;
+    nudged.boundary.nodes[v] += Vec3(tol, -tol, tol) * 1e-3;  // within the tolerance
+    far.boundary.nodes[v] += Vec3(tol, -tol, tol) * 100;      // beyond it
+    const ElementRules fresh(model, nudged);
+    const ElementRules rebuilt(model, nudged, {}, ElementRulesCache(before));
+    CHECK(rebuilt.reused() == 0);
+    check_identical(fresh, rebuilt);
+    const auto bad_input = [](const Error& e) { return e.kind() == ErrorKind::BadInput; };
+    CHECK_THROWS_MATCHES(ElementRules(model, far), Error,
+                         Catch::Predicate<Error>(bad_input, "BadInput"));
+    CHECK_THROWS_MATCHES(ElementRules(model, far, {}, ElementRulesCache(before)), Error,
+                         Catch::Predicate<Error>(bad_input, "BadInput"));
   }
 }
