@@ -393,10 +393,10 @@ struct ElementRulesCache::Data {
   // The boundary edges' end nodes and where they were (the curves' ends were checked there).
   std::vector<std::pair<int, Vec3>> ends;
 
-  bool fits(const cad::Model& m, const ElementRulesOptions& o, const volume::VolumeMesh& v) const {
+  bool fits(const cad::Model& m, const ElementRulesOptions& o,
+            const surface::BoundaryMesh& b) const {
     ElementRulesOptions same = o;  // the worker count does not change the results
     same.threads = options.threads;
-    const surface::BoundaryMesh& b = v.boundary;
     const auto same_place = [&](const std::pair<int, Vec3>& e) {
       return e.first < static_cast<int>(b.nodes.size()) &&
              std::memcmp(b.nodes[e.first].data(), e.second.data(), sizeof(Vec3)) == 0;
@@ -520,7 +520,8 @@ ElementRules::ElementRules(const cad::Model& model, const volume::VolumeMesh& me
       cache_(std::make_unique<Cache>()) {
   if (presampled_.order != options.validity_order) presampled_.of = nullptr;
   ElementRulesCache::Data* const reuse =
-      previous.data_ && previous.data_->fits(model, options, mesh) ? previous.data_.get() : nullptr;
+      previous.data_ && previous.data_->fits(model, options, mesh.boundary) ? previous.data_.get()
+                                                                            : nullptr;
   const auto& nodes = mesh.boundary.nodes;
   const int n = static_cast<int>(nodes.size());
   if (reuse) cache_->rules = std::move(reuse->cell_rules);
